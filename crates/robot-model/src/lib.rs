@@ -1,0 +1,79 @@
+//! # robot-model: the CRS A465 joints 2–3 as a planar two-link arm
+//!
+//! The arm of the AMCA paper (spec section 1.1) moving in a vertical plane, with its
+//! dynamics
+//!
+//! ```text
+//! H(q) q̈ + C(q, q̇) q̇ + D q̇ + g(q) = τ − τ_p = Y(q, q̇, q̇, q̈) θ − τ_p      (1), (19)
+//! ```
+//!
+//! linear in the eight base parameters θ. Everything is a pure function of fixed-size
+//! nalgebra types (`Vector2`, `Matrix2`, `SMatrix<f64, 2, 8>`): no heap, no panics, and the
+//! crate builds `no_std` with its default `std` feature off (transcendentals come from
+//! `libm`, so results are the same bits on every platform).
+//!
+//! | symbol | identifier | where |
+//! |---|---|---|
+//! | θ ∈ R⁸ | [`Theta`], [`PhysicalParams::base_parameters`] | spec 1.1 table |
+//! | f_R(q), J(q), J̇, J⁻¹ | [`Geometry::forward_kinematics`], [`Geometry::jacobian`], [`Geometry::jacobian_dot`], [`Geometry::jacobian_inverse`] | (2) |
+//! | H(q) | [`mass_matrix`] | spec 1.1 |
+//! | C(q, q̇) (Christoffel) | [`coriolis_matrix`] | spec 1.1, Property 2 |
+//! | Ḣ(q, q̇) | [`mass_matrix_dot`] | Property 2 |
+//! | D | [`friction_matrix`] | (1) |
+//! | g(q) | [`gravity_torque`] | spec 1.1 |
+//! | q̈ = H⁻¹(τ − τ_p − Cq̇ − Dq̇ − g) | [`forward_dynamics`] | (1) |
+//! | Y(q, q̇, v, a) | [`regressor`] | (19) |
+//! | Y_v, θ_v (voltage mode) | [`voltage_regressor`], [`voltage_parameters`] | spec 2.1 |
+//! | λ_h, λ_H | [`inertia_bounds`] | Property 1 |
+//!
+//! The [`ArmModel`] trait is what the controller (crate `amca`) is generic over: it
+//! exposes kinematics and a regressor, never the true parameters. [`TwoLinkArm`] is its
+//! torque-mode implementation (P = 8), [`TwoLinkVoltageArm`] the voltage-mode one (P = 11).
+//!
+//! Angles: q1 is the shoulder angle from the base frame's horizontal x-axis, q2 the elbow
+//! angle relative to link 1; gravity acts along −y.
+//!
+//! ## Example
+//!
+//! ```
+//! use nalgebra::Vector2;
+//! use robot_model::{PhysicalParams, forward_dynamics, gravity_torque, regressor};
+//!
+//! let params = PhysicalParams::default();
+//! let theta = params.base_parameters();
+//! let q = Vector2::new(0.5, 1.3);
+//! let zero = Vector2::zeros();
+//!
+//! // Holding the arm still takes exactly the gravity torque …
+//! let g = gravity_torque(&theta, &q);
+//! let qdd = forward_dynamics(&theta, &q, &zero, &g).unwrap();
+//! assert!(qdd.norm() < 1e-12);
+//! // … which the regressor reproduces, linearly in θ (19).
+//! let y = regressor(&q, &zero, &zero, &zero);
+//! assert!((y * theta - g).norm() < 1e-12);
+//! ```
+#![cfg_attr(not(feature = "std"), no_std)]
+
+mod arm;
+mod dynamics;
+mod error;
+mod kinematics;
+mod params;
+mod regressor;
+
+pub use arm::{ArmModel, KinematicState, TwoLinkArm, TwoLinkVoltageArm};
+pub use dynamics::{
+    coriolis_matrix, coriolis_matrix_trig, forward_dynamics, friction_matrix, gravity_torque,
+    gravity_torque_trig, inertia_bounds, inverse_dynamics, kinetic_energy, mass_matrix,
+    mass_matrix_dot, mass_matrix_trig, potential_energy,
+};
+pub use error::Error;
+pub use kinematics::{Geometry, SINGULARITY_THRESHOLD, Trig, inverse_2x2_checked};
+pub use params::{N_THETA, PhysicalParams, Theta};
+pub use regressor::{
+    N_THETA_VOLTAGE, Regressor, VOLTAGE_ROW1_COLUMNS, VOLTAGE_ROW2_COLUMNS, VoltageRegressor,
+    VoltageTheta, regressor, regressor_trig, voltage_parameters, voltage_regressor,
+};
+
+/// Re-export of the nalgebra version this crate's types come from.
+pub use nalgebra;
