@@ -56,6 +56,7 @@
 //! ```
 #![cfg_attr(not(feature = "std"), no_std)]
 
+pub mod baselines;
 mod controller;
 mod error;
 mod gains;

@@ -7,6 +7,7 @@
 //! use ε = 1e-6 s: truncation ε² q⃛_r ≈ 1e-9, round-off u |q̇_r| / ε ≈ 1e-9.
 
 use amca::*;
+use amca::Error;
 use camera_model::{CameraParams, ImageScaling};
 use nalgebra::{SVector, Vector2};
 use proptest::prelude::*;
