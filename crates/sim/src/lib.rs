@@ -40,7 +40,7 @@ pub use record::{
     CsvRecorder, MAX_THETA, Recorder, Series, StepRecord, Summary, csv_header,
 };
 pub use scenario::*;
-pub use simulator::{RunError, RunOutcome, Simulation, run, true_parameters};
+pub use simulator::{RunError, RunOutcome, Simulation, run, run_with_progress, true_parameters};
 
 use std::io::{self, Write};
 use std::path::Path;
@@ -65,13 +65,22 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
 /// Runs `scenario`, streaming `run.csv` into `dir` (atomically: a temporary file renamed
 /// at the end, also when the run fails) and writing `summary.json`. Returns the outcome.
 pub fn run_to_dir(scenario: &Scenario, dir: &Path) -> io::Result<RunOutcome> {
+    run_to_dir_with_progress(scenario, dir, |_, _| {})
+}
+
+/// [`run_to_dir`] with a progress callback (see [`run_with_progress`]).
+pub fn run_to_dir_with_progress(
+    scenario: &Scenario,
+    dir: &Path,
+    progress: impl FnMut(u64, u64),
+) -> io::Result<RunOutcome> {
     std::fs::create_dir_all(dir)?;
     let csv_path = dir.join("run.csv");
     let tmp = dir.join("run.csv.tmp");
     let file = io::BufWriter::with_capacity(1 << 16, std::fs::File::create(&tmp)?);
     let n_theta = scenario.theta_hat0.len();
     let mut rec = CsvRecorder::new(file, n_theta, scenario.file.record.decimation);
-    let outcome = run(scenario, &mut rec);
+    let outcome = run_with_progress(scenario, &mut rec, progress);
     rec.finish()?;
     std::fs::rename(&tmp, &csv_path)?;
     outcome.summary.write_json(&dir.join("summary.json"))?;

@@ -382,6 +382,16 @@ impl RunOutcome {
 /// summary; a divergence stops the run with an error naming the time and cause, keeping
 /// everything recorded so far.
 pub fn run(sc: &Scenario, rec: &mut impl Recorder) -> RunOutcome {
+    run_with_progress(sc, rec, |_, _| {})
+}
+
+/// [`run`], calling `progress(steps_done, steps_total)` every 1000 steps (for a progress
+/// bar).
+pub fn run_with_progress(
+    sc: &Scenario,
+    rec: &mut impl Recorder,
+    mut progress: impl FnMut(u64, u64),
+) -> RunOutcome {
     let start = Instant::now();
     let mut acc = SummaryAccumulator::new(sc.file.task.t_f, [sc.target[0], sc.target[1]]);
     let mut error = None;
@@ -391,6 +401,9 @@ pub fn run(sc: &Scenario, rec: &mut impl Recorder) -> RunOutcome {
                 match sim.step() {
                     Ok(r) => {
                         acc.add(&r);
+                        if sim.steps_taken() % 1000 == 0 {
+                            progress(sim.steps_taken(), sc.steps);
+                        }
                         if let Err(e) = rec.record(&r) {
                             error = Some(RunError::Io(e));
                             break;

@@ -1,0 +1,97 @@
+//! `amca model`: the arm model at one state.
+
+use crate::Failure;
+use clap::Args;
+use nalgebra::{Matrix2, Vector2};
+use robot_model::*;
+use serde_json::json;
+use std::path::PathBuf;
+
+#[derive(Args)]
+pub struct ModelArgs {
+    /// Joint positions q1,q2 (rad).
+    #[arg(long, value_parser = parse_pair, allow_hyphen_values = true)]
+    q: Vector2<f64>,
+    /// Joint velocities q̇1,q̇2 (rad/s).
+    #[arg(long, value_parser = parse_pair, allow_hyphen_values = true)]
+    qd: Vector2<f64>,
+    /// v of Y(q, q̇, v, a) (default q̇).
+    #[arg(long, value_parser = parse_pair, allow_hyphen_values = true)]
+    v: Option<Vector2<f64>>,
+    /// a of Y(q, q̇, v, a) (default 0).
+    #[arg(long, value_parser = parse_pair, allow_hyphen_values = true)]
+    a: Option<Vector2<f64>>,
+    /// Take the robot from this scenario (payload included) instead of the default.
+    #[arg(long)]
+    scenario: Option<PathBuf>,
+    /// Print JSON (matrices as arrays of rows).
+    #[arg(long)]
+    json: bool,
+}
+
+/// Parses `A,B` into two finite numbers; a one-line error otherwise.
+fn parse_pair(s: &str) -> Result<Vector2<f64>, String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if parts.len() != 2 {
+        return Err(format!("expected two comma-separated numbers, got {}", parts.len()));
+    }
+    let mut v = Vector2::zeros();
+    for (i, p) in parts.iter().enumerate() {
+        let x: f64 = p.parse().map_err(|_| format!("`{p}` is not a number"))?;
+        if !x.is_finite() {
+            return Err(format!("`{p}` is not a finite number"));
+        }
+        v[i] = x;
+    }
+    Ok(v)
+}
+
+fn rows<const R: usize, const C: usize>(m: &nalgebra::SMatrix<f64, R, C>) -> Vec<Vec<f64>> {
+    (0..R).map(|i| (0..C).map(|j| m[(i, j)]).collect()).collect()
+}
+
+pub fn model(args: &ModelArgs) -> Result<(), Failure> {
+    let params = match &args.scenario {
+        Some(path) => sim::Scenario::load(path, &[]).map_err(Failure::input)?.plant,
+        None => PhysicalParams::default(),
+    };
+    let theta = params.base_parameters();
+    let (q, qd) = (args.q, args.qd);
+    let v = args.v.unwrap_or(qd);
+    let a = args.a.unwrap_or_else(Vector2::zeros);
+    let h = mass_matrix(&theta, &q);
+    let c = coriolis_matrix(&theta, &q, &qd);
+    let g = gravity_torque(&theta, &q);
+    let d = friction_matrix(&theta);
+    let hd = mass_matrix_dot(&theta, &q, &qd);
+    let j = params.geometry().jacobian(&q);
+    let y = regressor(&q, &qd, &v, &a);
+    if args.json {
+        let value = json!({
+            "q": [q[0], q[1]], "qd": [qd[0], qd[1]], "v": [v[0], v[1]], "a": [a[0], a[1]],
+            "H": rows(&h), "C": rows(&c), "g": [g[0], g[1]], "D": rows(&d), "Hdot": rows(&hd),
+            "J": rows(&j), "theta": theta.as_slice(), "Y": rows(&y),
+            "Y_theta": [(y * theta)[0], (y * theta)[1]],
+        });
+        println!("{}", serde_json::to_string_pretty(&value).map_err(Failure::input)?);
+        return Ok(());
+    }
+    let m2 = |name: &str, m: &Matrix2<f64>| {
+        format!("{name:<5} [{:>12.6} {:>12.6}]\n      [{:>12.6} {:>12.6}]", m[(0, 0)], m[(0, 1)], m[(1, 0)], m[(1, 1)])
+    };
+    println!("q = ({}, {}) rad, q̇ = ({}, {}) rad/s, v = ({}, {}), a = ({}, {})", q[0], q[1], qd[0], qd[1], v[0], v[1], a[0], a[1]);
+    println!("{}", m2("H", &h));
+    println!("{}", m2("C", &c));
+    println!("{}", m2("D", &d));
+    println!("{}", m2("Ḣ", &hd));
+    println!("{}", m2("J", &j));
+    println!("g     [{:>12.6} {:>12.6}]", g[0], g[1]);
+    println!("θ     {:?}", theta.as_slice());
+    for i in 0..2 {
+        let row: Vec<String> = (0..8).map(|k| format!("{:>10.5}", y[(i, k)])).collect();
+        println!("Y[{}]  {}", i + 1, row.join(" "));
+    }
+    let yt = y * theta;
+    println!("Yθ    [{:>12.6} {:>12.6}]  (= H a + C v + D v + g)", yt[0], yt[1]);
+    Ok(())
+}

@@ -1,0 +1,143 @@
+//! End-to-end tests of the real `amca` binary.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn amca(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_amca")).args(args).output().unwrap()
+}
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("amca-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn paper() -> String {
+    repo().join("scenarios/paper.toml").display().to_string()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn summary(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn paper_scenario_meets_the_claims() {
+    let dir = tmp("paper");
+    let o = amca(&["run", &paper(), "--out", dir.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s = summary(&dir);
+    for i in 0..2 {
+        assert!(s["final_abs_error"][i].as_f64().unwrap() < 1.0);
+        assert!(s["max_abs_volts"][i].as_f64().unwrap() < 10.0);
+    }
+    assert_eq!(s["saturated_fraction"].as_f64(), Some(0.0));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("final |e| (px)"));
+}
+
+#[test]
+fn runs_are_byte_identical() {
+    let (a, b) = (tmp("det-a"), tmp("det-b"));
+    for d in [&a, &b] {
+        let o = amca(&["run", &paper(), "--out", d.to_str().unwrap(), "--set", "noise.pixel_sigma=0.3", "--set", "seed=7"]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    assert_eq!(std::fs::read(a.join("run.csv")).unwrap(), std::fs::read(b.join("run.csv")).unwrap());
+    let (mut sa, mut sb) = (summary(&a), summary(&b));
+    // wall_time is the one field that measures the machine, not the run.
+    sa["wall_time"] = 0.into();
+    sb["wall_time"] = 0.into();
+    assert_eq!(sa, sb);
+}
+
+#[test]
+fn set_overrides_and_check_prints_the_resolved_scenario() {
+    let o = amca(&["check", &paper(), "--set", "gains.k_p[0]=8.5", "--set", "controller.mode=voltage"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("k_p = [8.5, 7.0]") && out.contains("mode = \"voltage\""), "{out}");
+    let dir = tmp("set");
+    let o = amca(&["run", &paper(), "--out", dir.to_str().unwrap(), "--set", "task.duration=1"]);
+    assert!(o.status.success());
+    assert_eq!(summary(&dir)["steps"].as_u64(), Some(1000));
+}
+
+#[test]
+fn check_rejects_several_errors_and_names_each() {
+    let dir = tmp("bad");
+    let f = dir.join("bad.toml");
+    std::fs::write(&f, "[gains]\nk_p = [-1.0, 2.0]\nk = 0.0\n[task]\nduration = -1.0\nq0 = [0.5, 0.0]\n").unwrap();
+    let o = amca(&["check", f.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    for path in ["gains.k_p[0]", "gains.k:", "task.duration", "task.q0[1]"] {
+        assert!(e.contains(path), "{path} not in {e}");
+    }
+    std::fs::write(&f, "[gains]\nkp = 1.0\n").unwrap();
+    let o = amca(&["check", f.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("unknown field `kp`"));
+    let o = amca(&["check", "/nonexistent/file.toml"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("cannot read"));
+}
+
+#[test]
+fn blow_up_exits_1_and_keeps_the_partial_record() {
+    let dir = tmp("blowup");
+    let o = amca(&[
+        "run", &paper(), "--out", dir.to_str().unwrap(),
+        "--set", "gains.gamma=1e7", "--set", "gains.k_p=[1e-3, 1e-3]", "--set", "amplifier.v_max=1e9",
+        "--set", "robot.d1=0", "--set", "robot.d2=0",
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("at t = "));
+    let s = summary(&dir);
+    assert_eq!(s["status"], "failed");
+    let rows = std::fs::read_to_string(dir.join("run.csv")).unwrap().lines().count() as u64;
+    assert_eq!(rows, 1 + s["steps"].as_u64().unwrap());
+}
+
+#[test]
+fn scenario_prints_the_default_which_parses_back() {
+    let o = amca(&["scenario"]);
+    assert!(o.status.success());
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert!(text.contains("[paper]") && text.contains("[gains]"));
+    assert_eq!(text, std::fs::read_to_string(repo().join("scenarios/paper.toml")).unwrap());
+}
+
+#[test]
+fn model_prints_json_and_rejects_bad_numbers() {
+    let o = amca(&["model", "--q", "0.5,1.3", "--qd", "0.1,-0.2", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    for key in ["H", "C", "g", "D", "Hdot", "J", "theta", "Y"] {
+        assert!(!v[key].is_null(), "{key}");
+    }
+    assert_eq!(v["Y"].as_array().unwrap().len(), 2);
+    assert_eq!(v["Y"][0].as_array().unwrap().len(), 8);
+    // Yθ = H a + C v + D v + g with v = q̇, a = 0.
+    let g = v["g"][0].as_f64().unwrap();
+    let yth = v["Y_theta"][0].as_f64().unwrap();
+    let cv = v["C"][0][0].as_f64().unwrap() * 0.1 + v["C"][0][1].as_f64().unwrap() * -0.2;
+    assert!((yth - (g + cv + 1.8 * 0.1)).abs() < 1e-12);
+    for bad in [&["--q", "0.5", "--qd", "0,0"][..], &["--q", "a,b", "--qd", "0,0"], &["--q", "0.5,nan", "--qd", "0,0"], &["--q", "1,2,3", "--qd", "0,0"]] {
+        let mut args = vec!["model"];
+        args.extend_from_slice(bad);
+        let o = amca(&args);
+        assert_eq!(o.status.code(), Some(2), "{bad:?}");
+        assert_eq!(stderr(&o).trim().lines().count(), 1, "{}", stderr(&o));
+    }
+    let o = amca(&["model", "--q", "0.5,1.3", "--qd", "0,0", "--scenario", &paper(), "--json"]);
+    assert!(o.status.success());
+}
