@@ -1,0 +1,84 @@
+//! `cargo xtask <task>`: project automation. Run with no task for the list.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use xtask::reproduce::{self, Options};
+
+const TASKS: &str = "\
+usage: cargo xtask <task> [options]
+
+tasks:
+  reproduce [--out DIR] [--check] [--docs]
+      Rerun scenarios/paper.toml (33 Hz camera) and scenarios/ideal-camera.toml, redraw the
+      paper's figures 2-9 (SVG + PNG), write a report with the claims table.
+      --out DIR   output folder (default target/reproduce)
+      --check     exit with status 1 if any claim fails
+      --docs      write docs/reproduction.md and docs/figures/ (the committed report)
+";
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    match args.first().map(String::as_str) {
+        Some("reproduce") => reproduce_task(&args[1..]),
+        Some("help" | "--help" | "-h") | None => {
+            print!("{TASKS}");
+            ExitCode::SUCCESS
+        }
+        Some(other) => {
+            eprintln!("error: unknown task `{other}`\n\n{TASKS}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn reproduce_task(args: &[String]) -> ExitCode {
+    let root = reproduce::workspace_root();
+    let mut opts = Options::new(root.join("target/reproduce"));
+    opts.verbose = true;
+    let mut check = false;
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--check" => check = true,
+            "--docs" => {
+                opts.out = root.join("docs");
+                opts.report_name = "reproduction.md".into();
+                opts.write_runs = false;
+            }
+            "--out" => match it.next() {
+                Some(dir) => opts.out = PathBuf::from(dir),
+                None => {
+                    eprintln!("error: --out needs a folder");
+                    return ExitCode::from(2);
+                }
+            },
+            other => {
+                eprintln!("error: unknown option `{other}`\n\n{TASKS}");
+                return ExitCode::from(2);
+            }
+        }
+    }
+    let start = std::time::Instant::now();
+    match reproduce::reproduce(&opts) {
+        Ok(rep) => {
+            println!("\n{}", reproduce::claims_table(&rep.claims));
+            let failed = rep.claims.iter().filter(|c| !c.pass).count();
+            println!(
+                "{} of {} claims pass; report: {} ({:.2} s)",
+                rep.claims.len() - failed,
+                rep.claims.len(),
+                opts.out.join(&opts.report_name).display(),
+                start.elapsed().as_secs_f64()
+            );
+            if check && failed > 0 {
+                eprintln!("error: {failed} claim(s) failed");
+                return ExitCode::from(1);
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(1)
+        }
+    }
+}
