@@ -11,8 +11,15 @@ use robot_model::PhysicalParams;
 /// law is continuous-time, applied with a 1 ms zero-order hold and explicit-Euler θ̂, so
 /// each step may raise V by O(h²) ‖·‖; the sum of all rises over 10 s must stay below
 /// 1 % of the decrease V(0) − V(10 s). Smooth sign, so that σ̇ is continuous.
-fn check_decrease(params: PhysicalParams, theta_hat0: SVector<f64, 8>) -> Result<(), TestCaseError> {
-    let config = Config { sign: SignFunction::Tanh { epsilon: 1.0 }, v_max: f64::INFINITY, ..Config::default() };
+fn check_decrease(
+    params: PhysicalParams,
+    theta_hat0: SVector<f64, 8>,
+) -> Result<(), TestCaseError> {
+    let config = Config {
+        sign: SignFunction::Tanh { epsilon: 1.0 },
+        v_max: f64::INFINITY,
+        ..Config::default()
+    };
     let mut lp = IdealLoop::new(params, config, theta_hat0);
     let mut v = Vec::with_capacity(10_000);
     for _ in 0..10_000 {
@@ -22,8 +29,16 @@ fn check_decrease(params: PhysicalParams, theta_hat0: SVector<f64, 8>) -> Result
     }
     let rises: f64 = v.windows(2).map(|w| (w[1] - w[0]).max(0.0)).sum();
     let drop = v[0] - v[v.len() - 1];
-    prop_assert!(drop > 0.0, "V did not decrease: {} → {}", v[0], v[v.len() - 1]);
-    prop_assert!(rises <= 0.01 * drop, "V rose by {rises} in total against a decrease of {drop}");
+    prop_assert!(
+        drop > 0.0,
+        "V did not decrease: {} → {}",
+        v[0],
+        v[v.len() - 1]
+    );
+    prop_assert!(
+        rises <= 0.01 * drop,
+        "V rose by {rises} in total against a decrease of {drop}"
+    );
     Ok(())
 }
 
@@ -53,7 +68,12 @@ proptest! {
 /// frames differentiate to.
 #[test]
 fn camera_and_arm_compose() {
-    let cam = camera_model::CameraParams { phi: 0.4, ..Default::default() }.validate().unwrap();
+    let cam = camera_model::CameraParams {
+        phi: 0.4,
+        ..Default::default()
+    }
+    .validate()
+    .unwrap();
     let geo = robot_model::Geometry::default();
     let q = Vector2::new(0.5, 1.3);
     let jy = cam.scaling.image_jacobian(&geo.jacobian(&q));
@@ -61,7 +81,9 @@ fn camera_and_arm_compose() {
     for i in 0..2 {
         let mut e = Vector2::zeros();
         e[i] = eps;
-        let fd = (cam.project(&geo.forward_kinematics(&(q + e))) - cam.project(&geo.forward_kinematics(&(q - e)))) / (2.0 * eps);
+        let fd = (cam.project(&geo.forward_kinematics(&(q + e)))
+            - cam.project(&geo.forward_kinematics(&(q - e))))
+            / (2.0 * eps);
         assert!((jy.column(i) - fd).norm() < 1e-5);
     }
 }
@@ -70,12 +92,26 @@ fn camera_and_arm_compose() {
 /// state to round-off (both implement spec 2.2 with RK4 × 4).
 #[test]
 fn simulator_matches_the_independent_loop() {
-    let sc = sim::Scenario::from_toml_with("", &["camera.frame_rate=1000".into(), "amplifier.v_max=inf".into()]).unwrap();
+    let sc = sim::Scenario::from_toml_with(
+        "",
+        &[
+            "camera.frame_rate=1000".into(),
+            "amplifier.v_max=inf".into(),
+        ],
+    )
+    .unwrap();
     let mut series = sim::Series::new(1, 10_000);
     assert!(sim::run(&sc, &mut series).is_ok());
     let last = series.rows.last().unwrap();
     // The sim records the state at t_k before integrating; compare one step earlier.
-    let mut lp = IdealLoop::new(PhysicalParams::default(), Config { v_max: f64::INFINITY, ..Config::default() }, SVector::zeros());
+    let mut lp = IdealLoop::new(
+        PhysicalParams::default(),
+        Config {
+            v_max: f64::INFINITY,
+            ..Config::default()
+        },
+        SVector::zeros(),
+    );
     for _ in 0..9_999 {
         lp.step();
     }

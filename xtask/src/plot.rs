@@ -129,10 +129,10 @@ pub fn thin(points: &[(f64, f64)], max_points: usize) -> Vec<(f64, f64)> {
             }
         }
     }
-    if let Some(last) = points.last() {
-        if out.last() != Some(last) {
-            out.push(*last);
-        }
+    if let Some(last) = points.last()
+        && out.last() != Some(last)
+    {
+        out.push(*last);
     }
     out
 }
@@ -162,7 +162,10 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
     let (mut x0, mut x1) = (x0, x1);
     if p.equal_aspect {
         let (w, h) = area.dim_in_pixel();
-        let (w, h) = (f64::from(w.saturating_sub(110)), f64::from(h.saturating_sub(90)));
+        let (w, h) = (
+            f64::from(w.saturating_sub(110)),
+            f64::from(h.saturating_sub(90)),
+        );
         let (sx, sy) = ((x1 - x0) / w, (y1 - y0) / h);
         let s = sx.max(sy);
         let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
@@ -184,7 +187,10 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
         if v.abs() >= 100.0 || v == 0.0 {
             format!("{v:.0}")
         } else {
-            format!("{v:.3}").trim_end_matches('0').trim_end_matches('.').to_string()
+            format!("{v:.3}")
+                .trim_end_matches('0')
+                .trim_end_matches('.')
+                .to_string()
         }
     };
     chart
@@ -216,7 +222,9 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
         let style = l.color.stroke_width(l.width);
         let pts: Vec<(f64, f64)> = l.points.iter().map(|&(a, b)| (a, map(b))).collect();
         let anno = match l.stroke {
-            Stroke::Solid => chart.draw_series(LineSeries::new(pts, style)).map_err(err)?,
+            Stroke::Solid => chart
+                .draw_series(LineSeries::new(pts, style))
+                .map_err(err)?,
             Stroke::Dashed => chart
                 .draw_series(DashedLineSeries::new(pts, 8, 5, style))
                 .map_err(err)?,

@@ -130,7 +130,13 @@ fn series(rows: &[StepRecord], f: impl Fn(&StepRecord) -> f64) -> Vec<(f64, f64)
     thin(&rows.iter().map(|r| (r.t, f(r))).collect::<Vec<_>>(), 3000)
 }
 
-fn line(label: &str, points: Vec<(f64, f64)>, color: plotters::style::RGBColor, stroke: Stroke, width: u32) -> Line {
+fn line(
+    label: &str,
+    points: Vec<(f64, f64)>,
+    color: plotters::style::RGBColor,
+    stroke: Stroke,
+    width: u32,
+) -> Line {
     Line {
         label: label.into(),
         points,
@@ -161,26 +167,65 @@ fn figures(paper: &Run, ideal: &Run) -> Vec<Figure> {
             name: fig.into(),
             size,
             panels: vec![time_panel(
-                &format!("Fig. {}: image coordinate {sym}, actual and desired", axis + 2),
+                &format!(
+                    "Fig. {}: image coordinate {sym}, actual and desired",
+                    axis + 2
+                ),
                 &format!("{sym} (px)"),
                 vec![
-                    line(&format!("{sym}, 33 Hz camera"), series(p, |r| r.y_true[axis]), colors::BLUE, Stroke::Solid, 2),
-                    line(&format!("{sym}, ideal camera (1 kHz)"), series(i, |r| r.y_true[axis]), colors::VERMILLION, Stroke::Solid, 1),
-                    line(&format!("{sym}_d, desired"), series(p, |r| r.y_d[axis]), colors::BLACK, Stroke::Dashed, 2),
+                    line(
+                        &format!("{sym}, 33 Hz camera"),
+                        series(p, |r| r.y_true[axis]),
+                        colors::BLUE,
+                        Stroke::Solid,
+                        2,
+                    ),
+                    line(
+                        &format!("{sym}, ideal camera (1 kHz)"),
+                        series(i, |r| r.y_true[axis]),
+                        colors::VERMILLION,
+                        Stroke::Solid,
+                        1,
+                    ),
+                    line(
+                        &format!("{sym}_d, desired"),
+                        series(p, |r| r.y_d[axis]),
+                        colors::BLACK,
+                        Stroke::Dashed,
+                        2,
+                    ),
                 ],
             )],
         });
     }
-    for (axis, fig, sym) in [(0usize, "fig4-error-y1", "Δy1"), (1, "fig5-error-y2", "Δy2")] {
+    for (axis, fig, sym) in [
+        (0usize, "fig4-error-y1", "Δy1"),
+        (1, "fig5-error-y2", "Δy2"),
+    ] {
         figs.push(Figure {
             name: fig.into(),
             size,
             panels: vec![time_panel(
-                &format!("Fig. {}: tracking error {sym} = y − y_d of the received frame", axis + 4),
+                &format!(
+                    "Fig. {}: tracking error {sym} = y − y_d of the received frame",
+                    axis + 4
+                ),
                 &format!("{sym} (px)"),
                 vec![
-                    line(&format!("{sym}, 33 Hz camera"), series(p, |r| r.e[axis]), colors::BLUE, Stroke::Solid, 2),
-                    line(&format!("{sym}, ideal camera"), series(i, |r| r.e[axis]), colors::VERMILLION, Stroke::Solid, 1),
+                    line(
+                        &format!("{sym}, 33 Hz camera"),
+                        series(p, |r| r.e[axis]),
+                        colors::BLUE,
+                        Stroke::Solid,
+                        2,
+                    ),
+                    line(
+                        &format!("{sym}, ideal camera"),
+                        series(i, |r| r.e[axis]),
+                        colors::VERMILLION,
+                        Stroke::Solid,
+                        1,
+                    ),
                 ],
             )],
         });
@@ -188,28 +233,61 @@ fn figures(paper: &Run, ideal: &Run) -> Vec<Figure> {
     let v_max = paper.scenario.controller.v_max;
     for (axis, fig) in [(0usize, "fig6-voltage-v1"), (1, "fig7-voltage-v2")] {
         let mut panel = time_panel(
-            &format!("Fig. {}: output voltage V{} (joint {})", axis + 6, axis + 1, axis + 2),
+            &format!(
+                "Fig. {}: output voltage V{} (joint {})",
+                axis + 6,
+                axis + 1,
+                axis + 2
+            ),
             &format!("V{} (V)", axis + 1),
             vec![
-                line(&format!("V{}, 33 Hz camera", axis + 1), series(p, |r| r.u[axis]), colors::BLUE, Stroke::Solid, 1),
-                line(&format!("V{}, ideal camera", axis + 1), series(i, |r| r.u[axis]), colors::VERMILLION, Stroke::Solid, 2),
+                line(
+                    &format!("V{}, 33 Hz camera", axis + 1),
+                    series(p, |r| r.u[axis]),
+                    colors::BLUE,
+                    Stroke::Solid,
+                    1,
+                ),
+                line(
+                    &format!("V{}, ideal camera", axis + 1),
+                    series(i, |r| r.u[axis]),
+                    colors::VERMILLION,
+                    Stroke::Solid,
+                    2,
+                ),
             ],
         );
-        panel.hlines = vec![(v_max, format!("±V_max = {v_max} V")), (-v_max, String::new())];
-        figs.push(Figure { name: fig.into(), size, panels: vec![panel] });
+        panel.hlines = vec![
+            (v_max, format!("±V_max = {v_max} V")),
+            (-v_max, String::new()),
+        ];
+        figs.push(Figure {
+            name: fig.into(),
+            size,
+            panels: vec![panel],
+        });
     }
     // Fig. 8: θ̂ against time, true values dotted; gravity terms on their own scale.
     let truth = &paper.summary.true_theta;
     let groups: [(&str, &[usize]); 2] = [
         ("gravity parameters θ5, θ6 (N·m)", &[4, 5]),
-        ("inertia θ1–θ4 (kg·m²) and friction θ7, θ8 (N·m·s/rad)", &[0, 1, 2, 3, 6, 7]),
+        (
+            "inertia θ1–θ4 (kg·m²) and friction θ7, θ8 (N·m·s/rad)",
+            &[0, 1, 2, 3, 6, 7],
+        ),
     ];
     let mut panels = Vec::new();
     for (k, (caption, idx)) in groups.iter().enumerate() {
         let mut lines = Vec::new();
         for &j in idx.iter() {
             let color = colors::CYCLE[j % colors::CYCLE.len()];
-            lines.push(line(&format!("θ{} estimate", j + 1), series(p, |r| r.theta_hat[j]), color, Stroke::Solid, 2));
+            lines.push(line(
+                &format!("θ{} estimate", j + 1),
+                series(p, |r| r.theta_hat[j]),
+                color,
+                Stroke::Solid,
+                2,
+            ));
             lines.push(line(
                 &format!("θ{} true", j + 1),
                 vec![(0.0, truth[j]), (paper.summary.simulated_time, truth[j])],
@@ -219,12 +297,20 @@ fn figures(paper: &Run, ideal: &Run) -> Vec<Figure> {
             ));
         }
         panels.push(time_panel(
-            &if k == 0 { format!("Fig. 8: parameter estimates (33 Hz camera): {caption}") } else { (*caption).to_string() },
+            &if k == 0 {
+                format!("Fig. 8: parameter estimates (33 Hz camera): {caption}")
+            } else {
+                (*caption).to_string()
+            },
             "estimate of θ_i",
             lines,
         ));
     }
-    figs.push(Figure { name: "fig8-parameters".into(), size: (1100, 900), panels });
+    figs.push(Figure {
+        name: "fig8-parameters".into(),
+        size: (1100, 900),
+        panels,
+    });
     // Fig. 9: the path in the image, v growing downwards as on a screen.
     let path = |rows: &[StepRecord], f: fn(&StepRecord) -> [f64; 2]| -> Vec<(f64, f64)> {
         rows.iter().step_by(5).map(|r| (f(r)[0], f(r)[1])).collect()
@@ -237,9 +323,27 @@ fn figures(paper: &Run, ideal: &Run) -> Vec<Figure> {
             x_label: "y1 = u (px)".into(),
             y_label: "y2 = v (px), downwards".into(),
             lines: vec![
-                line("actual, 33 Hz camera", path(p, |r| r.y_true), colors::BLUE, Stroke::Solid, 3),
-                line("actual, ideal camera", path(i, |r| r.y_true), colors::VERMILLION, Stroke::Solid, 1),
-                line("desired", path(p, |r| r.y_d), colors::BLACK, Stroke::Dashed, 2),
+                line(
+                    "actual, 33 Hz camera",
+                    path(p, |r| r.y_true),
+                    colors::BLUE,
+                    Stroke::Solid,
+                    3,
+                ),
+                line(
+                    "actual, ideal camera",
+                    path(i, |r| r.y_true),
+                    colors::VERMILLION,
+                    Stroke::Solid,
+                    1,
+                ),
+                line(
+                    "desired",
+                    path(p, |r| r.y_d),
+                    colors::BLACK,
+                    Stroke::Dashed,
+                    2,
+                ),
             ],
             hlines: vec![],
             invert_y: true,
@@ -255,18 +359,54 @@ fn figures(paper: &Run, ideal: &Run) -> Vec<Figure> {
                 "AMCA on the reference task: y follows y_d (33 Hz camera)",
                 "y (px)",
                 vec![
-                    line("y1", series(p, |r| r.y_true[0]), colors::BLUE, Stroke::Solid, 2),
-                    line("y1_d", series(p, |r| r.y_d[0]), colors::BLUE, Stroke::Dashed, 1),
-                    line("y2", series(p, |r| r.y_true[1]), colors::VERMILLION, Stroke::Solid, 2),
-                    line("y2_d", series(p, |r| r.y_d[1]), colors::VERMILLION, Stroke::Dashed, 1),
+                    line(
+                        "y1",
+                        series(p, |r| r.y_true[0]),
+                        colors::BLUE,
+                        Stroke::Solid,
+                        2,
+                    ),
+                    line(
+                        "y1_d",
+                        series(p, |r| r.y_d[0]),
+                        colors::BLUE,
+                        Stroke::Dashed,
+                        1,
+                    ),
+                    line(
+                        "y2",
+                        series(p, |r| r.y_true[1]),
+                        colors::VERMILLION,
+                        Stroke::Solid,
+                        2,
+                    ),
+                    line(
+                        "y2_d",
+                        series(p, |r| r.y_d[1]),
+                        colors::VERMILLION,
+                        Stroke::Dashed,
+                        1,
+                    ),
                 ],
             ),
             time_panel(
                 "tracking error Δy",
                 "Δy (px)",
                 vec![
-                    line("Δy1", series(p, |r| r.e[0]), colors::GREEN, Stroke::Solid, 1),
-                    line("Δy2", series(p, |r| r.e[1]), colors::PURPLE, Stroke::Solid, 1),
+                    line(
+                        "Δy1",
+                        series(p, |r| r.e[0]),
+                        colors::GREEN,
+                        Stroke::Solid,
+                        1,
+                    ),
+                    line(
+                        "Δy2",
+                        series(p, |r| r.e[1]),
+                        colors::PURPLE,
+                        Stroke::Solid,
+                        1,
+                    ),
                 ],
             ),
         ],
@@ -293,8 +433,12 @@ pub fn claims(paper: &Run, ideal: &Run) -> Vec<Claim> {
     let s = &paper.summary;
     let si = &ideal.summary;
     let duration = s.simulated_time;
-    let last_second: Vec<StepRecord> =
-        paper.rows.iter().filter(|r| r.t >= duration - 1.0 - 1e-9).copied().collect();
+    let last_second: Vec<StepRecord> = paper
+        .rows
+        .iter()
+        .filter(|r| r.t >= duration - 1.0 - 1e-9)
+        .copied()
+        .collect();
     let tail = max_abs(&last_second, |r| r.e[0]).max(max_abs(&last_second, |r| r.e[1]));
     let peak = s.max_abs_error[0].max(s.max_abs_error[1]);
     let v_max = paper.scenario.controller.v_max;
@@ -348,7 +492,10 @@ pub fn claims(paper: &Run, ideal: &Run) -> Vec<Claim> {
         Claim {
             id: "C4",
             claim: "the output voltage behaves well, without saturation (33 Hz camera)",
-            measure: format!("max |V_i| (V_max = {v_max} V); time saturated {:.2} %", 100.0 * s.saturated_fraction),
+            measure: format!(
+                "max |V_i| (V_max = {v_max} V); time saturated {:.2} %",
+                100.0 * s.saturated_fraction
+            ),
             value: vpk(s),
             unit: "V",
             threshold: format!("< {v_max}, 0 % saturated"),
@@ -357,7 +504,10 @@ pub fn claims(paper: &Run, ideal: &Run) -> Vec<Claim> {
         Claim {
             id: "C4'",
             claim: "no saturation (ideal camera)",
-            measure: format!("max |V_i|; time saturated {:.2} %", 100.0 * si.saturated_fraction),
+            measure: format!(
+                "max |V_i|; time saturated {:.2} %",
+                100.0 * si.saturated_fraction
+            ),
             value: vpk(si),
             unit: "V",
             threshold: format!("< {v_max}, 0 % saturated"),
@@ -405,7 +555,9 @@ fn fmt_value(v: f64) -> String {
 
 /// The claims as a Markdown table.
 pub fn claims_table(claims: &[Claim]) -> String {
-    let mut t = String::from("| | claim (paper) | measured | value | threshold | result |\n|---|---|---|---|---|---|\n");
+    let mut t = String::from(
+        "| | claim (paper) | measured | value | threshold | result |\n|---|---|---|---|---|---|\n",
+    );
     for c in claims {
         let _ = writeln!(
             t,
@@ -424,27 +576,58 @@ pub fn claims_table(claims: &[Claim]) -> String {
 
 fn summary_rows(runs: &[Run]) -> String {
     let mut t = String::from("| figure of merit | ");
-    t += &runs.iter().map(|r| format!("`{}`", r.file)).collect::<Vec<_>>().join(" | ");
+    t += &runs
+        .iter()
+        .map(|r| format!("`{}`", r.file))
+        .collect::<Vec<_>>()
+        .join(" | ");
     t += " |\n|---|";
     t += &"---|".repeat(runs.len());
     t.push('\n');
     let pair = |v: [f64; 2]| format!("{:.4} / {:.4}", v[0], v[1]);
     type Row<'a> = (&'a str, Box<dyn Fn(&Summary) -> String>);
     let rows: Vec<Row> = vec![
-        ("max \\|Δy\\| (px), axis 1 / 2", Box::new(move |s| pair(s.max_abs_error))),
-        ("max \\|Δy\\| for t ≥ t_f (px)", Box::new(move |s| pair(s.max_abs_error_after_tf))),
-        ("final \\|Δy\\| (px)", Box::new(move |s| pair(s.final_abs_error))),
-        ("final \\|y − y_f\\| (px)", Box::new(move |s| pair(s.final_position_error))),
+        (
+            "max \\|Δy\\| (px), axis 1 / 2",
+            Box::new(move |s| pair(s.max_abs_error)),
+        ),
+        (
+            "max \\|Δy\\| for t ≥ t_f (px)",
+            Box::new(move |s| pair(s.max_abs_error_after_tf)),
+        ),
+        (
+            "final \\|Δy\\| (px)",
+            Box::new(move |s| pair(s.final_abs_error)),
+        ),
+        (
+            "final \\|y − y_f\\| (px)",
+            Box::new(move |s| pair(s.final_position_error)),
+        ),
         ("RMS ‖Δy‖ (px)", Box::new(|s| format!("{:.4}", s.rms_error))),
-        ("settling to 1 px (s)", Box::new(|s| s.settling_time_1px.map_or("never".into(), |t| format!("{t:.3}")))),
-        ("max \\|V\\| (V), axis 1 / 2", Box::new(move |s| pair(s.max_abs_volts))),
-        ("time saturated", Box::new(|s| format!("{:.2} %", 100.0 * s.saturated_fraction))),
+        (
+            "settling to 1 px (s)",
+            Box::new(|s| {
+                s.settling_time_1px
+                    .map_or("never".into(), |t| format!("{t:.3}"))
+            }),
+        ),
+        (
+            "max \\|V\\| (V), axis 1 / 2",
+            Box::new(move |s| pair(s.max_abs_volts)),
+        ),
+        (
+            "time saturated",
+            Box::new(|s| format!("{:.2} %", 100.0 * s.saturated_fraction)),
+        ),
     ];
     for (name, f) in rows {
         let _ = writeln!(
             t,
             "| {name} | {} |",
-            runs.iter().map(|r| f(&r.summary)).collect::<Vec<_>>().join(" | ")
+            runs.iter()
+                .map(|r| f(&r.summary))
+                .collect::<Vec<_>>()
+                .join(" | ")
         );
     }
     t
@@ -459,25 +642,105 @@ fn parameters_table(sc: &Scenario) -> String {
         ("k".into(), format!("{}", g.k), "paper"),
         ("K_γ".into(), format!("{} I", g.k_gamma[0]), "paper"),
         ("Λ_y".into(), format!("{} I", g.lambda_y[0]), "paper"),
-        ("Γ".into(), format!("{} I", g.gamma), "paper (read from the scan's \"A, = 30I\")"),
+        (
+            "Γ".into(),
+            format!("{} I", g.gamma),
+            "paper (read from the scan's \"A, = 30I\")",
+        ),
         ("K_p".into(), format!("{} I", g.k_p[0]), "paper"),
         ("K_β".into(), format!("{} I", g.k_beta[0]), "paper"),
         ("α".into(), format!("{} px/m", f.camera.alpha), "paper"),
         ("λ".into(), format!("{} m", f.camera.lambda), "paper"),
-        ("camera rate".into(), format!("{} Hz", f.camera.frame_rate), "paper"),
-        ("l1, l2".into(), format!("{}, {} m", r.l1, r.l2), "ours (A465 kinematics)"),
-        ("lc1, lc2".into(), format!("{}, {} m", r.lc1, r.lc2), "ours (assumed)"),
-        ("m1, m2".into(), format!("{}, {} kg", r.m1, r.m2), "ours (assumed)"),
-        ("I1, I2".into(), format!("{}, {} kg·m²", r.i1, r.i2), "ours (assumed)"),
-        ("Jm1, Jm2".into(), format!("{}, {} kg·m²", r.jm1, r.jm2), "ours (assumed)"),
-        ("d1, d2".into(), format!("{}, {} N·m·s/rad", r.d1, r.d2), "ours (assumed)"),
-        ("K_a, V_max".into(), format!("diag({}, {}) N·m/V, {} V", f.amplifier.k_a[0], f.amplifier.k_a[1], f.amplifier.v_max), "ours (assumed)"),
-        ("Z, φ".into(), format!("{} m, {} rad", f.camera.z, f.camera.phi), "ours"),
-        ("O_C".into(), format!("({}, {}) m", f.camera.optical_center[0], f.camera.optical_center[1]), "ours"),
-        ("(u0, v0), sensor".into(), format!("({}, {}) px, {}×{}", f.camera.principal_point[0], f.camera.principal_point[1], f.camera.resolution[0], f.camera.resolution[1]), "ours"),
-        ("q(0), θ̂(0)".into(), format!("({}, {}) rad, 0", f.task.q0[0], f.task.q0[1]), "ours"),
-        ("y_f − y(0), t_f".into(), format!("({}, {}) px, {} s", sc.target[0] - sc.y0[0], sc.target[1] - sc.y0[1], f.task.t_f), "ours"),
-        ("h, plant".into(), format!("{} s, RK4 × {}", f.rates.control_period, f.rates.plant_substeps), "ours"),
+        (
+            "camera rate".into(),
+            format!("{} Hz", f.camera.frame_rate),
+            "paper",
+        ),
+        (
+            "l1, l2".into(),
+            format!("{}, {} m", r.l1, r.l2),
+            "ours (A465 kinematics)",
+        ),
+        (
+            "lc1, lc2".into(),
+            format!("{}, {} m", r.lc1, r.lc2),
+            "ours (assumed)",
+        ),
+        (
+            "m1, m2".into(),
+            format!("{}, {} kg", r.m1, r.m2),
+            "ours (assumed)",
+        ),
+        (
+            "I1, I2".into(),
+            format!("{}, {} kg·m²", r.i1, r.i2),
+            "ours (assumed)",
+        ),
+        (
+            "Jm1, Jm2".into(),
+            format!("{}, {} kg·m²", r.jm1, r.jm2),
+            "ours (assumed)",
+        ),
+        (
+            "d1, d2".into(),
+            format!("{}, {} N·m·s/rad", r.d1, r.d2),
+            "ours (assumed)",
+        ),
+        (
+            "K_a, V_max".into(),
+            format!(
+                "diag({}, {}) N·m/V, {} V",
+                f.amplifier.k_a[0], f.amplifier.k_a[1], f.amplifier.v_max
+            ),
+            "ours (assumed)",
+        ),
+        (
+            "Z, φ".into(),
+            format!("{} m, {} rad", f.camera.z, f.camera.phi),
+            "ours",
+        ),
+        (
+            "O_C".into(),
+            format!(
+                "({}, {}) m",
+                f.camera.optical_center[0], f.camera.optical_center[1]
+            ),
+            "ours",
+        ),
+        (
+            "(u0, v0), sensor".into(),
+            format!(
+                "({}, {}) px, {}×{}",
+                f.camera.principal_point[0],
+                f.camera.principal_point[1],
+                f.camera.resolution[0],
+                f.camera.resolution[1]
+            ),
+            "ours",
+        ),
+        (
+            "q(0), θ̂(0)".into(),
+            format!("({}, {}) rad, 0", f.task.q0[0], f.task.q0[1]),
+            "ours",
+        ),
+        (
+            "y_f − y(0), t_f".into(),
+            format!(
+                "({}, {}) px, {} s",
+                sc.target[0] - sc.y0[0],
+                sc.target[1] - sc.y0[1],
+                f.task.t_f
+            ),
+            "ours",
+        ),
+        (
+            "h, plant".into(),
+            format!(
+                "{} s, RK4 × {}",
+                f.rates.control_period, f.rates.plant_substeps
+            ),
+            "ours",
+        ),
     ];
     for (s, v, src) in rows {
         let _ = writeln!(t, "| {s} | {v} | {src} |");
@@ -488,13 +751,19 @@ fn parameters_table(sc: &Scenario) -> String {
 fn report(rep: &Reproduction, opts: &Options) -> String {
     let (paper, ideal) = (&rep.runs[0], &rep.runs[1]);
     let all_pass = rep.claims.iter().all(|c| c.pass);
-    let fig = |name: &str, caption: &str| format!("![{caption}](figures/{name}.svg)\n\n*{caption}* ([PNG](figures/{name}.png))\n\n");
+    let fig = |name: &str, caption: &str| {
+        format!("![{caption}](figures/{name}.svg)\n\n*{caption}* ([PNG](figures/{name}.png))\n\n")
+    };
     let mut md = String::new();
     md += "# Reproduction of \"AMCA Adaptive Control for 2D Visual Servoing\"\n\n";
     md += &format!(
         "Generated by `cargo xtask reproduce{}` from `{}` and `{}`; every figure and number below is computed from those recorded runs. \
          Rerun the command to regenerate this file; it is deterministic.\n\n",
-        if opts.report_name == "reproduction.md" { " --docs" } else { "" },
+        if opts.report_name == "reproduction.md" {
+            " --docs"
+        } else {
+            ""
+        },
         paper.file,
         ideal.file
     );
@@ -517,17 +786,39 @@ fn report(rep: &Reproduction, opts: &Options) -> String {
     md += &claims_table(&rep.claims);
     md += &format!(
         "\nThresholds marked *ours* give a number to a qualitative claim (\"bounded\"). {}\n\n",
-        if all_pass { "All claims hold." } else { "**Some claims fail; see the table.**" }
+        if all_pass {
+            "All claims hold."
+        } else {
+            "**Some claims fail; see the table.**"
+        }
     );
     md += "## Figures\n\n";
-    md += &fig("fig2-y1", "Fig. 2: y1 actual (solid) and desired (dashed) against time");
-    md += &fig("fig3-y2", "Fig. 3: y2 actual (solid) and desired (dashed) against time");
+    md += &fig(
+        "fig2-y1",
+        "Fig. 2: y1 actual (solid) and desired (dashed) against time",
+    );
+    md += &fig(
+        "fig3-y2",
+        "Fig. 3: y2 actual (solid) and desired (dashed) against time",
+    );
     md += &fig("fig4-error-y1", "Fig. 4: tracking error Δy1 against time");
     md += &fig("fig5-error-y2", "Fig. 5: tracking error Δy2 against time");
-    md += &fig("fig6-voltage-v1", "Fig. 6: output voltage V1 with the ±V_max limits");
-    md += &fig("fig7-voltage-v2", "Fig. 7: output voltage V2 with the ±V_max limits");
-    md += &fig("fig8-parameters", "Fig. 8: parameter estimates θ̂ (solid) and the true θ (dotted)");
-    md += &fig("fig9-image-path", "Fig. 9: path of the target in the image, v axis downwards as on a screen");
+    md += &fig(
+        "fig6-voltage-v1",
+        "Fig. 6: output voltage V1 with the ±V_max limits",
+    );
+    md += &fig(
+        "fig7-voltage-v2",
+        "Fig. 7: output voltage V2 with the ±V_max limits",
+    );
+    md += &fig(
+        "fig8-parameters",
+        "Fig. 8: parameter estimates θ̂ (solid) and the true θ (dotted)",
+    );
+    md += &fig(
+        "fig9-image-path",
+        "Fig. 9: path of the target in the image, v axis downwards as on a screen",
+    );
     md += "## Figures of merit\n\n";
     md += &summary_rows(&rep.runs);
     md += "\n## Where this differs from the paper, and why\n\n";
@@ -542,8 +833,7 @@ fn report(rep: &Reproduction, opts: &Options) -> String {
            shoulder's gravity term, moves most and is still rising at t = 10 s ({:.2} of {:.2} N·m); the rest of the gravity torque \
            comes from the second-order sliding term, since s_y = s1 + K_γ σ and σ integrates sign(s1). The paper claims \
            boundedness of θ̂, not convergence, and that is what C5 checks.\n",
-        paper.summary.final_theta_hat[4],
-        paper.summary.true_theta[4]
+        paper.summary.final_theta_hat[4], paper.summary.true_theta[4]
     );
     md += &format!(
         "- **The 33 Hz camera makes the voltage ripple.** Between frames Δy is held while the encoders keep updating ẏ, so the command \
@@ -559,14 +849,18 @@ fn report(rep: &Reproduction, opts: &Options) -> String {
 }
 
 fn claim_value(claims: &[Claim], id: &str) -> f64 {
-    claims.iter().find(|c| c.id == id).map_or(f64::NAN, |c| c.value)
+    claims
+        .iter()
+        .find(|c| c.id == id)
+        .map_or(f64::NAN, |c| c.value)
 }
 
 /// Runs the reproduction: both scenarios, the figures, the report.
 pub fn reproduce(opts: &Options) -> Result<Reproduction, String> {
     let out = &opts.out;
     let figdir = out.join("figures");
-    std::fs::create_dir_all(&figdir).map_err(|e| format!("cannot create {}: {e}", figdir.display()))?;
+    std::fs::create_dir_all(&figdir)
+        .map_err(|e| format!("cannot create {}: {e}", figdir.display()))?;
     if opts.verbose {
         println!("[1/4] running the scenarios");
     }
@@ -588,7 +882,9 @@ pub fn reproduce(opts: &Options) -> Result<Reproduction, String> {
             }
             let bytes = rec.finish().map_err(|e| e.to_string())?;
             sim::write_atomic(&dir.join("run.csv"), &bytes).map_err(|e| e.to_string())?;
-            r.summary.write_json(&dir.join("summary.json")).map_err(|e| e.to_string())?;
+            r.summary
+                .write_json(&dir.join("summary.json"))
+                .map_err(|e| e.to_string())?;
             files.push(PathBuf::from("runs").join(r.name).join("run.csv"));
             files.push(PathBuf::from("runs").join(r.name).join("summary.json"));
         }
@@ -596,7 +892,10 @@ pub fn reproduce(opts: &Options) -> Result<Reproduction, String> {
         println!("[2/4] (runs not written)");
     }
     if opts.verbose {
-        println!("[3/4] drawing figures 2–9 (SVG and PNG) into {}", figdir.display());
+        println!(
+            "[3/4] drawing figures 2–9 (SVG and PNG) into {}",
+            figdir.display()
+        );
     }
     for fig in figures(&runs[0], &runs[1]) {
         render(&fig, &figdir)?;
@@ -604,7 +903,11 @@ pub fn reproduce(opts: &Options) -> Result<Reproduction, String> {
         files.push(PathBuf::from("figures").join(format!("{}.png", fig.name)));
     }
     let claims = claims(&runs[0], &runs[1]);
-    let mut rep = Reproduction { runs, claims, files };
+    let mut rep = Reproduction {
+        runs,
+        claims,
+        files,
+    };
     if opts.verbose {
         println!("[4/4] writing {}", out.join(&opts.report_name).display());
     }

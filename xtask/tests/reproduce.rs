@@ -29,11 +29,17 @@ fn reproduction_writes_every_file_and_the_claims_match_the_summaries() {
     }
     for name in FIGURES {
         let svg = std::fs::read_to_string(out.join("figures").join(format!("{name}.svg"))).unwrap();
-        let doc = roxmltree::Document::parse(&svg).unwrap_or_else(|e| panic!("{name}.svg does not parse: {e}"));
+        let doc = roxmltree::Document::parse(&svg)
+            .unwrap_or_else(|e| panic!("{name}.svg does not parse: {e}"));
         let styles: std::collections::BTreeSet<(String, String)> = doc
             .descendants()
             .filter(|n| n.has_tag_name("polyline"))
-            .map(|n| (n.attribute("stroke").unwrap_or("").to_string(), n.attribute("stroke-width").unwrap_or("").to_string()))
+            .map(|n| {
+                (
+                    n.attribute("stroke").unwrap_or("").to_string(),
+                    n.attribute("stroke-width").unwrap_or("").to_string(),
+                )
+            })
             .filter(|(c, w)| !(c == "#000000" && w == "1"))
             .collect();
         let series = styles.len();
@@ -45,12 +51,27 @@ fn reproduction_writes_every_file_and_the_claims_match_the_summaries() {
     // Claims computed from the same series as the summaries.
     let (paper, ideal) = (&rep.runs[0].summary, &rep.runs[1].summary);
     let value = |id: &str| rep.claims.iter().find(|c| c.id == id).unwrap().value;
-    assert_eq!(value("C1"), paper.final_abs_error[0].max(paper.final_abs_error[1]));
-    assert_eq!(value("C1'"), ideal.final_abs_error[0].max(ideal.final_abs_error[1]));
-    assert_eq!(value("C2"), paper.max_abs_error[0].max(paper.max_abs_error[1]));
-    assert_eq!(value("C4"), paper.max_abs_volts[0].max(paper.max_abs_volts[1]));
+    assert_eq!(
+        value("C1"),
+        paper.final_abs_error[0].max(paper.final_abs_error[1])
+    );
+    assert_eq!(
+        value("C1'"),
+        ideal.final_abs_error[0].max(ideal.final_abs_error[1])
+    );
+    assert_eq!(
+        value("C2"),
+        paper.max_abs_error[0].max(paper.max_abs_error[1])
+    );
+    assert_eq!(
+        value("C4"),
+        paper.max_abs_volts[0].max(paper.max_abs_volts[1])
+    );
     assert_eq!(value("C6"), paper.rms_error / ideal.rms_error);
-    let on_disk: sim::Summary = serde_json::from_str(&std::fs::read_to_string(out.join("runs/paper/summary.json")).unwrap()).unwrap();
+    let on_disk: sim::Summary = serde_json::from_str(
+        &std::fs::read_to_string(out.join("runs/paper/summary.json")).unwrap(),
+    )
+    .unwrap();
     assert_eq!(on_disk.final_abs_error, paper.final_abs_error);
     // The report shows the table with those numbers, and every claim passes.
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
@@ -60,7 +81,10 @@ fn reproduction_writes_every_file_and_the_claims_match_the_summaries() {
     }
     assert!(report.contains(&format!("{:.4} px", value("C1"))));
     for name in FIGURES.iter().filter(|n| **n != "fig0-overview") {
-        assert!(report.contains(&format!("figures/{name}.svg")), "{name} not in the report");
+        assert!(
+            report.contains(&format!("figures/{name}.svg")),
+            "{name} not in the report"
+        );
     }
     std::fs::remove_dir_all(&out).unwrap();
 }
@@ -77,10 +101,21 @@ fn the_committed_report_is_current() {
     opts.write_runs = false;
     let rep = reproduce(&opts).unwrap();
     let table = xtask::reproduce::claims_table(&rep.claims);
-    assert!(committed.contains(&table), "docs/reproduction.md is stale: run `cargo xtask reproduce --docs`");
+    assert!(
+        committed.contains(&table),
+        "docs/reproduction.md is stale: run `cargo xtask reproduce --docs`"
+    );
     for name in FIGURES {
-        assert!(root.join("docs/figures").join(format!("{name}.svg")).is_file());
-        assert!(root.join("docs/figures").join(format!("{name}.png")).is_file());
+        assert!(
+            root.join("docs/figures")
+                .join(format!("{name}.svg"))
+                .is_file()
+        );
+        assert!(
+            root.join("docs/figures")
+                .join(format!("{name}.png"))
+                .is_file()
+        );
     }
     std::fs::remove_dir_all(&out).unwrap();
 }

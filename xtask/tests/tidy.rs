@@ -34,7 +34,11 @@ fn every_lib_rs_opens_with_crate_docs() {
         if f.file_name().is_some_and(|n| n == "lib.rs") {
             libs += 1;
             let text = std::fs::read_to_string(&f).unwrap();
-            assert!(text.starts_with("//!"), "{} does not open with //! docs", f.display());
+            assert!(
+                text.starts_with("//!"),
+                "{} does not open with //! docs",
+                f.display()
+            );
         }
     }
     assert!(libs >= 6);
@@ -43,7 +47,11 @@ fn every_lib_rs_opens_with_crate_docs() {
 #[test]
 fn no_should_panic_and_no_stubs() {
     // Tests check for errors, they do not expect panics; nothing is left unimplemented.
-    let banned = [concat!("#[should", "_panic"), concat!("todo", "!("), concat!("unimplemented", "!(")];
+    let banned = [
+        concat!("#[should", "_panic"),
+        concat!("todo", "!("),
+        concat!("unimplemented", "!("),
+    ];
     for f in all_rust_files() {
         let text = std::fs::read_to_string(&f).unwrap();
         for b in banned {
@@ -66,9 +74,13 @@ fn math_crates_do_no_io_and_stay_independent() {
     // touch files, TOML or the clock (only sim, cli and xtask do).
     for (krate, forbidden) in [
         ("robot-model", &["camera-model", "camera_model"][..]),
-        ("camera-model", &["robot_model::", "robot-model = { workspace = true }"][..]),
+        (
+            "camera-model",
+            &["robot_model::", "robot-model = { workspace = true }"][..],
+        ),
     ] {
-        let manifest = std::fs::read_to_string(root().join("crates").join(krate).join("Cargo.toml")).unwrap();
+        let manifest =
+            std::fs::read_to_string(root().join("crates").join(krate).join("Cargo.toml")).unwrap();
         let deps = manifest.split("[dev-dependencies]").next().unwrap();
         for f in forbidden {
             assert!(!deps.contains(f), "{krate} depends on {f}");

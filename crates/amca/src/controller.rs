@@ -170,15 +170,19 @@ impl Config {
             }
         }
         if self.v_max.is_nan() || self.v_max <= 0.0 {
-            bad("v_max", self.v_max, "must be positive (or +inf for no limit)");
+            bad(
+                "v_max",
+                self.v_max,
+                "must be positive (or +inf for no limit)",
+            );
         }
         if !(self.period.is_finite() && self.period > 0.0) {
             bad("period", self.period, "must be positive and finite");
         }
-        if let SignFunction::Tanh { epsilon } = self.sign {
-            if !(epsilon.is_finite() && epsilon > 0.0) {
-                bad("sign.epsilon", epsilon, "must be positive and finite");
-            }
+        if let SignFunction::Tanh { epsilon } = self.sign
+            && !(epsilon.is_finite() && epsilon > 0.0)
+        {
+            bad("sign.epsilon", epsilon, "must be positive and finite");
         }
         n
     }
@@ -468,7 +472,8 @@ impl<A: ArmModel<P>, const P: usize> Controller<A, P> {
         let s_y = y_dot - y_dot_r; // (17)
         let q_dot_r = kin.j_inv * (r_phi * y_dot_r) * inv_alpha; // (20)
         // (20) with d/dt J⁻¹ = −J⁻¹ J̇ J⁻¹, and (1/α_λ) J⁻¹ R_φ ẏ_r = q̇_r.
-        let q_ddot_r = kin.j_inv * (r_phi * y_ddot_r) * inv_alpha - kin.j_inv * (kin.j_dot * q_dot_r);
+        let q_ddot_r =
+            kin.j_inv * (r_phi * y_ddot_r) * inv_alpha - kin.j_inv * (kin.j_dot * q_dot_r);
         let s_r = kin.j_inv * (r_phi * s_y) * inv_alpha; // (16)
         let y_reg = self.arm.regressor(&prepared, &m.qd, &q_dot_r, &q_ddot_r);
         let theta_hat = st.theta_hat;

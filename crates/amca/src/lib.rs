@@ -62,8 +62,8 @@ mod error;
 mod gains;
 
 pub use controller::{
-    Config, Controller, HISTORY, Measurement, Output, OutputMode, Reference, SignFunction,
-    Signals, State, VelocitySource,
+    Config, Controller, HISTORY, Measurement, Output, OutputMode, Reference, SignFunction, Signals,
+    State, VelocitySource,
 };
 pub use error::Error;
 pub use gains::Gains;

@@ -6,8 +6,8 @@
 //! the 2×2 solves with condition numbers up to ≈ 10². Central differences along the flow
 //! use ε = 1e-6 s: truncation ε² q⃛_r ≈ 1e-9, round-off u |q̇_r| / ε ≈ 1e-9.
 
-use amca::*;
 use amca::Error;
+use amca::*;
 use camera_model::{CameraParams, ImageScaling};
 use nalgebra::{SVector, Vector2};
 use proptest::prelude::*;
@@ -18,16 +18,14 @@ fn v2() -> impl Strategy<Value = Vector2<f64>> {
 }
 
 fn params() -> impl Strategy<Value = PhysicalParams> {
-    (0.5..2.0f64, 0.5..2.0f64, 0.5..2.0f64, 0.0..2.0f64).prop_map(|(m1, m2, i, d)| {
-        PhysicalParams {
-            m1: 5.0 * m1,
-            m2: 3.2 * m2,
-            i1: 0.045 * i,
-            i2: 0.035 * i,
-            d1: 1.8 * d,
-            d2: 1.2 * d,
-            ..PhysicalParams::default()
-        }
+    (0.5..2.0f64, 0.5..2.0f64, 0.5..2.0f64, 0.0..2.0f64).prop_map(|(m1, m2, i, d)| PhysicalParams {
+        m1: 5.0 * m1,
+        m2: 3.2 * m2,
+        i1: 0.045 * i,
+        i2: 0.035 * i,
+        d1: 1.8 * d,
+        d2: 1.2 * d,
+        ..PhysicalParams::default()
     })
 }
 
@@ -56,24 +54,33 @@ fn case() -> impl Strategy<Value = Case> {
         (v2(), v2(), v2(), v2()),
         (1.0..20.0f64, -3.2..3.2f64),
     )
-        .prop_map(|(p, q, qd, th, (sigma, s0, t), (dy, yd, ydd, yddd), (k_p, phi))| Case {
-            p,
-            q: Vector2::new(q.0, q.1),
-            qd: qd * 2.0,
-            theta_hat: SVector::from(th),
-            sigma,
-            s0: s0 * 50.0,
-            t,
-            dy: dy * 60.0,
-            r: Reference { y_d: Vector2::new(500.0, 400.0) + yd * 100.0, y_dot_d: ydd * 80.0, y_ddot_d: yddd * 100.0 },
-            k_p,
-            phi,
-        })
+        .prop_map(
+            |(p, q, qd, th, (sigma, s0, t), (dy, yd, ydd, yddd), (k_p, phi))| Case {
+                p,
+                q: Vector2::new(q.0, q.1),
+                qd: qd * 2.0,
+                theta_hat: SVector::from(th),
+                sigma,
+                s0: s0 * 50.0,
+                t,
+                dy: dy * 60.0,
+                r: Reference {
+                    y_d: Vector2::new(500.0, 400.0) + yd * 100.0,
+                    y_dot_d: ydd * 80.0,
+                    y_ddot_d: yddd * 100.0,
+                },
+                k_p,
+                phi,
+            },
+        )
 }
 
 fn config(camera: ImageScaling, k_p: f64, k_a: [f64; 2]) -> Config {
     Config {
-        gains: Gains { k_p: [k_p; 2], ..Gains::default() },
+        gains: Gains {
+            k_p: [k_p; 2],
+            ..Gains::default()
+        },
         camera,
         output: OutputMode::Torque { k_a_hat: k_a },
         v_max: f64::INFINITY,
@@ -82,18 +89,37 @@ fn config(camera: ImageScaling, k_p: f64, k_a: [f64; 2]) -> Config {
 }
 
 fn camera_with_phi(phi: f64) -> camera_model::Camera {
-    CameraParams { phi, ..CameraParams::default() }.validate().unwrap()
+    CameraParams {
+        phi,
+        ..CameraParams::default()
+    }
+    .validate()
+    .unwrap()
 }
 
 /// Builds a controller in the case's state and evaluates it.
-fn evaluate(c: &Case) -> (TorqueController, Output<8>, camera_model::Camera, Measurement) {
+fn evaluate(
+    c: &Case,
+) -> (
+    TorqueController,
+    Output<8>,
+    camera_model::Camera,
+    Measurement,
+) {
     let cam = camera_with_phi(c.phi);
     let arm = TwoLinkArm::new(c.p.geometry());
-    let mut ctl = Controller::new(arm, config(cam.scaling, c.k_p, [4.0, 2.5]), c.theta_hat).unwrap();
+    let mut ctl =
+        Controller::new(arm, config(cam.scaling, c.k_p, [4.0, 2.5]), c.theta_hat).unwrap();
     ctl.state_mut().sigma = c.sigma;
     ctl.state_mut().s0 = Some((0.0, c.s0));
     let y = c.r.y_d + c.dy;
-    let m = Measurement { t: c.t, q: c.q, qd: c.qd, y, frame_time: c.t };
+    let m = Measurement {
+        t: c.t,
+        q: c.q,
+        qd: c.qd,
+        y,
+        frame_time: c.t,
+    };
     let out = ctl.evaluate(&m, &c.r).unwrap();
     (ctl, out, cam, m)
 }
@@ -213,15 +239,40 @@ fn feedforward_is_exact_inverse_dynamics() {
     let y = cam.project(&geo.forward_kinematics(&q));
     let y_dot = cam.scaling.image_velocity(&(geo.jacobian(&q) * qd));
     let y_ddot_d = Vector2::new(30.0, -20.0);
-    let r = Reference { y_d: y, y_dot_d: y_dot, y_ddot_d };
-    let mut ctl = Controller::new(TwoLinkArm::new(geo), config(cam.scaling, 7.0, [4.0, 2.5]), theta).unwrap();
-    let out = ctl.step(&Measurement { t: 0.0, q, qd, y, frame_time: 0.0 }, &r).unwrap();
+    let r = Reference {
+        y_d: y,
+        y_dot_d: y_dot,
+        y_ddot_d,
+    };
+    let mut ctl = Controller::new(
+        TwoLinkArm::new(geo),
+        config(cam.scaling, 7.0, [4.0, 2.5]),
+        theta,
+    )
+    .unwrap();
+    let out = ctl
+        .step(
+            &Measurement {
+                t: 0.0,
+                q,
+                qd,
+                y,
+                frame_time: 0.0,
+            },
+            &r,
+        )
+        .unwrap();
     // Desired joint acceleration: ÿ = α R (J q̈ + J̇ q̇)  ⇒  q̈_d = J⁻¹ (R ÿ/α − J̇ q̇).
     let a = cam.scaling.alpha_lambda;
     let jinv = geo.jacobian_inverse(&q).unwrap();
     let qdd_d = jinv * (cam.scaling.r_phi * y_ddot_d / a - geo.jacobian_dot(&q, &qd) * qd);
     let tau_id = inverse_dynamics(&theta, &q, &qd, &qd, &qdd_d);
-    assert!((out.signals.law - tau_id).norm() < 1e-9 * tau_id.norm(), "{} vs {}", out.signals.law, tau_id);
+    assert!(
+        (out.signals.law - tau_id).norm() < 1e-9 * tau_id.norm(),
+        "{} vs {}",
+        out.signals.law,
+        tau_id
+    );
     assert!(out.signals.s_y.norm() < 1e-9 && out.signals.theta_hat_dot.norm() < 1e-9);
 }
 
@@ -231,11 +282,22 @@ fn first_step_latches_s0() {
     let cam = CameraParams::default().validate().unwrap();
     let geo = Geometry::default();
     let q = Vector2::new(0.5, 1.3);
-    let mut ctl = Controller::new(TwoLinkArm::new(geo), Config::default(), SVector::zeros()).unwrap();
+    let mut ctl =
+        Controller::new(TwoLinkArm::new(geo), Config::default(), SVector::zeros()).unwrap();
     assert_eq!(ctl.state().sigma, Vector2::zeros());
     let y = cam.project(&geo.forward_kinematics(&q)) + Vector2::new(3.0, -4.0);
-    let m = Measurement { t: 0.0, q, qd: Vector2::new(0.1, 0.2), y, frame_time: 0.0 };
-    let r = Reference { y_d: y - Vector2::new(3.0, -4.0), y_dot_d: Vector2::zeros(), y_ddot_d: Vector2::zeros() };
+    let m = Measurement {
+        t: 0.0,
+        q,
+        qd: Vector2::new(0.1, 0.2),
+        y,
+        frame_time: 0.0,
+    };
+    let r = Reference {
+        y_d: y - Vector2::new(3.0, -4.0),
+        y_dot_d: Vector2::zeros(),
+        y_ddot_d: Vector2::zeros(),
+    };
     let out = ctl.step(&m, &r).unwrap();
     assert_eq!(out.signals.s1, Vector2::zeros());
     assert_eq!(out.signals.s_d, out.signals.s);
@@ -251,30 +313,81 @@ fn first_step_latches_s0() {
 
 #[test]
 fn singular_jacobian_is_an_error_and_leaves_state_unchanged() {
-    let mut ctl = Controller::new(TwoLinkArm::default(), Config::default(), SVector::zeros()).unwrap();
-    let m = Measurement { t: 0.5, q: Vector2::new(0.3, 0.0), qd: Vector2::zeros(), y: Vector2::new(500.0, 500.0), frame_time: 0.5 };
-    let r = Reference { y_d: m.y, y_dot_d: Vector2::zeros(), y_ddot_d: Vector2::zeros() };
+    let mut ctl =
+        Controller::new(TwoLinkArm::default(), Config::default(), SVector::zeros()).unwrap();
+    let m = Measurement {
+        t: 0.5,
+        q: Vector2::new(0.3, 0.0),
+        qd: Vector2::zeros(),
+        y: Vector2::new(500.0, 500.0),
+        frame_time: 0.5,
+    };
+    let r = Reference {
+        y_d: m.y,
+        y_dot_d: Vector2::zeros(),
+        y_ddot_d: Vector2::zeros(),
+    };
     let before = ctl.state().clone();
     match ctl.step(&m, &r) {
-        Err(Error::Arm { t, source: robot_model::Error::Singular { .. } }) => assert_eq!(t, 0.5),
+        Err(Error::Arm {
+            t,
+            source: robot_model::Error::Singular { .. },
+        }) => assert_eq!(t, 0.5),
         other => panic!("expected a singularity error, got {other:?}"),
     }
     assert_eq!(ctl.state(), &before);
-    let nan = Measurement { y: Vector2::new(f64::NAN, 0.0), q: Vector2::new(0.5, 1.3), ..m };
-    assert!(matches!(ctl.step(&nan, &r), Err(Error::NonFiniteInput { what: "image feature y", .. })));
+    let nan = Measurement {
+        y: Vector2::new(f64::NAN, 0.0),
+        q: Vector2::new(0.5, 1.3),
+        ..m
+    };
+    assert!(matches!(
+        ctl.step(&nan, &r),
+        Err(Error::NonFiniteInput {
+            what: "image feature y",
+            ..
+        })
+    ));
 }
 
 #[test]
 fn invalid_configuration_is_rejected() {
-    let bad = Config { gains: Gains { k_p: [-1.0, 7.0], ..Gains::default() }, period: 0.0, ..Config::default() };
+    let bad = Config {
+        gains: Gains {
+            k_p: [-1.0, 7.0],
+            ..Gains::default()
+        },
+        period: 0.0,
+        ..Config::default()
+    };
     let mut names = Vec::new();
     assert_eq!(bad.check(|n, _, _| names.push(n)), 2);
     assert_eq!(names, ["gains.k_p[0]", "period"]);
-    assert!(matches!(Controller::new(TwoLinkArm::default(), bad, SVector::<f64, 8>::zeros()), Err(Error::InvalidConfig { name: "gains.k_p[0]", .. })));
+    assert!(matches!(
+        Controller::new(TwoLinkArm::default(), bad, SVector::<f64, 8>::zeros()),
+        Err(Error::InvalidConfig {
+            name: "gains.k_p[0]",
+            ..
+        })
+    ));
     // The baselines may zero the sliding gains and Γ, AMCA may not.
-    let no_sliding = Config { gains: Gains { k_gamma: [0.0; 2], k_beta: [0.0; 2], ..Gains::default() }, ..Config::default() };
+    let no_sliding = Config {
+        gains: Gains {
+            k_gamma: [0.0; 2],
+            k_beta: [0.0; 2],
+            ..Gains::default()
+        },
+        ..Config::default()
+    };
     assert_eq!(no_sliding.check(|_, _, _| {}), 4);
-    assert_eq!(Config { sliding_terms: false, ..no_sliding }.check(|_, _, _| {}), 0);
+    assert_eq!(
+        Config {
+            sliding_terms: false,
+            ..no_sliding
+        }
+        .check(|_, _, _| {}),
+        0
+    );
 }
 
 #[test]
@@ -282,7 +395,10 @@ fn smooth_sign() {
     let s = SignFunction::Tanh { epsilon: 2.0 };
     let v = s.apply(&Vector2::new(2.0, -1e9));
     assert!((v[0] - 1f64.tanh()).abs() < 1e-15 && v[1] == -1.0);
-    assert_eq!(SignFunction::Discontinuous.apply(&Vector2::new(0.0, -3.0)), Vector2::new(0.0, -1.0));
+    assert_eq!(
+        SignFunction::Discontinuous.apply(&Vector2::new(0.0, -3.0)),
+        Vector2::new(0.0, -1.0)
+    );
 }
 
 /// A short closed loop on the spec's reference task (RK4 plant, 1 kHz law, 33 Hz camera
@@ -295,7 +411,8 @@ fn closed_loop_reaches_the_target() {
     let geo = p.geometry();
     let k_a = Vector2::new(4.0, 2.5);
     let h = 1e-3;
-    let mut ctl = Controller::new(TwoLinkArm::new(geo), Config::default(), SVector::zeros()).unwrap();
+    let mut ctl =
+        Controller::new(TwoLinkArm::new(geo), Config::default(), SVector::zeros()).unwrap();
     let (mut q, mut qd) = (Vector2::new(0.5, 1.3), Vector2::<f64>::zeros());
     let y0 = cam.project(&geo.forward_kinematics(&q));
     let path = trajectory::Quintic::new(y0, y0 + Vector2::new(-50.0, 80.0), 3.0).unwrap();
@@ -308,10 +425,23 @@ fn closed_loop_reaches_the_target() {
             frame_t = t;
             frame_n += 1;
         }
-        let out = ctl.step(&Measurement { t, q, qd, y, frame_time: frame_t }, &path.sample(t).into()).unwrap();
+        let out = ctl
+            .step(
+                &Measurement {
+                    t,
+                    q,
+                    qd,
+                    y,
+                    frame_time: frame_t,
+                },
+                &path.sample(t).into(),
+            )
+            .unwrap();
         max_v = max_v.max(out.volts.amax());
         let tau = out.volts.component_mul(&k_a);
-        let f = |q: &Vector2<f64>, qd: &Vector2<f64>| (*qd, forward_dynamics(&theta, q, qd, &tau).unwrap());
+        let f = |q: &Vector2<f64>, qd: &Vector2<f64>| {
+            (*qd, forward_dynamics(&theta, q, qd, &tau).unwrap())
+        };
         let dt = h / 4.0;
         for _ in 0..4 {
             let (k1q, k1v) = f(&q, &qd);

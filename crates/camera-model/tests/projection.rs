@@ -89,20 +89,35 @@ fn defaults_are_the_spec_values() {
 #[test]
 fn calibration_error_perturbs_only_the_belief() {
     let p = CameraParams::default();
-    let belief = p.believed(&Calibration { alpha_lambda_error: 0.1, phi_error: 0.2 });
+    let belief = p.believed(&Calibration {
+        alpha_lambda_error: 0.1,
+        phi_error: 0.2,
+    });
     assert!((belief.alpha_lambda - 1.1 * p.alpha_lambda()).abs() < 1e-9);
     assert_eq!(belief.r_phi, rotation(0.2));
-    assert_eq!(p.believed(&Calibration::default()), p.validate().unwrap().scaling);
+    assert_eq!(
+        p.believed(&Calibration::default()),
+        p.validate().unwrap().scaling
+    );
 }
 
 #[test]
 fn invalid_parameters_name_the_field() {
-    let p = CameraParams { lambda: 0.0, z: f64::NAN, resolution: [0, 10], ..CameraParams::default() };
+    let p = CameraParams {
+        lambda: 0.0,
+        z: f64::NAN,
+        resolution: [0, 10],
+        ..CameraParams::default()
+    };
     let mut names = Vec::new();
     assert_eq!(p.check(|n, _, _| names.push(n)), 3);
     assert_eq!(names, ["lambda", "z", "resolution[0]"]);
     match p.validate() {
-        Err(Error::InvalidParameter { name: "lambda", reason, .. }) => assert_eq!(reason, "must be positive"),
+        Err(Error::InvalidParameter {
+            name: "lambda",
+            reason,
+            ..
+        }) => assert_eq!(reason, "must be positive"),
         other => panic!("unexpected {other:?}"),
     }
 }

@@ -9,12 +9,16 @@ mod model;
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 #[derive(Parser)]
-#[command(name = "amca", version, about = "AMCA adaptive 2D visual servoing: simulate, check and inspect scenarios")]
+#[command(
+    name = "amca",
+    version,
+    about = "AMCA adaptive 2D visual servoing: simulate, check and inspect scenarios"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -56,11 +60,17 @@ pub struct Failure {
 impl Failure {
     /// Bad input (exit code 2).
     pub fn input(e: impl Into<Box<dyn std::error::Error>>) -> Self {
-        Self { code: 2, error: e.into() }
+        Self {
+            code: 2,
+            error: e.into(),
+        }
     }
     /// The simulation failed (exit code 1).
     fn simulation(e: impl Into<Box<dyn std::error::Error>>) -> Self {
-        Self { code: 1, error: e.into() }
+        Self {
+            code: 1,
+            error: e.into(),
+        }
     }
 }
 
@@ -98,11 +108,11 @@ fn main() -> ExitCode {
     }
 }
 
-fn load(path: &PathBuf, set: &[String]) -> Result<sim::Scenario, Failure> {
+fn load(path: &Path, set: &[String]) -> Result<sim::Scenario, Failure> {
     sim::Scenario::load(path, set).map_err(Failure::input)
 }
 
-fn run(path: &PathBuf, out: &PathBuf, set: &[String]) -> Result<(), Failure> {
+fn run(path: &Path, out: &Path, set: &[String]) -> Result<(), Failure> {
     let scenario = load(path, set)?;
     let start = Instant::now();
     // A bar only on a terminal, and only once a run has taken more than a second.
@@ -122,7 +132,11 @@ fn run(path: &PathBuf, out: &PathBuf, set: &[String]) -> Result<(), Failure> {
     bar.finish_and_clear();
     let s = &outcome.summary;
     println!("{}", summary_table(s));
-    println!("wrote {} and {}", out.join("run.csv").display(), out.join("summary.json").display());
+    println!(
+        "wrote {} and {}",
+        out.join("run.csv").display(),
+        out.join("summary.json").display()
+    );
     match outcome.error {
         None => Ok(()),
         Some(e) => Err(Failure::simulation(format!(
@@ -136,29 +150,49 @@ fn summary_table(s: &sim::Summary) -> String {
     let pair = |v: [f64; 2]| format!("{:>10.4} {:>10.4}", v[0], v[1]);
     let mut t = String::new();
     t += &format!("status                      {}\n", s.status);
-    t += &format!("simulated                   {:.3} s in {:.1} ms\n", s.simulated_time, s.wall_time * 1e3);
-    t += &format!("                            {:>10} {:>10}\n", "axis 1", "axis 2");
+    t += &format!(
+        "simulated                   {:.3} s in {:.1} ms\n",
+        s.simulated_time,
+        s.wall_time * 1e3
+    );
+    t += &format!(
+        "                            {:>10} {:>10}\n",
+        "axis 1", "axis 2"
+    );
     t += &format!("max |e| (px)                {}\n", pair(s.max_abs_error));
-    t += &format!("max |e| after t_f (px)      {}\n", pair(s.max_abs_error_after_tf));
+    t += &format!(
+        "max |e| after t_f (px)      {}\n",
+        pair(s.max_abs_error_after_tf)
+    );
     t += &format!("final |e| (px)              {}\n", pair(s.final_abs_error));
-    t += &format!("final |y - y_f| (px)        {}\n", pair(s.final_position_error));
+    t += &format!(
+        "final |y - y_f| (px)        {}\n",
+        pair(s.final_position_error)
+    );
     t += &format!("max |u| (V)                 {}\n", pair(s.max_abs_volts));
     t += &format!("RMS |e| (px)                {:>10.4}\n", s.rms_error);
     t += &format!(
         "settling to 1 px            {}\n",
-        s.settling_time_1px.map_or("never".to_string(), |t| format!("{t:.3} s"))
+        s.settling_time_1px
+            .map_or("never".to_string(), |t| format!("{t:.3} s"))
     );
-    t += &format!("time saturated              {:.2} %", 100.0 * s.saturated_fraction);
+    t += &format!(
+        "time saturated              {:.2} %",
+        100.0 * s.saturated_fraction
+    );
     if let Some(f) = &s.failure {
         t += &format!("\nfailure                     {f}");
     }
     t
 }
 
-fn check(path: &PathBuf, set: &[String]) -> Result<(), Failure> {
+fn check(path: &Path, set: &[String]) -> Result<(), Failure> {
     let scenario = load(path, set)?;
     let text = toml::to_string(&scenario.file).map_err(Failure::input)?;
-    println!("# {} is valid; resolved with every default:", path.display());
+    println!(
+        "# {} is valid; resolved with every default:",
+        path.display()
+    );
     print!("{text}");
     println!(
         "\n# derived: y(0) = ({:.3}, {:.3}) px, target y_f = ({:.3}, {:.3}) px, {} control steps, θ = {:?}",

@@ -33,7 +33,10 @@ pub struct ModelArgs {
 fn parse_pair(s: &str) -> Result<Vector2<f64>, String> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
     if parts.len() != 2 {
-        return Err(format!("expected two comma-separated numbers, got {}", parts.len()));
+        return Err(format!(
+            "expected two comma-separated numbers, got {}",
+            parts.len()
+        ));
     }
     let mut v = Vector2::zeros();
     for (i, p) in parts.iter().enumerate() {
@@ -47,12 +50,18 @@ fn parse_pair(s: &str) -> Result<Vector2<f64>, String> {
 }
 
 fn rows<const R: usize, const C: usize>(m: &nalgebra::SMatrix<f64, R, C>) -> Vec<Vec<f64>> {
-    (0..R).map(|i| (0..C).map(|j| m[(i, j)]).collect()).collect()
+    (0..R)
+        .map(|i| (0..C).map(|j| m[(i, j)]).collect())
+        .collect()
 }
 
 pub fn model(args: &ModelArgs) -> Result<(), Failure> {
     let params = match &args.scenario {
-        Some(path) => sim::Scenario::load(path, &[]).map_err(Failure::input)?.plant,
+        Some(path) => {
+            sim::Scenario::load(path, &[])
+                .map_err(Failure::input)?
+                .plant
+        }
         None => PhysicalParams::default(),
     };
     let theta = params.base_parameters();
@@ -73,13 +82,25 @@ pub fn model(args: &ModelArgs) -> Result<(), Failure> {
             "J": rows(&j), "theta": theta.as_slice(), "Y": rows(&y),
             "Y_theta": [(y * theta)[0], (y * theta)[1]],
         });
-        println!("{}", serde_json::to_string_pretty(&value).map_err(Failure::input)?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&value).map_err(Failure::input)?
+        );
         return Ok(());
     }
     let m2 = |name: &str, m: &Matrix2<f64>| {
-        format!("{name:<5} [{:>12.6} {:>12.6}]\n      [{:>12.6} {:>12.6}]", m[(0, 0)], m[(0, 1)], m[(1, 0)], m[(1, 1)])
+        format!(
+            "{name:<5} [{:>12.6} {:>12.6}]\n      [{:>12.6} {:>12.6}]",
+            m[(0, 0)],
+            m[(0, 1)],
+            m[(1, 0)],
+            m[(1, 1)]
+        )
     };
-    println!("q = ({}, {}) rad, q̇ = ({}, {}) rad/s, v = ({}, {}), a = ({}, {})", q[0], q[1], qd[0], qd[1], v[0], v[1], a[0], a[1]);
+    println!(
+        "q = ({}, {}) rad, q̇ = ({}, {}) rad/s, v = ({}, {}), a = ({}, {})",
+        q[0], q[1], qd[0], qd[1], v[0], v[1], a[0], a[1]
+    );
     println!("{}", m2("H", &h));
     println!("{}", m2("C", &c));
     println!("{}", m2("D", &d));
@@ -92,6 +113,9 @@ pub fn model(args: &ModelArgs) -> Result<(), Failure> {
         println!("Y[{}]  {}", i + 1, row.join(" "));
     }
     let yt = y * theta;
-    println!("Yθ    [{:>12.6} {:>12.6}]  (= H a + C v + D v + g)", yt[0], yt[1]);
+    println!(
+        "Yθ    [{:>12.6} {:>12.6}]  (= H a + C v + D v + g)",
+        yt[0], yt[1]
+    );
     Ok(())
 }

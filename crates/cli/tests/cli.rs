@@ -4,7 +4,10 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn amca(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_amca")).args(args).output().unwrap()
+    Command::new(env!("CARGO_BIN_EXE_amca"))
+        .args(args)
+        .output()
+        .unwrap()
 }
 
 fn repo() -> PathBuf {
@@ -48,10 +51,22 @@ fn paper_scenario_meets_the_claims() {
 fn runs_are_byte_identical() {
     let (a, b) = (tmp("det-a"), tmp("det-b"));
     for d in [&a, &b] {
-        let o = amca(&["run", &paper(), "--out", d.to_str().unwrap(), "--set", "noise.pixel_sigma=0.3", "--set", "seed=7"]);
+        let o = amca(&[
+            "run",
+            &paper(),
+            "--out",
+            d.to_str().unwrap(),
+            "--set",
+            "noise.pixel_sigma=0.3",
+            "--set",
+            "seed=7",
+        ]);
         assert!(o.status.success(), "{}", stderr(&o));
     }
-    assert_eq!(std::fs::read(a.join("run.csv")).unwrap(), std::fs::read(b.join("run.csv")).unwrap());
+    assert_eq!(
+        std::fs::read(a.join("run.csv")).unwrap(),
+        std::fs::read(b.join("run.csv")).unwrap()
+    );
     let (mut sa, mut sb) = (summary(&a), summary(&b));
     // wall_time is the one field that measures the machine, not the run.
     sa["wall_time"] = 0.into();
@@ -61,12 +76,29 @@ fn runs_are_byte_identical() {
 
 #[test]
 fn set_overrides_and_check_prints_the_resolved_scenario() {
-    let o = amca(&["check", &paper(), "--set", "gains.k_p[0]=8.5", "--set", "controller.mode=voltage"]);
+    let o = amca(&[
+        "check",
+        &paper(),
+        "--set",
+        "gains.k_p[0]=8.5",
+        "--set",
+        "controller.mode=voltage",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = String::from_utf8_lossy(&o.stdout);
-    assert!(out.contains("k_p = [8.5, 7.0]") && out.contains("mode = \"voltage\""), "{out}");
+    assert!(
+        out.contains("k_p = [8.5, 7.0]") && out.contains("mode = \"voltage\""),
+        "{out}"
+    );
     let dir = tmp("set");
-    let o = amca(&["run", &paper(), "--out", dir.to_str().unwrap(), "--set", "task.duration=1"]);
+    let o = amca(&[
+        "run",
+        &paper(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--set",
+        "task.duration=1",
+    ]);
     assert!(o.status.success());
     assert_eq!(summary(&dir)["steps"].as_u64(), Some(1000));
 }
@@ -75,7 +107,11 @@ fn set_overrides_and_check_prints_the_resolved_scenario() {
 fn check_rejects_several_errors_and_names_each() {
     let dir = tmp("bad");
     let f = dir.join("bad.toml");
-    std::fs::write(&f, "[gains]\nk_p = [-1.0, 2.0]\nk = 0.0\n[task]\nduration = -1.0\nq0 = [0.5, 0.0]\n").unwrap();
+    std::fs::write(
+        &f,
+        "[gains]\nk_p = [-1.0, 2.0]\nk = 0.0\n[task]\nduration = -1.0\nq0 = [0.5, 0.0]\n",
+    )
+    .unwrap();
     let o = amca(&["check", f.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
     let e = stderr(&o);
@@ -95,15 +131,29 @@ fn check_rejects_several_errors_and_names_each() {
 fn blow_up_exits_1_and_keeps_the_partial_record() {
     let dir = tmp("blowup");
     let o = amca(&[
-        "run", &paper(), "--out", dir.to_str().unwrap(),
-        "--set", "gains.gamma=1e7", "--set", "gains.k_p=[1e-3, 1e-3]", "--set", "amplifier.v_max=1e9",
-        "--set", "robot.d1=0", "--set", "robot.d2=0",
+        "run",
+        &paper(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--set",
+        "gains.gamma=1e7",
+        "--set",
+        "gains.k_p=[1e-3, 1e-3]",
+        "--set",
+        "amplifier.v_max=1e9",
+        "--set",
+        "robot.d1=0",
+        "--set",
+        "robot.d2=0",
     ]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     assert!(stderr(&o).contains("at t = "));
     let s = summary(&dir);
     assert_eq!(s["status"], "failed");
-    let rows = std::fs::read_to_string(dir.join("run.csv")).unwrap().lines().count() as u64;
+    let rows = std::fs::read_to_string(dir.join("run.csv"))
+        .unwrap()
+        .lines()
+        .count() as u64;
     assert_eq!(rows, 1 + s["steps"].as_u64().unwrap());
 }
 
@@ -113,7 +163,10 @@ fn scenario_prints_the_default_which_parses_back() {
     assert!(o.status.success());
     let text = String::from_utf8(o.stdout).unwrap();
     assert!(text.contains("[paper]") && text.contains("[gains]"));
-    assert_eq!(text, std::fs::read_to_string(repo().join("scenarios/paper.toml")).unwrap());
+    assert_eq!(
+        text,
+        std::fs::read_to_string(repo().join("scenarios/paper.toml")).unwrap()
+    );
 }
 
 #[test]
@@ -131,13 +184,27 @@ fn model_prints_json_and_rejects_bad_numbers() {
     let yth = v["Y_theta"][0].as_f64().unwrap();
     let cv = v["C"][0][0].as_f64().unwrap() * 0.1 + v["C"][0][1].as_f64().unwrap() * -0.2;
     assert!((yth - (g + cv + 1.8 * 0.1)).abs() < 1e-12);
-    for bad in [&["--q", "0.5", "--qd", "0,0"][..], &["--q", "a,b", "--qd", "0,0"], &["--q", "0.5,nan", "--qd", "0,0"], &["--q", "1,2,3", "--qd", "0,0"]] {
+    for bad in [
+        &["--q", "0.5", "--qd", "0,0"][..],
+        &["--q", "a,b", "--qd", "0,0"],
+        &["--q", "0.5,nan", "--qd", "0,0"],
+        &["--q", "1,2,3", "--qd", "0,0"],
+    ] {
         let mut args = vec!["model"];
         args.extend_from_slice(bad);
         let o = amca(&args);
         assert_eq!(o.status.code(), Some(2), "{bad:?}");
         assert_eq!(stderr(&o).trim().lines().count(), 1, "{}", stderr(&o));
     }
-    let o = amca(&["model", "--q", "0.5,1.3", "--qd", "0,0", "--scenario", &paper(), "--json"]);
+    let o = amca(&[
+        "model",
+        "--q",
+        "0.5,1.3",
+        "--qd",
+        "0,0",
+        "--scenario",
+        &paper(),
+        "--json",
+    ]);
     assert!(o.status.success());
 }

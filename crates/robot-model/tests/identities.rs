@@ -230,7 +230,11 @@ fn singular_configuration_is_an_error_not_a_nan() {
             }
             other => panic!("expected Singular at q2 = {q2}, got {other:?}"),
         }
-        assert!(TwoLinkArm::default().kinematics(&q, &Vector2::zeros()).is_err());
+        assert!(
+            TwoLinkArm::default()
+                .kinematics(&q, &Vector2::zeros())
+                .is_err()
+        );
     }
     // Just outside the threshold it inverts.
     assert!(g.jacobian_inverse(&Vector2::new(0.3, 1e-4)).is_ok());
@@ -272,9 +276,20 @@ fn invalid_parameters_are_reported_all_at_once() {
     let n = p.check(|name, _, _| seen.push(name));
     assert_eq!(n, 3);
     assert_eq!(seen, ["l1", "m2", "d1"]);
-    assert!(matches!(p.validate(), Err(Error::InvalidParameter { name: "l1", .. })));
+    assert!(matches!(
+        p.validate(),
+        Err(Error::InvalidParameter { name: "l1", .. })
+    ));
     // Zero inertia everywhere: H singular at the stretched elbow, rejected.
-    let degenerate = PhysicalParams { m1: 0.0, i1: 0.0, i2: 0.0, jm1: 0.0, jm2: 0.0, lc2: 0.0, ..PhysicalParams::default() };
+    let degenerate = PhysicalParams {
+        m1: 0.0,
+        i1: 0.0,
+        i2: 0.0,
+        jm1: 0.0,
+        jm2: 0.0,
+        lc2: 0.0,
+        ..PhysicalParams::default()
+    };
     assert!(degenerate.validate().is_err());
 }
 
@@ -290,7 +305,8 @@ fn payload_adds_mass_at_the_tip() {
     // Kinetic energy grows by that of a point mass at the tip.
     let qd = Vector2::new(0.7, -1.1);
     let tip_v = p.geometry().jacobian(&q) * qd;
-    let dt = kinetic_energy(&with.base_parameters(), &q, &qd) - kinetic_energy(&p.base_parameters(), &q, &qd);
+    let dt = kinetic_energy(&with.base_parameters(), &q, &qd)
+        - kinetic_energy(&p.base_parameters(), &q, &qd);
     assert_relative_eq!(dt, 0.5 * tip_v.norm_squared(), epsilon = 1e-12);
     assert_eq!(p.with_payload(0.0), p);
 }
@@ -299,7 +315,11 @@ fn payload_adds_mass_at_the_tip() {
 /// like h⁴ (a step-size sweep: halving h divides the drift by ≈ 16).
 #[test]
 fn energy_is_conserved_to_integrator_order() {
-    let p = PhysicalParams { d1: 0.0, d2: 0.0, ..PhysicalParams::default() };
+    let p = PhysicalParams {
+        d1: 0.0,
+        d2: 0.0,
+        ..PhysicalParams::default()
+    };
     let theta = p.base_parameters();
     let energy = |x: &[f64; 4]| {
         let (q, qd) = (Vector2::new(x[0], x[1]), Vector2::new(x[2], x[3]));
@@ -315,12 +335,16 @@ fn energy_is_conserved_to_integrator_order() {
         let e0 = energy(&x);
         let steps = (2.0 / h).round() as usize;
         for _ in 0..steps {
-            let add = |a: &[f64; 4], b: &[f64; 4], s: f64| core::array::from_fn::<f64, 4, _>(|i| a[i] + s * b[i]);
+            let add = |a: &[f64; 4], b: &[f64; 4], s: f64| {
+                core::array::from_fn::<f64, 4, _>(|i| a[i] + s * b[i])
+            };
             let k1 = f(&x);
             let k2 = f(&add(&x, &k1, h / 2.0));
             let k3 = f(&add(&x, &k2, h / 2.0));
             let k4 = f(&add(&x, &k3, h));
-            x = core::array::from_fn(|i| x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
+            x = core::array::from_fn(|i| {
+                x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+            });
         }
         (energy(&x) - e0).abs()
     };
@@ -328,6 +352,9 @@ fn energy_is_conserved_to_integrator_order() {
     assert!(d[2] < 1e-6, "drift {d:?}");
     for w in d.windows(2) {
         let ratio = w[0] / w[1];
-        assert!((10.0..24.0).contains(&ratio), "RK4 should be 4th order: drifts {d:?}, ratio {ratio}");
+        assert!(
+            (10.0..24.0).contains(&ratio),
+            "RK4 should be 4th order: drifts {d:?}, ratio {ratio}"
+        );
     }
 }

@@ -69,7 +69,9 @@ pub enum SimError {
         qd: [f64; 2],
     },
     /// A joint moved faster than `limits.max_joint_speed`.
-    #[error("at t = {t:.4} s joint {joint} reached {speed:.1} rad/s, beyond the limit {limit} rad/s (blow-up)")]
+    #[error(
+        "at t = {t:.4} s joint {joint} reached {speed:.1} rad/s, beyond the limit {limit} rad/s (blow-up)"
+    )]
     JointSpeed {
         /// Time, s.
         t: f64,

@@ -36,9 +36,7 @@ mod scenario;
 mod simulator;
 
 pub use error::{ScenarioError, SimError};
-pub use record::{
-    CsvRecorder, MAX_THETA, Recorder, Series, StepRecord, Summary, csv_header,
-};
+pub use record::{CsvRecorder, MAX_THETA, Recorder, Series, StepRecord, Summary, csv_header};
 pub use scenario::*;
 pub use simulator::{RunError, RunOutcome, Simulation, run, run_with_progress, true_parameters};
 

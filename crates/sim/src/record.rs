@@ -84,7 +84,7 @@ impl Series {
 impl Recorder for Series {
     #[inline]
     fn record(&mut self, step: &StepRecord) -> io::Result<()> {
-        if self.seen % self.decimation == 0 {
+        if self.seen.is_multiple_of(self.decimation) {
             self.rows.push(*step);
         }
         self.seen += 1;
@@ -150,7 +150,7 @@ impl<W: Write> Recorder for CsvRecorder<W> {
             writeln!(self.out, "{}", csv_header(self.n_theta))?;
             self.header_written = true;
         }
-        if self.seen % self.decimation == 0 {
+        if self.seen.is_multiple_of(self.decimation) {
             let o = &mut self.out;
             write!(
                 o,

@@ -436,28 +436,27 @@ impl Scenario {
 
     /// Parses scenario text, applies `path=value` overrides, validates.
     pub fn from_toml_with(text: &str, overrides: &[String]) -> Result<Self, ScenarioError> {
-        let user: toml::Table = text.parse().map_err(|e: toml::de::Error| {
-            ScenarioError::Parse {
-                message: e.to_string(),
-            }
-        })?;
+        let user: toml::Table =
+            text.parse()
+                .map_err(|e: toml::de::Error| ScenarioError::Parse {
+                    message: e.to_string(),
+                })?;
         // Check the file as written first, so unknown keys are reported against it.
-        let _: ScenarioFile = user
-            .clone()
-            .try_into()
-            .map_err(|e: toml::de::Error| ScenarioError::Parse {
-                message: e.to_string(),
-            })?;
+        let _: ScenarioFile =
+            user.clone()
+                .try_into()
+                .map_err(|e: toml::de::Error| ScenarioError::Parse {
+                    message: e.to_string(),
+                })?;
         let mut table = crate::overrides::default_table();
         // A file that names an absolute target drops the default offset.
         if user
             .get("task")
             .and_then(|t| t.as_table())
             .is_some_and(|t| t.contains_key("target"))
+            && let Some(task) = table.get_mut("task").and_then(|t| t.as_table_mut())
         {
-            if let Some(task) = table.get_mut("task").and_then(|t| t.as_table_mut()) {
-                task.remove("target_offset");
-            }
+            task.remove("target_offset");
         }
         crate::overrides::merge(&mut table, user);
         for o in overrides {
@@ -531,8 +530,7 @@ impl TryFrom<ScenarioFile> for Scenario {
                 "rates.control_period".into(),
                 format!("{h}: must be positive"),
             );
-        } else if f.camera.frame_rate.is_finite() && f.camera.frame_rate > 1.0 / h * (1.0 + 1e-9)
-        {
+        } else if f.camera.frame_rate.is_finite() && f.camera.frame_rate > 1.0 / h * (1.0 + 1e-9) {
             push(
                 "camera.frame_rate".into(),
                 format!(
@@ -611,7 +609,10 @@ impl TryFrom<ScenarioFile> for Scenario {
         });
         for (i, v) in amp.k_a.iter().enumerate() {
             if !(v.is_finite() && *v > 0.0) {
-                push(format!("amplifier.k_a[{i}]"), format!("{v}: must be positive"));
+                push(
+                    format!("amplifier.k_a[{i}]"),
+                    format!("{v}: must be positive"),
+                );
             }
         }
         if !c.theta_error.is_finite() {
@@ -652,9 +653,11 @@ impl TryFrom<ScenarioFile> for Scenario {
                     let th = theta * (1.0 + c.theta_error);
                     match c.mode {
                         Mode::Torque => th.as_slice().to_vec(),
-                        Mode::Voltage => robot_model::voltage_parameters(&th, &Vector2::from(amp.k_a_hat))
-                            .as_slice()
-                            .to_vec(),
+                        Mode::Voltage => {
+                            robot_model::voltage_parameters(&th, &Vector2::from(amp.k_a_hat))
+                                .as_slice()
+                                .to_vec()
+                        }
                     }
                 }
                 _ => vec![0.0; n_theta],
@@ -748,20 +751,28 @@ impl TryFrom<ScenarioFile> for Scenario {
         let q0 = Vector2::from(t.q0);
         let mut y0 = Vector2::zeros();
         let mut target = Vector2::zeros();
-        let geometry_ok = [plant.l1, plant.l2].iter().all(|l| l.is_finite() && *l > 0.0);
+        let geometry_ok = [plant.l1, plant.l2]
+            .iter()
+            .all(|l| l.is_finite() && *l > 0.0);
         if let (Some(cam), true) = (camera, geometry_ok && q0.iter().all(|v| v.is_finite())) {
             let geo = plant.geometry();
             y0 = cam.project(&geo.forward_kinematics(&q0));
             if !cam.contains(&y0) {
                 push(
                     "task.q0".into(),
-                    format!("y(0) = ({:.1}, {:.1}) px is outside the sensor", y0[0], y0[1]),
+                    format!(
+                        "y(0) = ({:.1}, {:.1}) px is outside the sensor",
+                        y0[0], y0[1]
+                    ),
                 );
             }
             let (path, yf) = match (t.target, t.target_offset) {
                 (Some(abs), None) => ("task.target", Vector2::from(abs)),
                 (None, Some(off)) => ("task.target_offset", y0 + Vector2::from(off)),
-                (None, None) => ("task.target_offset", y0 + Vector2::from(DEFAULT_TARGET_OFFSET)),
+                (None, None) => (
+                    "task.target_offset",
+                    y0 + Vector2::from(DEFAULT_TARGET_OFFSET),
+                ),
                 (Some(abs), Some(_)) => ("task.target", Vector2::from(abs)),
             };
             target = yf;
@@ -771,7 +782,10 @@ impl TryFrom<ScenarioFile> for Scenario {
                 if !cam.contains(&yf) {
                     push(
                         path.into(),
-                        format!("the target ({:.1}, {:.1}) px is outside the sensor", yf[0], yf[1]),
+                        format!(
+                            "the target ({:.1}, {:.1}) px is outside the sensor",
+                            yf[0], yf[1]
+                        ),
                     );
                 }
                 // Reachable with the elbow away from singularity: the distance from the

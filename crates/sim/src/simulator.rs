@@ -42,17 +42,15 @@ impl AnyController {
         let cfg = sc.controller;
         let file = &sc.file;
         Ok(match (file.controller.kind, file.controller.mode) {
-            (ControllerKind::PdGravity, _) => {
-                AnyController::Pd(PdGravity::new(
-                    TwoLinkArm::new(geo),
-                    cfg.camera,
-                    file.pd_gains.k_p,
-                    file.pd_gains.k_v,
-                    SVector::from_column_slice(&sc.theta_hat0),
-                    file.amplifier.k_a_hat,
-                    cfg.v_max,
-                )?)
-            }
+            (ControllerKind::PdGravity, _) => AnyController::Pd(PdGravity::new(
+                TwoLinkArm::new(geo),
+                cfg.camera,
+                file.pd_gains.k_p,
+                file.pd_gains.k_v,
+                SVector::from_column_slice(&sc.theta_hat0),
+                file.amplifier.k_a_hat,
+                cfg.v_max,
+            )?),
             (_, Mode::Torque) => AnyController::Torque(Box::new(Controller::new(
                 TwoLinkArm::new(geo),
                 cfg,
@@ -166,7 +164,9 @@ impl<'a> Simulation<'a> {
 
     fn capture(&mut self, t: f64) -> Result<(), SimError> {
         let sc = self.sc;
-        let y_true = sc.camera.project(&sc.geometry().forward_kinematics(&self.q));
+        let y_true = sc
+            .camera
+            .project(&sc.geometry().forward_kinematics(&self.q));
         if !sc.camera.contains(&y_true) {
             return Err(SimError::LeftFieldOfView {
                 t,
@@ -238,12 +238,13 @@ impl<'a> Simulation<'a> {
         let path = match self.path {
             Some(p) => p,
             None => {
-                let p = Quintic::new(y, sc.target, sc.file.task.t_f)
-                    .map_err(|_| SimError::NonFiniteState {
+                let p = Quintic::new(y, sc.target, sc.file.task.t_f).map_err(|_| {
+                    SimError::NonFiniteState {
                         t,
                         q: [self.q[0], self.q[1]],
                         qd: [self.qd[0], self.qd[1]],
-                    })?;
+                    }
+                })?;
                 self.path = Some(p);
                 p
             }
@@ -266,7 +267,9 @@ impl<'a> Simulation<'a> {
             qd: [self.qd[0], self.qd[1]],
             y: [y[0], y[1]],
             y_true: {
-                let yt = sc.camera.project(&sc.geometry().forward_kinematics(&self.q));
+                let yt = sc
+                    .camera
+                    .project(&sc.geometry().forward_kinematics(&self.q));
                 [yt[0], yt[1]]
             },
             y_d: [sample.position[0], sample.position[1]],

@@ -14,7 +14,11 @@ fn reference_task_meets_the_papers_claims() {
     let out = run(&sc, &mut ());
     assert!(out.is_ok(), "{:?}", out.error);
     let s = &out.summary;
-    assert!(s.final_abs_error.iter().all(|e| *e < 1.0), "final error {:?}", s.final_abs_error);
+    assert!(
+        s.final_abs_error.iter().all(|e| *e < 1.0),
+        "final error {:?}",
+        s.final_abs_error
+    );
     assert!(s.final_position_error.iter().all(|e| *e < 1.0));
     assert_eq!(s.saturated_fraction, 0.0);
     assert!(s.max_abs_volts.iter().all(|v| *v < 10.0));
@@ -43,11 +47,21 @@ fn csv_columns_are_consistent() {
     let text = String::from_utf8(rec.finish().unwrap()).unwrap();
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let col = |name: &str| header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("no column {name}"));
-    for name in ["t", "q1", "q2", "qd1", "qd2", "y1", "y2", "yd1", "yd2", "e1", "e2", "u1", "u2", "tau1", "tau2", "theta1", "theta8", "yt1", "yt2"] {
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .unwrap_or_else(|| panic!("no column {name}"))
+    };
+    for name in [
+        "t", "q1", "q2", "qd1", "qd2", "y1", "y2", "yd1", "yd2", "e1", "e2", "u1", "u2", "tau1",
+        "tau2", "theta1", "theta8", "yt1", "yt2",
+    ] {
         col(name);
     }
-    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
     assert_eq!(rows.len(), 10_000);
     let (y1, yd1, e1, yt1, t) = (col("y1"), col("yd1"), col("e1"), col("yt1"), col("t"));
     let mut frames = 0;
@@ -67,7 +81,13 @@ fn csv_columns_are_consistent() {
     // Decimation keeps every n-th row.
     let mut rec = CsvRecorder::new(Vec::new(), 8, 10);
     assert!(run(&sc, &mut rec).is_ok());
-    assert_eq!(String::from_utf8(rec.finish().unwrap()).unwrap().lines().count(), 1 + 1000);
+    assert_eq!(
+        String::from_utf8(rec.finish().unwrap())
+            .unwrap()
+            .lines()
+            .count(),
+        1 + 1000
+    );
 }
 
 #[test]
@@ -75,7 +95,12 @@ fn frames_arrive_on_their_own_clock() {
     let sc = scenario(&[]);
     let mut series = Series::new(1, 10_000);
     assert!(run(&sc, &mut series).is_ok());
-    let frame_times: Vec<f64> = series.rows.iter().filter(|r| r.new_frame).map(|r| r.t).collect();
+    let frame_times: Vec<f64> = series
+        .rows
+        .iter()
+        .filter(|r| r.new_frame)
+        .map(|r| r.t)
+        .collect();
     assert_eq!(frame_times.len(), 330);
     for (n, t) in frame_times.iter().enumerate() {
         // Frame n at the first control instant t_k ≥ n/33 − 1e-9.
@@ -104,13 +129,24 @@ fn latency_delays_frames() {
 #[test]
 fn gravity_hold_with_true_parameters() {
     let theta = robot_model::PhysicalParams::default().base_parameters();
-    let list = theta.iter().map(|v| format!("{v:?}")).collect::<Vec<_>>().join(", ");
-    let sc = scenario(&[&format!("task.theta_hat0=[{list}]"), "task.target_offset=[0, 0]"]);
+    let list = theta
+        .iter()
+        .map(|v| format!("{v:?}"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let sc = scenario(&[
+        &format!("task.theta_hat0=[{list}]"),
+        "task.target_offset=[0, 0]",
+    ]);
     let mut series = Series::new(1, 10_000);
     let out = run(&sc, &mut series);
     assert!(out.is_ok());
     let y0 = series.rows[0].y_true;
-    let drift = series.rows.iter().map(|r| (r.y_true[0] - y0[0]).abs().max((r.y_true[1] - y0[1]).abs())).fold(0.0, f64::max);
+    let drift = series
+        .rows
+        .iter()
+        .map(|r| (r.y_true[0] - y0[0]).abs().max((r.y_true[1] - y0[1]).abs()))
+        .fold(0.0, f64::max);
     assert!(drift < 0.01, "the arm drifted {drift} px");
 }
 
@@ -136,13 +172,21 @@ fn virtual_clock_step_and_run_until() {
 #[test]
 fn blow_up_stops_with_time_and_cause_and_keeps_the_record() {
     // A huge adaptation gain with no damping drives the arm to diverge.
-    let sc = scenario(&["gains.gamma=1e7", "gains.k_p=[1e-3, 1e-3]", "amplifier.v_max=1e9", "robot.d1=0", "robot.d2=0"]);
+    let sc = scenario(&[
+        "gains.gamma=1e7",
+        "gains.k_p=[1e-3, 1e-3]",
+        "amplifier.v_max=1e9",
+        "robot.d1=0",
+        "robot.d2=0",
+    ]);
     let mut series = Series::new(1, 10_000);
     let out = run(&sc, &mut series);
     let err = out.error.expect("expected a blow-up");
     let msg = err.to_string();
     assert!(msg.contains("at t = "), "{msg}");
-    let RunError::Sim(e) = err else { panic!("{msg}") };
+    let RunError::Sim(e) = err else {
+        panic!("{msg}")
+    };
     assert!(e.time() > 0.0 && e.time() < 10.0);
     assert_eq!(out.summary.status, "failed");
     assert_eq!(out.summary.failure_time, Some(e.time()));
@@ -152,7 +196,12 @@ fn blow_up_stops_with_time_and_cause_and_keeps_the_record() {
 
 #[test]
 fn voltage_mode_and_baselines_run() {
-    for kind in [&["controller.mode=voltage"][..], &["controller.kind=slotine-li"], &["controller.kind=fixed"], &["controller.kind=pd-gravity"]] {
+    for kind in [
+        &["controller.mode=voltage"][..],
+        &["controller.kind=slotine-li"],
+        &["controller.kind=fixed"],
+        &["controller.kind=pd-gravity"],
+    ] {
         let sc = scenario(kind);
         let out = run(&sc, &mut ());
         assert!(out.is_ok(), "{kind:?}: {:?}", out.error);
@@ -167,7 +216,8 @@ fn run_to_dir_writes_csv_and_summary_atomically() {
     assert!(out.is_ok());
     let csv = std::fs::read_to_string(dir.join("run.csv")).unwrap();
     assert_eq!(csv.lines().count(), 101);
-    let summary: Summary = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let summary: Summary =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary.steps, 10_000);
     assert!(!dir.join("run.csv.tmp").exists() && !dir.join("summary.json.tmp").exists());
     std::fs::remove_dir_all(&dir).unwrap();

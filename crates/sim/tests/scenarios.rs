@@ -16,7 +16,10 @@ fn empty_file_is_the_reference_experiment_and_paper_toml_writes_it_out() {
     assert_eq!(empty.controller, paper.controller);
     assert_eq!(empty.target, paper.target);
     assert_eq!(empty.camera, paper.camera);
-    assert_eq!(DEFAULT_SCENARIO_TOML, std::fs::read_to_string(repo().join("scenarios/paper.toml")).unwrap());
+    assert_eq!(
+        DEFAULT_SCENARIO_TOML,
+        std::fs::read_to_string(repo().join("scenarios/paper.toml")).unwrap()
+    );
     // The spec's reference task.
     assert_eq!(empty.q0, nalgebra::Vector2::new(0.5, 1.3));
     assert_eq!(empty.target - empty.y0, nalgebra::Vector2::new(-50.0, 80.0));
@@ -45,13 +48,30 @@ fn every_problem_is_reported_with_its_path() {
         m2 = nan
     "#;
     let err = Scenario::from_toml(text).unwrap_err();
-    let ScenarioError::Invalid(issues) = &err else { panic!("expected Invalid, got {err}") };
+    let ScenarioError::Invalid(issues) = &err else {
+        panic!("expected Invalid, got {err}")
+    };
     let paths: Vec<&str> = issues.iter().map(|i| i.path.as_str()).collect();
-    for expected in ["gains.k_p[0]", "gains.k", "camera.frame_rate", "task.q0[1]", "task.duration", "task.target", "robot.m2"] {
-        assert!(paths.contains(&expected), "{expected} missing from {paths:?}");
+    for expected in [
+        "gains.k_p[0]",
+        "gains.k",
+        "camera.frame_rate",
+        "task.q0[1]",
+        "task.duration",
+        "task.target",
+        "robot.m2",
+    ] {
+        assert!(
+            paths.contains(&expected),
+            "{expected} missing from {paths:?}"
+        );
     }
     let msg = err.to_string();
-    assert!(msg.contains("invalid values in the scenario") && msg.contains("gains.k_p[0]: -1: must be positive"), "{msg}");
+    assert!(
+        msg.contains("invalid values in the scenario")
+            && msg.contains("gains.k_p[0]: -1: must be positive"),
+        "{msg}"
+    );
 }
 
 #[test]
@@ -59,7 +79,10 @@ fn unknown_keys_are_rejected_with_the_valid_names() {
     let err = Scenario::from_toml("[gains]\nkp = 3.0\n").unwrap_err();
     let msg = err.to_string();
     assert!(matches!(err, ScenarioError::Parse { .. }));
-    assert!(msg.contains("unknown field `kp`") && msg.contains("k_p"), "{msg}");
+    assert!(
+        msg.contains("unknown field `kp`") && msg.contains("k_p"),
+        "{msg}"
+    );
     let err = Scenario::from_toml("[gainz]\nk = 1.0\n").unwrap_err();
     assert!(err.to_string().contains("gains"), "{err}");
 }
@@ -71,7 +94,8 @@ fn target_outside_reach_or_sensor() {
     assert!(err.to_string().contains("outside the arm's reach"), "{err}");
     let err = Scenario::from_toml("[task]\ntarget_offset = [-600.0, 0.0]\n").unwrap_err();
     assert!(err.to_string().contains("outside the sensor"), "{err}");
-    let err = Scenario::from_toml("[task]\ntarget = [500.0, 400.0]\ntarget_offset = [1.0, 1.0]\n").unwrap_err();
+    let err = Scenario::from_toml("[task]\ntarget = [500.0, 400.0]\ntarget_offset = [1.0, 1.0]\n")
+        .unwrap_err();
     assert!(err.to_string().contains("not both"), "{err}");
     let ok = Scenario::from_toml("[task]\ntarget = [500.0, 400.0]\n").unwrap();
     assert_eq!(ok.target, nalgebra::Vector2::new(500.0, 400.0));
@@ -81,7 +105,12 @@ fn target_outside_reach_or_sensor() {
 fn overrides_set_any_value_by_path() {
     let sc = Scenario::from_toml_with(
         "",
-        &["gains.k_p[1]=9".into(), "controller.mode=voltage".into(), "camera.frame_rate=100".into(), "task.target_offset=[10, -10]".into()],
+        &[
+            "gains.k_p[1]=9".into(),
+            "controller.mode=voltage".into(),
+            "camera.frame_rate=100".into(),
+            "task.target_offset=[10, -10]".into(),
+        ],
     )
     .unwrap();
     assert_eq!(sc.controller.gains.k_p, [7.0, 9.0]);
@@ -90,7 +119,10 @@ fn overrides_set_any_value_by_path() {
     assert_eq!(sc.file.camera.frame_rate, 100.0);
     assert_eq!(sc.target - sc.y0, nalgebra::Vector2::new(10.0, -10.0));
     for bad in ["gains.k_p[5]=1", "gains.k_p", "gains.k_p[0].x=1", "=3"] {
-        assert!(Scenario::from_toml_with("", &[bad.to_string()]).is_err(), "{bad}");
+        assert!(
+            Scenario::from_toml_with("", &[bad.to_string()]).is_err(),
+            "{bad}"
+        );
     }
     // An override is validated like the file.
     let err = Scenario::from_toml_with("", &["gains.gamma=-3".into()]).unwrap_err();

@@ -50,7 +50,10 @@ impl fmt::Display for Error {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match *self {
             Error::InvalidDuration { t_f } => {
-                write!(f, "the path duration t_f = {t_f} s must be positive and finite")
+                write!(
+                    f,
+                    "the path duration t_f = {t_f} s must be positive and finite"
+                )
             }
             Error::NonFiniteEndpoint => write!(f, "a path endpoint is not finite"),
         }

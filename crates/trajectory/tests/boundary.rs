@@ -9,7 +9,11 @@ use proptest::prelude::*;
 use trajectory::*;
 
 fn path_strategy() -> impl Strategy<Value = Quintic<2>> {
-    ((0.0..1000.0f64, 0.0..1000.0f64), (-300.0..300.0f64, -300.0..300.0f64), 0.1..10.0f64)
+    (
+        (0.0..1000.0f64, 0.0..1000.0f64),
+        (-300.0..300.0f64, -300.0..300.0f64),
+        0.1..10.0f64,
+    )
         .prop_map(|(a, d, t_f)| {
             let a = Vector2::new(a.0, a.1);
             Quintic::new(a, a + Vector2::new(d.0, d.1), t_f).unwrap()
@@ -81,7 +85,12 @@ proptest! {
 
 #[test]
 fn outside_the_interval() {
-    let path = Quintic::new(Vector3::new(1.0, 2.0, 3.0), Vector3::new(4.0, 5.0, 6.0), 2.0).unwrap();
+    let path = Quintic::new(
+        Vector3::new(1.0, 2.0, 3.0),
+        Vector3::new(4.0, 5.0, 6.0),
+        2.0,
+    )
+    .unwrap();
     for t in [-5.0, -1e-12, f64::NAN] {
         let s = path.sample(t);
         assert_eq!(s.position, path.start());
@@ -97,7 +106,13 @@ fn outside_the_interval() {
 fn invalid_paths_are_errors() {
     let a = Vector2::new(0.0, 0.0);
     for t_f in [0.0, -1.0, f64::NAN, f64::INFINITY] {
-        assert!(matches!(Quintic::new(a, a, t_f), Err(Error::InvalidDuration { .. })), "t_f = {t_f}");
+        assert!(
+            matches!(Quintic::new(a, a, t_f), Err(Error::InvalidDuration { .. })),
+            "t_f = {t_f}"
+        );
     }
-    assert_eq!(Quintic::new(a, Vector2::new(f64::NAN, 0.0), 1.0), Err(Error::NonFiniteEndpoint));
+    assert_eq!(
+        Quintic::new(a, Vector2::new(f64::NAN, 0.0), 1.0),
+        Err(Error::NonFiniteEndpoint)
+    );
 }
