@@ -17,6 +17,20 @@ pub const DEFAULT_SCENARIO_TOML: &str = include_str!("default.toml");
 /// The spec's target offset from y(0), px, used when the file names no target.
 pub const DEFAULT_TARGET_OFFSET: [f64; 2] = [-50.0, 80.0];
 
+/// The shortest control period a scenario may ask for, s.
+pub const MIN_CONTROL_PERIOD: f64 = 1e-5;
+
+/// The most control steps one run may take (10⁹: 11.6 days at 1 kHz).
+pub const MAX_STEPS: f64 = 1e9;
+
+fn t_duration_steps(duration: f64, h: f64) -> f64 {
+    if duration.is_finite() {
+        duration / h
+    } else {
+        0.0
+    }
+}
+
 /// Margin on |sin q2| under which q(0) or the target counts as near-singular (≈ 2.9°).
 pub const NEAR_SINGULAR_SIN_Q2: f64 = 0.05;
 
@@ -525,10 +539,18 @@ impl TryFrom<ScenarioFile> for Scenario {
         // [rates]
         let r = &f.rates;
         let h = r.control_period;
-        if !(h.is_finite() && h > 0.0) {
+        if !(h.is_finite() && h >= MIN_CONTROL_PERIOD) {
             push(
                 "rates.control_period".into(),
-                format!("{h}: must be positive"),
+                format!("{h}: must be at least {MIN_CONTROL_PERIOD} s (100 kHz)"),
+            );
+        } else if t_duration_steps(f.task.duration, h) > MAX_STEPS {
+            push(
+                "task.duration".into(),
+                format!(
+                    "{} s at h = {h} s is more than {MAX_STEPS} control steps",
+                    f.task.duration
+                ),
             );
         } else if f.camera.frame_rate.is_finite() && f.camera.frame_rate > 1.0 / h * (1.0 + 1e-9) {
             push(

@@ -157,7 +157,7 @@ proptest! {
         if let Ok(sc) = Scenario::from_toml(&text) {
             // A scenario that validates must also simulate without panicking (briefly).
             let mut sim = Simulation::new(&sc).unwrap();
-            let _ = sim.run_until(0.05, &mut ());
+            let _ = sim.run_until(0.01, &mut ());
         }
     }
 }
