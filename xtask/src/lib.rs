@@ -1,5 +1,7 @@
 //! Project automation behind `cargo xtask` (a plain workspace member, P3 of the style
-//! guide): `reproduce` reruns the paper's study, redraws its figures and checks its claims.
+//! guide): `reproduce` reruns the paper's study, redraws its figures and checks its claims;
+//! `bench` runs the benchmarks briefly and prints their table.
 
+pub mod bench;
 pub mod plot;
 pub mod reproduce;

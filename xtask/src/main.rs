@@ -14,12 +14,25 @@ tasks:
       --out DIR   output folder (default target/reproduce)
       --check     exit with status 1 if any claim fails
       --docs      write docs/reproduction.md and docs/figures/ (the committed report)
+  bench
+      Run the criterion benches briefly (robot-model, amca, sim) and callgrind on one
+      controller step (if valgrind is installed); print the table of docs/performance.md.
 ";
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
         Some("reproduce") => reproduce_task(&args[1..]),
+        Some("bench") => match xtask::bench::run(&reproduce::workspace_root()) {
+            Ok(table) => {
+                println!("\n{table}");
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::from(1)
+            }
+        },
         Some("help" | "--help" | "-h") | None => {
             print!("{TASKS}");
             ExitCode::SUCCESS

@@ -93,7 +93,19 @@ pub fn forward_dynamics(
     qd: &Vector2<f64>,
     tau: &Vector2<f64>,
 ) -> Result<Vector2<f64>, Error> {
-    let t = Trig::new(q);
+    forward_dynamics_trig(theta, &Trig::new(q), qd, tau)
+}
+
+/// [`forward_dynamics`] from precomputed [`Trig`] (an integrator shares it between stages
+/// with [`Trig::shifted`]).
+#[inline]
+pub fn forward_dynamics_trig(
+    theta: &Theta,
+    t: &Trig,
+    qd: &Vector2<f64>,
+    tau: &Vector2<f64>,
+) -> Result<Vector2<f64>, Error> {
+    let t = *t;
     let h = mass_matrix_trig(theta, &t);
     // C q̇ + D q̇ + g, written out (C from the Christoffel form above).
     let hs = theta[1] * t.s2;

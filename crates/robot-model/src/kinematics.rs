@@ -32,12 +32,15 @@ pub struct Trig {
 }
 
 impl Trig {
-    /// Evaluates the six terms at `q` (three `sincos` calls).
+    /// Evaluates the six terms at `q`: two `sincos` calls, and sin, cos of q1 + q2 by the
+    /// angle-addition formulas (within a few ulp of a direct evaluation, and a third
+    /// cheaper than one).
     #[inline]
     pub fn new(q: &Vector2<f64>) -> Self {
         let (s1, c1) = libm::sincos(q[0]);
         let (s2, c2) = libm::sincos(q[1]);
-        let (s12, c12) = libm::sincos(q[0] + q[1]);
+        let s12 = s1 * c2 + c1 * s2;
+        let c12 = c1 * c2 - s1 * s2;
         Self {
             s1,
             c1,
@@ -45,6 +48,53 @@ impl Trig {
             c2,
             s12,
             c12,
+        }
+    }
+}
+
+/// sin δ and cos δ for |δ| ≤ [`Trig::SHIFT_LIMIT`] by their Taylor series in Horner form
+/// (multiplications only); the first omitted terms, δ⁹/9! and δ⁸/8!, are below 3e-21
+/// there, far under one ulp of the results.
+#[inline]
+fn small_sincos(d: f64) -> (f64, f64) {
+    const S3: f64 = -1.0 / 6.0;
+    const S5: f64 = 1.0 / 120.0;
+    const S7: f64 = -1.0 / 5040.0;
+    const C4: f64 = 1.0 / 24.0;
+    const C6: f64 = -1.0 / 720.0;
+    let d2 = d * d;
+    let s = d + d * d2 * (S3 + d2 * (S5 + d2 * S7));
+    let c = 1.0 + d2 * (-0.5 + d2 * (C4 + d2 * C6));
+    (s, c)
+}
+
+impl Trig {
+    /// Largest joint increment |δ_i| (rad) that [`shifted`](Self::shifted) handles by
+    /// series; larger ones fall back to [`Trig::new`].
+    pub const SHIFT_LIMIT: f64 = 1e-2;
+
+    /// The terms at `q + dq` from those at `q`, by angle addition with sin, cos of the small
+    /// increments from their series: what an integrator needs at its intermediate stages,
+    /// at a fraction of the cost of [`Trig::new`]. Agrees with `Trig::new(q + dq)` to a few
+    /// ulp (tested); falls back to it when an increment exceeds [`Self::SHIFT_LIMIT`].
+    #[inline]
+    pub fn shifted(&self, q: &Vector2<f64>, dq: &Vector2<f64>) -> Self {
+        if dq[0].abs() > Self::SHIFT_LIMIT || dq[1].abs() > Self::SHIFT_LIMIT {
+            return Self::new(&(q + dq));
+        }
+        let (sd1, cd1) = small_sincos(dq[0]);
+        let (sd2, cd2) = small_sincos(dq[1]);
+        let s1 = self.s1 * cd1 + self.c1 * sd1;
+        let c1 = self.c1 * cd1 - self.s1 * sd1;
+        let s2 = self.s2 * cd2 + self.c2 * sd2;
+        let c2 = self.c2 * cd2 - self.s2 * sd2;
+        Self {
+            s1,
+            c1,
+            s2,
+            c2,
+            s12: s1 * c2 + c1 * s2,
+            c12: c1 * c2 - s1 * s2,
         }
     }
 }

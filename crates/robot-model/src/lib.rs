@@ -63,9 +63,9 @@ mod regressor;
 
 pub use arm::{ArmModel, KinematicState, TwoLinkArm, TwoLinkVoltageArm};
 pub use dynamics::{
-    coriolis_matrix, coriolis_matrix_trig, forward_dynamics, friction_matrix, gravity_torque,
-    gravity_torque_trig, inertia_bounds, inverse_dynamics, kinetic_energy, mass_matrix,
-    mass_matrix_dot, mass_matrix_trig, potential_energy,
+    coriolis_matrix, coriolis_matrix_trig, forward_dynamics, forward_dynamics_trig,
+    friction_matrix, gravity_torque, gravity_torque_trig, inertia_bounds, inverse_dynamics,
+    kinetic_energy, mass_matrix, mass_matrix_dot, mass_matrix_trig, potential_energy,
 };
 pub use error::Error;
 pub use kinematics::{Geometry, SINGULARITY_THRESHOLD, Trig, inverse_2x2_checked};

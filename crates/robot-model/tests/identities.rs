@@ -358,3 +358,30 @@ fn energy_is_conserved_to_integrator_order() {
         );
     }
 }
+
+proptest! {
+    /// `Trig` computes sin, cos of q1 + q2 by angle addition: within a few ulp of libm.
+    /// The direct reference rounds q1 + q2 first, an argument error of up to
+    /// |q1 + q2| ε / 2, so the tolerance is 4 ε plus that.
+    #[test]
+    fn trig_angle_addition_is_accurate(q in vec2(10.0)) {
+        let t = Trig::new(&q);
+        let tol = 4.0 * f64::EPSILON + (q[0] + q[1]).abs() * f64::EPSILON;
+        prop_assert!((t.s12 - (q[0] + q[1]).sin()).abs() <= tol);
+        prop_assert!((t.c12 - (q[0] + q[1]).cos()).abs() <= tol);
+    }
+}
+
+proptest! {
+    /// `Trig::shifted` agrees with a direct evaluation at q + dq to a few ulp, inside and
+    /// beyond its series range (where it falls back).
+    #[test]
+    fn trig_shift_matches_direct_evaluation(q in vec2(10.0), dq in vec2(0.02)) {
+        let shifted = Trig::new(&q).shifted(&q, &dq);
+        let direct = Trig::new(&(q + dq));
+        for (a, b) in [(shifted.s1, direct.s1), (shifted.c1, direct.c1), (shifted.s2, direct.s2), (shifted.c2, direct.c2), (shifted.s12, direct.s12), (shifted.c12, direct.c12)] {
+            // The direct reference rounds q + dq (argument error |q| ε / 2).
+            prop_assert!((a - b).abs() <= 8.0 * f64::EPSILON + (q.amax() + 0.02) * f64::EPSILON, "{a} vs {b}");
+        }
+    }
+}

@@ -10,7 +10,7 @@ use nalgebra::{SVector, Vector2};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
-use robot_model::{TwoLinkArm, TwoLinkVoltageArm, forward_dynamics};
+use robot_model::{Trig, TwoLinkArm, TwoLinkVoltageArm, forward_dynamics_trig};
 use std::time::Instant;
 use trajectory::Quintic;
 
@@ -311,28 +311,32 @@ impl<'a> Simulation<'a> {
         let n = sc.file.rates.plant_substeps.max(1);
         let dt = h / f64::from(n);
         let theta = &sc.theta;
-        let f = |t: f64, q: &Vector2<f64>, qd: &Vector2<f64>| {
+        // Forward dynamics at a stage, from the substep's trig shifted by the stage's
+        // joint increment (Trig::shifted: a few ulp from direct evaluation, far cheaper).
+        let f = |t: f64, trig: &Trig, qd: &Vector2<f64>| {
             let tau = self.applied_torque(volts, t, qd);
-            forward_dynamics(theta, q, qd, &tau).map_err(|source| SimError::Plant { t, source })
+            forward_dynamics_trig(theta, trig, qd, &tau)
+                .map_err(|source| SimError::Plant { t, source })
         };
         let (mut q, mut qd) = (self.q, self.qd);
         for i in 0..n {
             let t = t0 + f64::from(i) * dt;
+            let trig = Trig::new(&q);
             match sc.file.rates.integrator {
                 Integrator::Rk4 => {
-                    let k1v = f(t, &q, &qd)?;
+                    let k1v = f(t, &trig, &qd)?;
                     let k1q = qd;
-                    let (q2, qd2) = (q + k1q * (0.5 * dt), qd + k1v * (0.5 * dt));
-                    let k2v = f(t + 0.5 * dt, &q2, &qd2)?;
-                    let (q3, qd3) = (q + qd2 * (0.5 * dt), qd + k2v * (0.5 * dt));
-                    let k3v = f(t + 0.5 * dt, &q3, &qd3)?;
-                    let (q4, qd4) = (q + qd3 * dt, qd + k3v * dt);
-                    let k4v = f(t + dt, &q4, &qd4)?;
+                    let (dq2, qd2) = (k1q * (0.5 * dt), qd + k1v * (0.5 * dt));
+                    let k2v = f(t + 0.5 * dt, &trig.shifted(&q, &dq2), &qd2)?;
+                    let (dq3, qd3) = (qd2 * (0.5 * dt), qd + k2v * (0.5 * dt));
+                    let k3v = f(t + 0.5 * dt, &trig.shifted(&q, &dq3), &qd3)?;
+                    let (dq4, qd4) = (qd3 * dt, qd + k3v * dt);
+                    let k4v = f(t + dt, &trig.shifted(&q, &dq4), &qd4)?;
                     q += (k1q + qd2 * 2.0 + qd3 * 2.0 + qd4) * (dt / 6.0);
                     qd += (k1v + k2v * 2.0 + k3v * 2.0 + k4v) * (dt / 6.0);
                 }
                 Integrator::Euler => {
-                    let a = f(t, &q, &qd)?;
+                    let a = f(t, &trig, &qd)?;
                     q += qd * dt;
                     qd += a * dt;
                 }
