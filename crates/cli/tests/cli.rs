@@ -208,3 +208,34 @@ fn model_prints_json_and_rejects_bad_numbers() {
     ]);
     assert!(o.status.success());
 }
+
+#[test]
+fn sweep_writes_runs_and_summary_and_is_identical_across_jobs() {
+    let dir = tmp("sweep");
+    let f = dir.join("s.toml");
+    std::fs::write(&f, format!("base = \"{}\"\nsamples = 5\nset = [\"task.duration=0.3\"]\n[[vary]]\npath = \"noise.pixel_sigma\"\nuniform = [0.0, 1.0]\n", paper())).unwrap();
+    let (a, b) = (dir.join("a"), dir.join("b"));
+    for (out, jobs) in [(&a, "1"), (&b, "2")] {
+        let o = amca(&[
+            "sweep",
+            f.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--jobs",
+            jobs,
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let runs = std::fs::read_to_string(a.join("runs.csv")).unwrap();
+    assert_eq!(runs.lines().count(), 6);
+    assert_eq!(runs, std::fs::read_to_string(b.join("runs.csv")).unwrap());
+    assert!(
+        std::fs::read_to_string(a.join("summary.md"))
+            .unwrap()
+            .contains("| all | 5 |")
+    );
+    std::fs::write(&f, "[[vary]]\npath = \"gains.k\"\n").unwrap();
+    let o = amca(&["sweep", f.to_str().unwrap(), "--out", a.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("vary[0]"));
+}

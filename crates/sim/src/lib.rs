@@ -34,6 +34,7 @@ pub mod overrides;
 mod record;
 mod scenario;
 mod simulator;
+pub mod sweep;
 
 pub use error::{ScenarioError, SimError};
 pub use record::{CsvRecorder, MAX_THETA, Recorder, Series, StepRecord, Summary, csv_header};

@@ -44,10 +44,11 @@ pub enum ControllerKind {
     /// AMCA without the second-order sliding terms (K_γ = 0, s_d = 0): Slotine–Li style
     /// adaptive control in image coordinates.
     SlotineLi,
-    /// The same law with adaptation off and θ̂ fixed at θ (1 + `theta_error`).
+    /// The same law with adaptation off and θ̂ fixed at θ (1 + `theta_error`), θ of the
+    /// nominal arm (without payload).
     Fixed,
     /// Image-based transpose-Jacobian PD with gravity compensation,
-    /// τ = −Jᵀ R_φ K_p Δy − K_v q̇ + ĝ(q), with ĝ from θ (1 + `theta_error`).
+    /// τ = −Jᵀ R_φ K_p Δy − K_v q̇ + ĝ(q), with ĝ from the nominal θ (1 + `theta_error`).
     PdGravity,
 }
 
@@ -672,7 +673,8 @@ impl TryFrom<ScenarioFile> for Scenario {
         let theta_hat0 = if t.theta_hat0.is_empty() {
             match kind {
                 ControllerKind::Fixed | ControllerKind::PdGravity => {
-                    let th = theta * (1.0 + c.theta_error);
+                    // The nominal arm's θ: a payload is what the fixed law does not know.
+                    let th = base.base_parameters() * (1.0 + c.theta_error);
                     match c.mode {
                         Mode::Torque => th.as_slice().to_vec(),
                         Mode::Voltage => {

@@ -222,3 +222,82 @@ fn run_to_dir_writes_csv_and_summary_atomically() {
     assert!(!dir.join("run.csv.tmp").exists() && !dir.join("summary.json.tmp").exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Each baseline on the nominal task: where it reaches the target, and its documented
+/// failure modes.
+#[test]
+fn baselines_reach_the_target_or_fail_as_documented() {
+    let final_err = |o: &[&str]| {
+        let out = run(&scenario(o), &mut ());
+        assert!(out.is_ok(), "{o:?}: {:?}", out.error);
+        let s = out.summary;
+        (
+            s.final_abs_error[0].max(s.final_abs_error[1]),
+            s.max_abs_error[0].max(s.max_abs_error[1]),
+            s.saturated_fraction,
+        )
+    };
+    for kind in [
+        &["controller.kind=slotine-li"][..],
+        &["controller.kind=fixed"],
+        &["controller.kind=fixed", "controller.theta_error=0.3"],
+        &["controller.kind=fixed", "controller.theta_error=-0.3"],
+        &["controller.kind=pd-gravity"],
+    ] {
+        let (fin, _, sat) = final_err(kind);
+        assert!(
+            fin < 1.0 && sat == 0.0,
+            "{kind:?}: final {fin} px, saturated {sat}"
+        );
+    }
+    // PD regulates toward a moving y_d without feedforward: it lags by many pixels …
+    let (_, peak, _) = final_err(&["controller.kind=pd-gravity"]);
+    assert!(peak > 10.0, "the PD lag should be large, was {peak} px");
+    // … and, with no integral action, keeps a steady error under an unknown payload.
+    let (fin, _, _) = final_err(&["controller.kind=pd-gravity", "robot.payload=1.0"]);
+    assert!(
+        fin > 1.0,
+        "PD with an unknown 1 kg payload should keep an offset, got {fin} px"
+    );
+    // AMCA learns the payload.
+    let (fin, _, sat) = final_err(&["robot.payload=1.0"]);
+    assert!(fin < 1.0 && sat == 0.0);
+    // Voltage mode: with K_p in volts equal to the torque-mode K_p/K_a it works; with the
+    // paper's 7 V·… taken literally it is 4× stiffer and chatters into saturation.
+    let (fin, _, sat) = final_err(&["controller.mode=voltage", "gains.k_p=[1.75, 2.8]"]);
+    assert!(fin < 1.0 && sat == 0.0);
+    let (_, _, sat) = final_err(&["controller.mode=voltage"]);
+    assert!(sat > 0.5, "saturated {sat}");
+    // ẏ from frame differences: fine at 1 kHz, unstable at 33 Hz.
+    let (fin, _, _) = final_err(&[
+        "controller.velocity=frame-difference",
+        "camera.frame_rate=1000",
+    ]);
+    assert!(fin < 1.0);
+    let (fin, _, _) = final_err(&["controller.velocity=frame-difference"]);
+    assert!(fin > 10.0);
+}
+
+/// Feature prediction removes the voltage ripple of the 33 Hz camera.
+#[test]
+fn feature_prediction_removes_the_ripple() {
+    let ripple = |o: &[&str]| {
+        let mut s = Series::new(1, 10_000);
+        assert!(run(&scenario(o), &mut s).is_ok());
+        s.rows
+            .windows(2)
+            .map(|w| (w[1].u[0] - w[0].u[0]).abs())
+            .sum::<f64>()
+    };
+    let plain = ripple(&[]);
+    let predicted = ripple(&["controller.feature_prediction=true"]);
+    assert!(predicted < 0.2 * plain, "ripple {predicted} vs {plain}");
+    let out = run(
+        &scenario(&[
+            "controller.feature_prediction=true",
+            "rates.latency_frames=2",
+        ]),
+        &mut (),
+    );
+    assert!(out.is_ok() && out.summary.final_abs_error.iter().all(|e| *e < 1.0));
+}
