@@ -14,6 +14,9 @@ tasks:
       --out DIR   output folder (default target/reproduce)
       --check     exit with status 1 if any claim fails
       --docs      write docs/reproduction.md and docs/figures/ (the committed report)
+  studies [--out DIR] [--jobs N]
+      Baselines against AMCA, robustness sweeps and a 2 x 1000-run Monte Carlo; writes
+      baselines.md, robustness.md and figures into DIR (default docs).
   bench
       Run the criterion benches briefly (robot-model, amca, sim) and callgrind on one
       controller step (if valgrind is installed); print the table of docs/performance.md.
@@ -23,6 +26,7 @@ fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
         Some("reproduce") => reproduce_task(&args[1..]),
+        Some("studies") => studies_task(&args[1..]),
         Some("bench") => match xtask::bench::run(&reproduce::workspace_root()) {
             Ok(table) => {
                 println!("\n{table}");
@@ -87,6 +91,42 @@ fn reproduce_task(args: &[String]) -> ExitCode {
                 eprintln!("error: {failed} claim(s) failed");
                 return ExitCode::from(1);
             }
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+fn studies_task(args: &[String]) -> ExitCode {
+    let mut out = reproduce::workspace_root().join("docs");
+    let mut jobs = 0;
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        match (a.as_str(), it.next()) {
+            ("--out", Some(d)) => out = PathBuf::from(d),
+            ("--jobs", Some(n)) => match n.parse() {
+                Ok(n) => jobs = n,
+                Err(_) => {
+                    eprintln!("error: --jobs takes a number");
+                    return ExitCode::from(2);
+                }
+            },
+            _ => {
+                eprintln!("error: unknown option `{a}`\n\n{TASKS}");
+                return ExitCode::from(2);
+            }
+        }
+    }
+    let start = std::time::Instant::now();
+    match xtask::studies::run(&out, jobs) {
+        Ok(files) => {
+            for f in files {
+                println!("wrote {}", f.display());
+            }
+            println!("({:.1} s)", start.elapsed().as_secs_f64());
             ExitCode::SUCCESS
         }
         Err(e) => {
