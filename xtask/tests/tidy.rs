@@ -102,11 +102,15 @@ fn math_crates_do_no_io_and_stay_independent() {
 fn every_figure_a_doc_links_exists() {
     // The committed studies and report link SVG and PNG figures under docs/figures/.
     for doc in ["reproduction.md", "baselines.md", "robustness.md"] {
-        let text = std::fs::read_to_string(root().join("docs").join(doc)).unwrap_or_else(|_| panic!("docs/{doc} missing"));
+        let text = std::fs::read_to_string(root().join("docs").join(doc))
+            .unwrap_or_else(|_| panic!("docs/{doc} missing"));
         let mut links = 0;
         for part in text.split("(figures/").skip(1) {
             let name = part.split(')').next().unwrap();
-            assert!(root().join("docs/figures").join(name).is_file(), "docs/{doc} links missing figures/{name}");
+            assert!(
+                root().join("docs/figures").join(name).is_file(),
+                "docs/{doc} links missing figures/{name}"
+            );
             links += 1;
         }
         assert!(links > 0, "docs/{doc} shows no figure");
