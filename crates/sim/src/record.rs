@@ -212,7 +212,8 @@ pub struct Summary {
     pub max_abs_volts: [f64; 2],
     /// Fraction of steps in which any axis saturated.
     pub saturated_fraction: f64,
-    /// θ̂ at the end.
+    /// θ̂ at the end: the estimate the last step's command used (the last Euler update,
+    /// h θ̂̇, is not applied to any command and is not included).
     pub final_theta_hat: Vec<f64>,
     /// The true parameters in the controller's parameterisation (θ, or θ_v in voltage
     /// mode with the true K_a), for comparison.

@@ -30,6 +30,18 @@ struct Command {
     n_theta: usize,
 }
 
+impl<const P: usize> From<&amca::Output<P>> for Command {
+    #[inline]
+    fn from(o: &amca::Output<P>) -> Self {
+        Command {
+            volts: o.volts,
+            saturated: o.saturated,
+            theta_hat: pad(&o.signals.theta_hat),
+            n_theta: P,
+        }
+    }
+}
+
 fn pad<const P: usize>(v: &SVector<f64, P>) -> [f64; MAX_THETA] {
     let mut out = [0.0; MAX_THETA];
     out[..P].copy_from_slice(v.as_slice());
@@ -67,24 +79,8 @@ impl AnyController {
     #[inline]
     fn step(&mut self, m: &Measurement, r: &Reference) -> Result<Command, amca::Error> {
         Ok(match self {
-            AnyController::Torque(c) => {
-                let o = c.step(m, r)?;
-                Command {
-                    volts: o.volts,
-                    saturated: o.saturated,
-                    theta_hat: pad(&o.signals.theta_hat),
-                    n_theta: 8,
-                }
-            }
-            AnyController::Voltage(c) => {
-                let o = c.step(m, r)?;
-                Command {
-                    volts: o.volts,
-                    saturated: o.saturated,
-                    theta_hat: pad(&o.signals.theta_hat),
-                    n_theta: 11,
-                }
-            }
+            AnyController::Torque(c) => Command::from(&c.step(m, r)?),
+            AnyController::Voltage(c) => Command::from(&c.step(m, r)?),
             AnyController::Pd(c) => {
                 let o = c.step(m, r)?;
                 Command {
