@@ -83,7 +83,8 @@ pub fn kinetic_energy(theta: &Theta, q: &Vector2<f64>, qd: &Vector2<f64>) -> f64
 
 /// Forward dynamics of (1): q̈ = H⁻¹ (τ − τ_p − C q̇ − D q̇ − g), rad/s².
 ///
-/// `tau` is the joint torque, `tau_p` the external perturbation of (1) (N·m). Uses the
+/// `tau` is the net joint torque τ − τ_p (N·m): the caller subtracts the external
+/// perturbation of (1) (the simulator adds its disturbance torques, i.e. −τ_p). Uses the
 /// closed-form 2×2 inverse; [`Error::InertiaNotPositiveDefinite`] when det H ≤ 0, which
 /// only non-physical parameters produce.
 #[inline]
