@@ -843,6 +843,24 @@ fn report(rep: &Reproduction, opts: &Options) -> String {
         claim_value(&rep.claims, "C6'"),
         claim_value(&rep.claims, "C6")
     );
+    let coupled = workspace_root().join(paper.file);
+    let continuous = Scenario::load(&coupled, &["rates.integrator=coupled-rk4".into()])
+        .ok()
+        .map(|sc| sim::run(&sc, &mut ()).summary);
+    if let Some(c) = continuous {
+        md += &format!(
+            "- **Part of the ripple is the 1 kHz law, not the camera.** Integrating plant and controller state together with the law \
+               re-evaluated at every RK4 stage (`rates.integrator = \"coupled-rk4\"`, the continuous-time controller of the paper's analysis, \
+               same 33 Hz camera) lowers the peak voltages from {:.2} / {:.2} V to {:.2} / {:.2} V, with the same final error ({:.4} / {:.4} px): \
+               the encoder-velocity feedback at K_p = 7 is close to the stability limit of a 1 ms hold (see docs/robustness.md).\n",
+            paper.summary.max_abs_volts[0],
+            paper.summary.max_abs_volts[1],
+            c.max_abs_volts[0],
+            c.max_abs_volts[1],
+            c.final_abs_error[0],
+            c.final_abs_error[1]
+        );
+    }
     md += "- **Discrete-time law.** The law is evaluated at 1 kHz with σ and θ̂ advanced by explicit Euler, and the discontinuous \
            sign(s1) of (15) is kept as the paper writes it; the plant is integrated by RK4 under the held command (spec 2.2).\n";
     md

@@ -83,6 +83,11 @@ pub enum Integrator {
     Rk4,
     /// Explicit Euler (for studies of the discretisation only).
     Euler,
+    /// Plant and controller state [q, q̇, σ, θ̂] integrated together by RK4, the law
+    /// re-evaluated at every stage from its continuous-time rates (σ̇, θ̂̇) with the camera
+    /// frame held: the continuous-time controller of the paper's analysis, sampled only by
+    /// the camera. An option for studying the discretisation, never the default.
+    CoupledRk4,
 }
 
 /// `[controller]`.
@@ -643,6 +648,21 @@ impl TryFrom<ScenarioFile> for Scenario {
                 "controller.theta_error".into(),
                 format!("{}: must be finite", c.theta_error),
             );
+        }
+        if r.integrator == Integrator::CoupledRk4 {
+            if kind == ControllerKind::PdGravity {
+                push(
+                    "rates.integrator".into(),
+                    "coupled-rk4 integrates a controller state; pd-gravity has none (use rk4)"
+                        .into(),
+                );
+            }
+            if c.velocity != VelocitySource::Encoders || c.feature_prediction {
+                push(
+                    "rates.integrator".into(),
+                    "coupled-rk4 needs ẏ from the encoders and no feature prediction".into(),
+                );
+            }
         }
         if kind == ControllerKind::PdGravity {
             if c.mode == Mode::Voltage {

@@ -10,7 +10,7 @@ use nalgebra::{SVector, Vector2};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
-use robot_model::{Trig, TwoLinkArm, TwoLinkVoltageArm, forward_dynamics_trig};
+use robot_model::{ArmModel, Trig, TwoLinkArm, TwoLinkVoltageArm, forward_dynamics_trig};
 use std::time::Instant;
 use trajectory::Quintic;
 
@@ -76,20 +76,50 @@ impl AnyController {
         })
     }
 
+    /// The command at t_k without the Euler update (coupled integration), latching s(0).
+    fn evaluate_latching(
+        &mut self,
+        m: &Measurement,
+        r: &Reference,
+    ) -> Result<Command, amca::Error> {
+        fn latch<A: ArmModel<P>, const P: usize>(
+            c: &mut Controller<A, P>,
+            m: &Measurement,
+            r: &Reference,
+        ) -> Result<Command, amca::Error> {
+            let o = c.evaluate(m, r)?;
+            if c.state().s0.is_none() {
+                c.state_mut().s0 = Some((m.t, o.signals.s));
+            }
+            Ok(Command::from(&o))
+        }
+        match self {
+            AnyController::Torque(c) => latch(c, m, r),
+            AnyController::Voltage(c) => latch(c, m, r),
+            AnyController::Pd(c) => self::AnyController::pd_command(c, m, r),
+        }
+    }
+
+    fn pd_command(
+        c: &mut PdGravity<TwoLinkArm, 8>,
+        m: &Measurement,
+        r: &Reference,
+    ) -> Result<Command, amca::Error> {
+        let o = c.step(m, r)?;
+        Ok(Command {
+            volts: o.volts,
+            saturated: o.saturated,
+            theta_hat: pad(c.theta_hat()),
+            n_theta: 8,
+        })
+    }
+
     #[inline]
     fn step(&mut self, m: &Measurement, r: &Reference) -> Result<Command, amca::Error> {
         Ok(match self {
             AnyController::Torque(c) => Command::from(&c.step(m, r)?),
             AnyController::Voltage(c) => Command::from(&c.step(m, r)?),
-            AnyController::Pd(c) => {
-                let o = c.step(m, r)?;
-                Command {
-                    volts: o.volts,
-                    saturated: o.saturated,
-                    theta_hat: pad(c.theta_hat()),
-                    n_theta: 8,
-                }
-            }
+            AnyController::Pd(c) => Self::pd_command(c, m, r)?,
         })
     }
 }
@@ -197,18 +227,7 @@ impl<'a> Simulation<'a> {
 
     #[inline]
     fn applied_torque(&self, volts: &Vector2<f64>, t: f64, qd: &Vector2<f64>) -> Vector2<f64> {
-        let d = &self.sc.file.disturbance;
-        let mut tau = self.k_a.component_mul(volts) + Vector2::from(d.constant);
-        if d.sine_frequency > 0.0 || d.sine_amplitude != [0.0; 2] {
-            let s = (2.0 * std::f64::consts::PI * d.sine_frequency * t).sin();
-            tau += Vector2::from(d.sine_amplitude) * s;
-        }
-        for i in 0..2 {
-            if d.coulomb[i] != 0.0 && qd[i] != 0.0 {
-                tau[i] -= d.coulomb[i] * qd[i].signum();
-            }
-        }
-        tau
+        applied_torque(self.sc, &self.k_a, volts, t, qd)
     }
 
     /// One control step at t_k; returns what happened at t_k. After an error the
@@ -255,7 +274,12 @@ impl<'a> Simulation<'a> {
             y,
             frame_time,
         };
-        let cmd = self.controller.step(&m, &reference)?;
+        let coupled = sc.file.rates.integrator == Integrator::CoupledRk4;
+        let cmd = if coupled {
+            self.controller.evaluate_latching(&m, &reference)?
+        } else {
+            self.controller.step(&m, &reference)?
+        };
         let tau_now = self.applied_torque(&cmd.volts, t, &self.qd);
         let record = StepRecord {
             t,
@@ -278,7 +302,11 @@ impl<'a> Simulation<'a> {
             new_frame,
         };
         // 5. The plant over [t_k, t_k + h] with V held.
-        self.integrate(&cmd.volts, t, h)?;
+        if coupled {
+            self.integrate_coupled(&m, &path, t, h)?;
+        } else {
+            self.integrate(&cmd.volts, t, h)?;
+        }
         self.k += 1;
         let t_next = self.time();
         if !(self.q.iter().chain(self.qd.iter()).all(|v| v.is_finite())) {
@@ -302,6 +330,33 @@ impl<'a> Simulation<'a> {
         Ok(record)
     }
 
+    /// [q, q̇, σ, θ̂] by RK4 over [t0, t0 + h], the law re-evaluated at each stage with the
+    /// frame of `m` held (Integrator::CoupledRk4).
+    fn integrate_coupled(
+        &mut self,
+        m: &Measurement,
+        path: &Quintic<2>,
+        t0: f64,
+        h: f64,
+    ) -> Result<(), SimError> {
+        let sc = self.sc;
+        let n = sc.file.rates.plant_substeps.max(1);
+        let k_a = self.k_a;
+        match &mut self.controller {
+            AnyController::Torque(c) => {
+                coupled_rk4(sc, &k_a, c, m, path, &mut self.q, &mut self.qd, t0, h, n)
+            }
+            AnyController::Voltage(c) => {
+                coupled_rk4(sc, &k_a, c, m, path, &mut self.q, &mut self.qd, t0, h, n)
+            }
+            // Rejected at validation; under the held command if reached anyway.
+            AnyController::Pd(_) => {
+                let cmd = self.controller.step(m, &path.sample(t0).into())?;
+                self.integrate(&cmd.volts, t0, h)
+            }
+        }
+    }
+
     fn integrate(&mut self, volts: &Vector2<f64>, t0: f64, h: f64) -> Result<(), SimError> {
         let sc = self.sc;
         let n = sc.file.rates.plant_substeps.max(1);
@@ -319,7 +374,7 @@ impl<'a> Simulation<'a> {
             let t = t0 + f64::from(i) * dt;
             let trig = Trig::new(&q);
             match sc.file.rates.integrator {
-                Integrator::Rk4 => {
+                Integrator::Rk4 | Integrator::CoupledRk4 => {
                     let k1v = f(t, &trig, &qd)?;
                     let k1q = qd;
                     let (dq2, qd2) = (k1q * (0.5 * dt), qd + k1v * (0.5 * dt));
@@ -351,6 +406,89 @@ impl<'a> Simulation<'a> {
         }
         Ok(())
     }
+}
+
+/// The torque reaching the joints: K_a sat(V) (V already saturated) plus the scenario's
+/// disturbances at time t and velocity q̇ (constant, sinusoidal, Coulomb).
+#[inline]
+fn applied_torque(
+    sc: &Scenario,
+    k_a: &Vector2<f64>,
+    volts: &Vector2<f64>,
+    t: f64,
+    qd: &Vector2<f64>,
+) -> Vector2<f64> {
+    let d = &sc.file.disturbance;
+    let mut tau = k_a.component_mul(volts) + Vector2::from(d.constant);
+    if d.sine_frequency > 0.0 || d.sine_amplitude != [0.0; 2] {
+        let s = (2.0 * std::f64::consts::PI * d.sine_frequency * t).sin();
+        tau += Vector2::from(d.sine_amplitude) * s;
+    }
+    for i in 0..2 {
+        if d.coulomb[i] != 0.0 && qd[i] != 0.0 {
+            tau[i] -= d.coulomb[i] * qd[i].signum();
+        }
+    }
+    tau
+}
+
+/// RK4 on x = [q, q̇, σ, θ̂] with the law's continuous-time rates: one control period in
+/// `n` substeps, the camera frame of `m` held, the command recomputed at every stage.
+#[allow(clippy::too_many_arguments)]
+fn coupled_rk4<A: ArmModel<P>, const P: usize>(
+    sc: &Scenario,
+    k_a: &Vector2<f64>,
+    ctl: &mut Controller<A, P>,
+    m: &Measurement,
+    path: &Quintic<2>,
+    q: &mut Vector2<f64>,
+    qd: &mut Vector2<f64>,
+    t0: f64,
+    h: f64,
+    n: u32,
+) -> Result<(), SimError> {
+    type X<const P: usize> = (Vector2<f64>, Vector2<f64>, Vector2<f64>, SVector<f64, P>);
+    let theta = &sc.theta;
+    let mut x: X<P> = (*q, *qd, ctl.state().sigma, ctl.state().theta_hat);
+    let mut f = |t: f64, x: &X<P>| -> Result<X<P>, SimError> {
+        ctl.state_mut().sigma = x.2;
+        ctl.state_mut().theta_hat = x.3;
+        let meas = Measurement {
+            t,
+            q: x.0,
+            qd: x.1,
+            ..*m
+        };
+        let out = ctl.evaluate(&meas, &path.sample(t).into())?;
+        let tau = applied_torque(sc, k_a, &out.volts, t, &x.1);
+        let qdd = robot_model::forward_dynamics(theta, &x.0, &x.1, &tau)
+            .map_err(|source| SimError::Plant { t, source })?;
+        Ok((x.1, qdd, out.signals.sigma_dot, out.signals.theta_hat_dot))
+    };
+    let add = |x: &X<P>, k: &X<P>, s: f64| -> X<P> {
+        (x.0 + k.0 * s, x.1 + k.1 * s, x.2 + k.2 * s, x.3 + k.3 * s)
+    };
+    let dt = h / f64::from(n);
+    for i in 0..n {
+        let t = t0 + f64::from(i) * dt;
+        let k1 = f(t, &x)?;
+        let k2 = f(t + 0.5 * dt, &add(&x, &k1, 0.5 * dt))?;
+        let k3 = f(t + 0.5 * dt, &add(&x, &k2, 0.5 * dt))?;
+        let k4 = f(t + dt, &add(&x, &k3, dt))?;
+        x = (
+            x.0 + (k1.0 + k2.0 * 2.0 + k3.0 * 2.0 + k4.0) * (dt / 6.0),
+            x.1 + (k1.1 + k2.1 * 2.0 + k3.1 * 2.0 + k4.1) * (dt / 6.0),
+            x.2 + (k1.2 + k2.2 * 2.0 + k3.2 * 2.0 + k4.2) * (dt / 6.0),
+            x.3 + (k1.3 + k2.3 * 2.0 + k3.3 * 2.0 + k4.3) * (dt / 6.0),
+        );
+    }
+    *q = x.0;
+    *qd = x.1;
+    let st = ctl.state_mut();
+    st.sigma = x.2;
+    st.theta_hat = x.3;
+    st.steps += 1;
+    Ok(())
 }
 
 /// Why [`Simulation::run_until`] stopped early.

@@ -301,3 +301,37 @@ fn feature_prediction_removes_the_ripple() {
     );
     assert!(out.is_ok() && out.summary.final_abs_error.iter().all(|e| *e < 1.0));
 }
+
+/// The coupled integrator (plant and controller state by one RK4, the law re-evaluated at
+/// every stage) is an option: it reaches the target, differs from the canonical loop, and
+/// refuses the stateless PD.
+#[test]
+fn coupled_rk4_is_an_option_not_the_default() {
+    let canonical = run(&scenario(&[]), &mut ());
+    let coupled = run(&scenario(&["rates.integrator=coupled-rk4"]), &mut ());
+    assert!(coupled.is_ok(), "{:?}", coupled.error);
+    let (c, d) = (&coupled.summary, &canonical.summary);
+    assert!(c.final_abs_error.iter().all(|e| *e < 1.0) && c.saturated_fraction == 0.0);
+    assert_ne!(c.max_abs_volts, d.max_abs_volts);
+    assert_ne!(c.final_theta_hat, d.final_theta_hat);
+    assert!(
+        Scenario::from_toml_with(
+            "",
+            &[
+                "rates.integrator=coupled-rk4".into(),
+                "controller.kind=pd-gravity".into()
+            ]
+        )
+        .is_err()
+    );
+    assert!(
+        Scenario::from_toml_with(
+            "",
+            &[
+                "rates.integrator=coupled-rk4".into(),
+                "controller.feature_prediction=true".into()
+            ]
+        )
+        .is_err()
+    );
+}
