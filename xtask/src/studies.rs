@@ -330,94 +330,53 @@ pub fn baselines(fig_dir: &Path) -> Result<(String, &'static Contender), String>
     Ok((md, best))
 }
 
-/// Runs one robustness axis for AMCA and `baseline`, returns the points per contender.
+/// Runs one robustness axis for every contender: per value, a sweep whose variants are
+/// the contenders and whose `set` gives every path of the axis that value. Returns the
+/// points per contender, in value order.
 fn sweep_axis(
     axis: &Axis,
     contenders: &[&Contender],
     jobs: usize,
 ) -> Result<Vec<Vec<Point>>, String> {
-    let mut text = String::from("base = \"scenarios/paper.toml\"\n");
-    for c in contenders {
-        let _ = writeln!(
-            text,
-            "[[variant]]\nname = \"{}\"\nset = [{}]",
-            c.name,
-            c.set
-                .iter()
-                .map(|s| format!("{s:?}"))
-                .collect::<Vec<_>>()
-                .join(", ")
-        );
-    }
-    // One axis, possibly several paths set together: a variant per path is not what we
-    // want, so the values go through `values` of the first path and the other paths
-    // follow through per-value overrides built here.
-    let mut all = Vec::new();
-    for _ in contenders {
-        all.push(Vec::new());
-    }
-    let fmtv = |v: f64| {
-        if axis.integer {
-            format!("{}", v as i64)
+    let root = crate::reproduce::workspace_root();
+    let variants: String = contenders
+        .iter()
+        .map(|c| {
+            let set: Vec<String> = c.set.iter().map(|s| format!("{s:?}")).collect();
+            format!(
+                "[[variant]]\nname = {:?}\nset = [{}]\n",
+                c.name,
+                set.join(", ")
+            )
+        })
+        .collect();
+    let mut all: Vec<Vec<Point>> = vec![Vec::new(); contenders.len()];
+    for v in &axis.values {
+        let value = if axis.integer {
+            format!("{}", *v as i64)
         } else {
             format!("{v:?}")
-        }
-    };
-    let mut t = text.clone();
-    let _ = writeln!(
-        t,
-        "[[vary]]\npath = \"{}\"\nvalues = [{}]",
-        axis.paths[0],
-        axis.values
+        };
+        let set: Vec<String> = axis
+            .paths
             .iter()
-            .map(|v| fmtv(*v))
-            .collect::<Vec<_>>()
-            .join(", ")
-    );
-    let sweep =
-        Sweep::from_toml(&t, &crate::reproduce::workspace_root()).map_err(|e| e.to_string())?;
-    let extra_paths = &axis.paths[1..];
-    let mut rows: Vec<RunRow> = Vec::new();
-    if extra_paths.is_empty() {
+            .map(|p| format!("\"{p}={value}\""))
+            .collect();
+        let text = format!(
+            "base = \"scenarios/paper.toml\"\nset = [{}]\n{variants}",
+            set.join(", ")
+        );
+        let sweep = Sweep::from_toml(&text, &root).map_err(|e| format!("{}: {e}", axis.id))?;
+        let mut rows: Vec<RunRow> = Vec::new();
         run_sweep(&sweep, jobs, |r| {
             rows.push(r.clone());
             Ok(())
         })
         .map_err(|e| e.to_string())?;
-    } else {
-        // Several paths: one sweep per value, with the other paths fixed by `set`.
-        for (k, v) in axis.values.iter().enumerate() {
-            let mut t = text.clone();
-            let sets: Vec<String> = axis.paths.iter().map(|p| format!("{p:?}")).collect();
-            let _ = sets;
-            t = t.replacen(
-                "base = \"scenarios/paper.toml\"\n",
-                &format!(
-                    "base = \"scenarios/paper.toml\"\nset = [{}]\n",
-                    axis.paths
-                        .iter()
-                        .map(|p| format!("\"{p}={}\"", fmtv(*v)))
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ),
-                1,
-            );
-            let s = Sweep::from_toml(&t, &crate::reproduce::workspace_root())
-                .map_err(|e| e.to_string())?;
-            run_sweep(&s, jobs, |r| {
-                let mut r = r.clone();
-                r.index = r.index * axis.values.len() as u64 + k as u64;
-                rows.push(r);
-                Ok(())
-            })
-            .map_err(|e| e.to_string())?;
+        for r in rows {
+            let summary = r.result.map_err(|e| format!("{}: {e}", axis.id))?;
+            all[r.index as usize].push(Point { summary });
         }
-        rows.sort_by_key(|r| r.index);
-    }
-    let n = axis.values.len();
-    for (i, r) in rows.into_iter().enumerate() {
-        let summary = r.result.map_err(|e| format!("{}: {e}", axis.id))?;
-        all[i / n].push(Point { summary });
     }
     Ok(all)
 }
@@ -474,6 +433,8 @@ pub fn robustness(fig_dir: &Path, best: &'static Contender, jobs: usize) -> Resu
     let mut sections = String::new();
     let (mut points, mut baseline_smaller) = (0, 0);
     let mut amca_ahead: Vec<String> = Vec::new();
+    // Per axis, per contender: where the claims first fail (for the narrative).
+    let mut fails_at: Vec<(&'static str, Vec<String>)> = Vec::new();
     let mut over_1px: Vec<String> = Vec::new();
     for axis in axes() {
         let pts = sweep_axis(&axis, &contenders, jobs)?;
@@ -547,6 +508,7 @@ pub fn robustness(fig_dir: &Path, best: &'static Contender, jobs: usize) -> Resu
             };
             cells.push((range, fails));
         }
+        fails_at.push((axis.id, cells.iter().map(|c| c.1.clone()).collect()));
         let _ = writeln!(
             md,
             "| {} | {} |",
@@ -669,32 +631,63 @@ pub fn robustness(fig_dir: &Path, best: &'static Contender, jobs: usize) -> Resu
     ])?;
     let v_kp5 = diag(&["calibration.alpha_lambda_error=0.3", "gains.k_p=[5, 5]"])?;
     md += "\n### What this says, plainly\n\n";
+    let reached = if over_1px.is_empty() {
+        "at every point of these grids".to_string()
+    } else {
+        format!(
+            "at every point of these grids except {} (the noise on the last frame itself)",
+            over_1px.join(", ")
+        )
+    };
     let _ = writeln!(
         md,
-        "- **Saturation breaks the claims before the final error does.** The target is reached to under 1 px at every point of these grids except \
-           {}; what fails first is \"no saturation\". Two mechanisms set the boundaries, and neither is specific to the adaptive law — both \
-           controllers share them:",
-        if over_1px.is_empty() {
-            "none".to_string()
-        } else {
-            format!(
-                "{} (the noise on the last frame itself)",
-                over_1px.join(", ")
-            )
-        }
+        "- **Saturation breaks the claims before the final error does.** The target is reached to under 1 px {reached}; what fails first \
+           is \"no saturation\". Two mechanisms set the boundaries, and neither is specific to the adaptive law — both controllers share them:"
     );
-    md += "  1. **The 33 Hz frame hold.** Between frames Δy is held while the encoders update ẏ, so the command steps at every frame; noise and slower \
-           cameras enlarge those steps until they clip (noise beyond 0.2 px, cameras slower than 25 Hz). Feature prediction between frames removes most \
-           of the ripple: with it the claims hold over the whole 10–120 Hz grid and up to 0.3 px of noise.\n";
+    let fa = |id: &str, k: usize| {
+        fails_at
+            .iter()
+            .find(|(a, _)| *a == id)
+            .map_or_else(|| "?".to_string(), |(_, v)| v[k].clone())
+    };
+    let _ = writeln!(
+        md,
+        "  1. **The 33 Hz frame hold.** Between frames Δy is held while the encoders update ẏ, so the command steps at every frame; noise and slower \
+           cameras enlarge those steps until they clip (AMCA fails first at {} of noise and at a {} camera). Feature prediction between frames removes \
+           most of the ripple: with it {} and the noise limit moves to {}.",
+        fa("noise", 0),
+        fa("rate", 0),
+        match fa("rate", 2).as_str() {
+            "holds on the whole grid" =>
+                "the claims hold at every camera rate of the 10–120 Hz grid".to_string(),
+            other => format!("the claims first fail at a {other} camera"),
+        },
+        fa("noise", 2)
+    );
     let _ = writeln!(
         md,
         "  2. **The 1 kHz velocity loop.** With K_p = 7 the encoder-velocity feedback K_DP = D + α_λ K_p JᵀJ is close to the stability limit of a \
-           1 ms zero-order hold; the law's loop gain scales with the believed α̂_λ, so overestimating α_λ by 10 % or more makes the command oscillate \
+           1 ms zero-order hold; the law's loop gain scales with the believed α̂_λ, so overestimating α_λ by {} or more makes the command oscillate \
            at 500 Hz (every other step) into saturation. Prediction does not help here; a faster loop or a lower gain does: at +30 % the peak is \
-           {v_2khz:.1} V with h = 0.5 ms and {v_kp5:.1} V with K_p = 5 (V_max = 10 V). Underestimating α_λ, down to −30 %, is harmless."
+           {v_2khz:.1} V with h = 0.5 ms and {v_kp5:.1} V with K_p = 5 (V_max = 10 V). Underestimating α_λ, down to −30 %, is harmless.",
+        fa("alpha", 0)
     );
-    md += "- **Robust where the paper is silent:** camera rotation errors up to ±20°, up to 3 frames of latency, unmodelled Coulomb friction up to 3 N·m \
-           per joint and payloads up to 2 kg leave the claims intact for all three controllers.\n";
+    let whole: Vec<String> = axes()
+        .iter()
+        .filter(|a| (0..contenders.len()).all(|k| fa(a.id, k) == "holds on the whole grid"))
+        .map(|a| {
+            let (scale, unit) = a.shown;
+            let last = a.values.last().copied().unwrap_or(0.0);
+            format!("{} up to {}", a.title, with_unit(last * scale, unit))
+        })
+        .collect();
+    if !whole.is_empty() {
+        let _ = writeln!(
+            md,
+            "- **Robust where the paper is silent:** {} leave the claims intact for all three controllers (the whole grid).",
+            whole.join("; ")
+        );
+    }
     let _ = writeln!(
         md,
         "- **Where AMCA loses.** `{}` has the same boundaries — they are set by the feedback and the sampling, which the two share — and a smaller \
@@ -724,7 +717,7 @@ pub fn monte_carlo(
     let mut md = String::from("\n## Monte Carlo over combined uncertainties\n\n");
     md += "`sweeps/monte-carlo.toml`: 1 000 runs, each with its own draws of the camera rotation error (σ = 3°), scale error (σ = 10 %), pixel noise \
            (0–0.5 px), payload (0–1.5 kg), Coulomb friction on each joint (0–1 N·m) and the believed amplifier gain of joint 2 (±15 %). \
-           The same 1 000 draws for both controllers (`amca sweep sweeps/monte-carlo.toml` reruns the AMCA half).\n\n";
+           The same 1 000 draws and noise seeds for both controllers (common random numbers; `amca sweep sweeps/monte-carlo.toml` reruns the AMCA half).\n\n";
     md += "| controller | runs | finished | final < 1 px | claims hold (also no saturation) | median final (px) | 90 % | 99 % | worst |\n|---|---|---|---|---|---|---|---|---|\n";
     let mut lines = Vec::new();
     for (k, c) in [&CONTENDERS[0], best].iter().enumerate() {

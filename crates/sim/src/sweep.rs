@@ -21,7 +21,10 @@
 //!
 //! The runs are the Cartesian product of the variants and the grid axes (`values`,
 //! `range`), each repeated `samples` times with fresh draws of the random axes (`uniform`,
-//! `normal`). Unless the sweep varies `seed`, run i uses scenario seed `seed + i`.
+//! `normal`). Variants see common random numbers: the draws and the scenario seed depend
+//! on the run's position j within its variant, not on the variant — random axes come from
+//! stream j of `seed`, and unless the sweep varies `seed` the scenario seed is `seed + j`.
+//! So two controllers in one sweep face the same noise and the same draws.
 
 use crate::{Scenario, ScenarioError, Summary, run};
 use rand::SeedableRng;
@@ -293,14 +296,20 @@ impl Sweep {
         cols
     }
 
+    /// Runs per variant.
+    fn per_variant(&self) -> u64 {
+        self.len() / self.variants.len() as u64
+    }
+
     /// The variant and the values of run `i` (deterministic: grid by mixed radix, draws
-    /// from stream i of the seed).
+    /// from stream j of the seed, j = the run's position within its variant).
     pub fn point(&self, i: u64) -> (usize, Vec<Value>) {
-        let per_variant = self.len() / self.variants.len() as u64;
+        let per_variant = self.per_variant();
         let variant = (i / per_variant) as usize;
-        let mut rest = (i % per_variant) / u64::from(self.samples);
+        let j = i % per_variant;
+        let mut rest = j / u64::from(self.samples);
         let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
-        rng.set_stream(i);
+        rng.set_stream(j);
         let mut values = Vec::with_capacity(self.axes.len());
         for (_, axis) in self.axes.iter().rev() {
             values.push(match axis {
@@ -338,9 +347,10 @@ impl Sweep {
             overrides.push(format!("{path}={v}"));
         }
         if !self.varies_seed {
+            let j = i % self.per_variant();
             overrides.push(format!(
                 "seed={}",
-                self.seed.wrapping_add(i) & (i64::MAX as u64)
+                self.seed.wrapping_add(j) & (i64::MAX as u64)
             ));
         }
         Scenario::from_toml_with(&self.base_text, &overrides)

@@ -149,3 +149,33 @@ fn the_committed_sweeps_are_valid() {
     }
     assert!(big, "at least one example sweep has 200 runs or more");
 }
+
+#[test]
+fn variants_see_common_random_numbers() {
+    let s = sweep(
+        r#"
+        seed = 3
+        samples = 4
+        set = ["task.duration=0.2", "noise.pixel_sigma=0.5"]
+        [[variant]]
+        name = "a"
+        [[variant]]
+        name = "b"
+        set = ["controller.kind=fixed"]
+        [[vary]]
+        path = "robot.payload"
+        uniform = [0.0, 1.0]
+        "#,
+    );
+    for j in 0..4 {
+        let (va, a) = s.point(j);
+        let (vb, b) = s.point(4 + j);
+        assert_eq!((va, vb), (0, 1));
+        assert_eq!(a, b, "variants must draw the same values at the same point");
+        assert_eq!(
+            s.scenario(j).unwrap().file.seed,
+            s.scenario(4 + j).unwrap().file.seed
+        );
+    }
+    assert_ne!(s.point(0).1, s.point(1).1);
+}
