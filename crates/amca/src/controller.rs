@@ -227,6 +227,8 @@ impl From<trajectory::Sample<2>> for Reference {
 /// Every intermediate signal of one evaluation of the law, for logging and tests.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Signals<const P: usize> {
+    /// x_R = f_R(q) (2), the end-effector position from the encoders, m.
+    pub x_r: Vector2<f64>,
     /// The image feature the law used (y, or ŷ with prediction), px.
     pub y: Vector2<f64>,
     /// Δy = y − y_d (8), px.
@@ -412,6 +414,7 @@ impl<A: ArmModel<P>, const P: usize> Controller<A, P> {
     /// Evaluates the law at this instant without changing the state: the command and every
     /// signal, including the continuous-time rates σ̇ and θ̂̇. Before the first
     /// [`step`](Self::step), s(0) is taken to be this instant's s.
+    #[inline]
     pub fn evaluate(&self, m: &Measurement, r: &Reference) -> Result<Output<P>, Error> {
         let t = m.t;
         check_finite(t, "measured q", &m.q)?;
@@ -498,6 +501,7 @@ impl<A: ArmModel<P>, const P: usize> Controller<A, P> {
             volts_unsaturated,
             saturated,
             signals: Signals {
+                x_r: kin.x,
                 y,
                 delta_y,
                 y_dot,
@@ -543,8 +547,7 @@ impl<A: ArmModel<P>, const P: usize> Controller<A, P> {
             }
         }
         if self.config.feature_prediction {
-            let x = self.arm.forward_kinematics(&m.q);
-            st.history[(st.steps % HISTORY as u64) as usize] = (m.t, x);
+            st.history[(st.steps % HISTORY as u64) as usize] = (m.t, out.signals.x_r);
         }
         st.steps += 1;
         Ok(out)

@@ -96,7 +96,7 @@ impl AnyController {
         match self {
             AnyController::Torque(c) => latch(c, m, r),
             AnyController::Voltage(c) => latch(c, m, r),
-            AnyController::Pd(c) => self::AnyController::pd_command(c, m, r),
+            AnyController::Pd(c) => Self::pd_command(c, m, r),
         }
     }
 
@@ -188,11 +188,9 @@ impl<'a> Simulation<'a> {
         self.path.as_ref()
     }
 
-    fn capture(&mut self, t: f64) -> Result<(), SimError> {
+    /// Takes a frame of the true projection `y_true` at t (noise, quantisation, latency ring).
+    fn capture(&mut self, t: f64, y_true: Vector2<f64>) -> Result<(), SimError> {
         let sc = self.sc;
-        let y_true = sc
-            .camera
-            .project(&sc.geometry().forward_kinematics(&self.q));
         if !sc.camera.contains(&y_true) {
             return Err(SimError::LeftFieldOfView {
                 t,
@@ -239,8 +237,12 @@ impl<'a> Simulation<'a> {
         // 1. Read q, q̇; take a frame if due (frame n at the first t_k ≥ n/f − 1e-9).
         let frame_rate = sc.file.camera.frame_rate;
         let new_frame = t >= self.frame_count as f64 / frame_rate - 1e-9;
+        // The true projection at t_k: the camera's frame (when due) and the record.
+        let y_true = sc
+            .camera
+            .project(&sc.geometry().forward_kinematics(&self.q));
         if new_frame {
-            self.capture(t)?;
+            self.capture(t, y_true)?;
         }
         let (frame_time, y) = self.delivered();
         let res = sc.file.noise.encoder_resolution;
@@ -286,12 +288,7 @@ impl<'a> Simulation<'a> {
             q: [self.q[0], self.q[1]],
             qd: [self.qd[0], self.qd[1]],
             y: [y[0], y[1]],
-            y_true: {
-                let yt = sc
-                    .camera
-                    .project(&sc.geometry().forward_kinematics(&self.q));
-                [yt[0], yt[1]]
-            },
+            y_true: [y_true[0], y_true[1]],
             y_d: [sample.position[0], sample.position[1]],
             e: [y[0] - sample.position[0], y[1] - sample.position[1]],
             u: [cmd.volts[0], cmd.volts[1]],
@@ -364,30 +361,50 @@ impl<'a> Simulation<'a> {
         let theta = &sc.theta;
         // Forward dynamics at a stage, from the substep's trig shifted by the stage's
         // joint increment (Trig::shifted: a few ulp from direct evaluation, far cheaper).
-        let f = |t: f64, trig: &Trig, qd: &Vector2<f64>| {
-            let tau = self.applied_torque(volts, t, qd);
-            forward_dynamics_trig(theta, trig, qd, &tau)
-                .map_err(|source| SimError::Plant { t, source })
-        };
+        let k_a = self.k_a;
         let (mut q, mut qd) = (self.q, self.qd);
         for i in 0..n {
             let t = t0 + f64::from(i) * dt;
             let trig = Trig::new(&q);
             match sc.file.rates.integrator {
                 Integrator::Rk4 | Integrator::CoupledRk4 => {
-                    let k1v = f(t, &trig, &qd)?;
+                    let k1v = stage_acceleration(sc, theta, &k_a, volts, t, &trig, &qd)?;
                     let k1q = qd;
                     let (dq2, qd2) = (k1q * (0.5 * dt), qd + k1v * (0.5 * dt));
-                    let k2v = f(t + 0.5 * dt, &trig.shifted(&q, &dq2), &qd2)?;
+                    let k2v = stage_acceleration(
+                        sc,
+                        theta,
+                        &k_a,
+                        volts,
+                        t + 0.5 * dt,
+                        &trig.shifted(&q, &dq2),
+                        &qd2,
+                    )?;
                     let (dq3, qd3) = (qd2 * (0.5 * dt), qd + k2v * (0.5 * dt));
-                    let k3v = f(t + 0.5 * dt, &trig.shifted(&q, &dq3), &qd3)?;
+                    let k3v = stage_acceleration(
+                        sc,
+                        theta,
+                        &k_a,
+                        volts,
+                        t + 0.5 * dt,
+                        &trig.shifted(&q, &dq3),
+                        &qd3,
+                    )?;
                     let (dq4, qd4) = (qd3 * dt, qd + k3v * dt);
-                    let k4v = f(t + dt, &trig.shifted(&q, &dq4), &qd4)?;
+                    let k4v = stage_acceleration(
+                        sc,
+                        theta,
+                        &k_a,
+                        volts,
+                        t + dt,
+                        &trig.shifted(&q, &dq4),
+                        &qd4,
+                    )?;
                     q += (k1q + qd2 * 2.0 + qd3 * 2.0 + qd4) * (dt / 6.0);
                     qd += (k1v + k2v * 2.0 + k3v * 2.0 + k4v) * (dt / 6.0);
                 }
                 Integrator::Euler => {
-                    let a = f(t, &trig, &qd)?;
+                    let a = stage_acceleration(sc, theta, &k_a, volts, t, &trig, &qd)?;
                     q += qd * dt;
                     qd += a * dt;
                 }
@@ -406,6 +423,23 @@ impl<'a> Simulation<'a> {
         }
         Ok(())
     }
+}
+
+/// q̈ at one integrator stage under the held command. A plain function forced inline: as a
+/// closure it was left out of line once `step` grew, costing 16 % more instructions per
+/// run (callgrind: 63.0 M against 54.4 M for the paper run).
+#[inline(always)]
+fn stage_acceleration(
+    sc: &Scenario,
+    theta: &robot_model::Theta,
+    k_a: &Vector2<f64>,
+    volts: &Vector2<f64>,
+    t: f64,
+    trig: &Trig,
+    qd: &Vector2<f64>,
+) -> Result<Vector2<f64>, SimError> {
+    let tau = applied_torque(sc, k_a, volts, t, qd);
+    forward_dynamics_trig(theta, trig, qd, &tau).map_err(|source| SimError::Plant { t, source })
 }
 
 /// The torque reaching the joints: K_a sat(V) (V already saturated) plus the scenario's
