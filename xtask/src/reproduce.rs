@@ -636,7 +636,7 @@ fn summary_rows(runs: &[Run]) -> String {
 fn parameters_table(sc: &Scenario) -> String {
     let f = &sc.file;
     let g = &f.gains;
-    let r = &f.robot;
+    let r = &f.robot.params;
     let mut t = String::from("| symbol | value | source |\n|---|---|---|\n");
     let rows: Vec<(String, String, &str)> = vec![
         ("k".into(), format!("{}", g.k), "paper"),

@@ -137,98 +137,47 @@ impl Default for PdGains {
     }
 }
 
-/// `[robot]`: the true plant's physical parameters ([`PhysicalParams`]) plus a payload.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-#[allow(missing_docs)]
+/// `[robot]`: the true plant's physical parameters (the fields of [`PhysicalParams`],
+/// written flat in the table) plus `payload`.
+///
+/// Read through a TOML table: `payload` is taken out and the rest deserialized as
+/// [`PhysicalParams`], which rejects unknown keys (serde cannot `flatten` under
+/// `deny_unknown_fields`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(try_from = "toml::Table", into = "toml::Table")]
 pub struct RobotSection {
-    pub l1: f64,
-    pub l2: f64,
-    pub lc1: f64,
-    pub lc2: f64,
-    pub m1: f64,
-    pub m2: f64,
-    pub i1: f64,
-    pub i2: f64,
-    pub jm1: f64,
-    pub jm2: f64,
-    pub d1: f64,
-    pub d2: f64,
-    pub g0: f64,
+    /// The arm without payload.
+    pub params: PhysicalParams,
     /// Point mass at the target centroid, kg (true plant only).
     pub payload: f64,
 }
 
-impl Default for RobotSection {
-    fn default() -> Self {
-        let PhysicalParams {
-            l1,
-            l2,
-            lc1,
-            lc2,
-            m1,
-            m2,
-            i1,
-            i2,
-            jm1,
-            jm2,
-            d1,
-            d2,
-            g0,
-        } = PhysicalParams::default();
-        Self {
-            l1,
-            l2,
-            lc1,
-            lc2,
-            m1,
-            m2,
-            i1,
-            i2,
-            jm1,
-            jm2,
-            d1,
-            d2,
-            g0,
-            payload: 0.0,
-        }
+impl TryFrom<toml::Table> for RobotSection {
+    type Error = String;
+
+    fn try_from(mut table: toml::Table) -> Result<Self, String> {
+        let payload = match table.remove("payload") {
+            None => 0.0,
+            Some(toml::Value::Float(v)) => v,
+            Some(toml::Value::Integer(v)) => v as f64,
+            Some(other) => {
+                return Err(format!(
+                    "payload: expected a number, found {}",
+                    other.type_str()
+                ));
+            }
+        };
+        let params =
+            PhysicalParams::deserialize(toml::Value::Table(table)).map_err(|e| e.to_string())?;
+        Ok(Self { params, payload })
     }
 }
 
-impl RobotSection {
-    /// The arm without payload.
-    pub fn params(&self) -> PhysicalParams {
-        let RobotSection {
-            l1,
-            l2,
-            lc1,
-            lc2,
-            m1,
-            m2,
-            i1,
-            i2,
-            jm1,
-            jm2,
-            d1,
-            d2,
-            g0,
-            payload: _,
-        } = *self;
-        PhysicalParams {
-            l1,
-            l2,
-            lc1,
-            lc2,
-            m1,
-            m2,
-            i1,
-            i2,
-            jm1,
-            jm2,
-            d1,
-            d2,
-            g0,
-        }
+impl From<RobotSection> for toml::Table {
+    fn from(r: RobotSection) -> Self {
+        let mut table = toml::Table::try_from(r.params).unwrap_or_default();
+        table.insert("payload".into(), toml::Value::Float(r.payload));
+        table
     }
 }
 
@@ -512,7 +461,7 @@ impl TryFrom<ScenarioFile> for Scenario {
         let f = &file;
 
         // [robot]
-        let base = f.robot.params();
+        let base = f.robot.params;
         base.check(|name, v, why| push(format!("robot.{name}"), format!("{v}: {why}")));
         if !(f.robot.payload.is_finite() && f.robot.payload >= 0.0) {
             push(

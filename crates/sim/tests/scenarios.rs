@@ -85,6 +85,20 @@ fn unknown_keys_are_rejected_with_the_valid_names() {
     );
     let err = Scenario::from_toml("[gainz]\nk = 1.0\n").unwrap_err();
     assert!(err.to_string().contains("gains"), "{err}");
+    // [robot] is PhysicalParams plus payload: both halves are checked.
+    let err = Scenario::from_toml("[robot]\nm3 = 1.0\n")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("unknown field `m3`") && err.contains("`m2`") && err.contains("robot"),
+        "{err}"
+    );
+    let err = Scenario::from_toml("[robot]\npayload = \"x\"\n")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("payload"), "{err}");
+    let sc = Scenario::from_toml("[robot]\npayload = 1\nm2 = 3.5\n").unwrap();
+    assert_eq!((sc.file.robot.payload, sc.file.robot.params.m2), (1.0, 3.5));
 }
 
 #[test]
