@@ -3,7 +3,7 @@
 //! `camera-model`, following the path of `trajectory` — without the `sim` crate, so these
 //! tests check the pieces against the theory independently of the simulator.
 
-use amca::{Config, Controller, Measurement, Output, TorqueController};
+use amca::{Amca, Config, Controller, Measurement, Output, Signals, TorqueController};
 use camera_model::Camera;
 use nalgebra::{SVector, Vector2};
 use robot_model::{PhysicalParams, Theta, TwoLinkArm, forward_dynamics, mass_matrix};
@@ -45,8 +45,10 @@ impl IdealLoop {
         Self {
             theta: params.base_parameters(),
             camera,
-            controller: Controller::new(TwoLinkArm::new(params.geometry()), config, theta_hat0)
-                .expect("valid config"),
+            controller: Controller::new(
+                Amca::new(TwoLinkArm::new(params.geometry()), config, theta_hat0)
+                    .expect("valid config"),
+            ),
             path: Quintic::new(y0, y0 + Vector2::new(-50.0, 80.0), 3.0).expect("valid path"),
             q,
             qd: Vector2::zeros(),
@@ -56,11 +58,16 @@ impl IdealLoop {
     }
 
     /// One step: the controller at t_k, then RK4 (4 substeps) under the held torque.
-    pub fn step(&mut self) -> Output<8> {
+    pub fn step(&mut self) -> Output<Signals<8>> {
         let t = self.k as f64 * self.h;
-        let y = self
-            .camera
-            .project(&self.controller.arm().geometry.forward_kinematics(&self.q));
+        let y = self.camera.project(
+            &self
+                .controller
+                .law()
+                .arm()
+                .geometry
+                .forward_kinematics(&self.q),
+        );
         let m = Measurement {
             t,
             q: self.q,
@@ -96,10 +103,10 @@ impl IdealLoop {
 
     /// The Lyapunov function (44) at the instant `out` was computed:
     /// V = ½ s_rᵀ H(q) s_r + ½ θ̃ᵀ Γ⁻¹ θ̃, with q the state at that instant.
-    pub fn lyapunov(&self, q: &Vector2<f64>, out: &Output<8>) -> f64 {
+    pub fn lyapunov(&self, q: &Vector2<f64>, out: &Output<Signals<8>>) -> f64 {
         let sr = out.signals.s_r;
         let tt = out.signals.theta_hat - self.theta;
         0.5 * sr.dot(&(mass_matrix(&self.theta, q) * sr))
-            + 0.5 * tt.norm_squared() / self.controller.config().gains.gamma
+            + 0.5 * tt.norm_squared() / self.controller.law().config().gains.gamma
     }
 }

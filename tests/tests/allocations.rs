@@ -5,7 +5,7 @@
 // A global allocator is unsafe by nature; it only forwards to System and counts.
 #![allow(unsafe_code)]
 
-use amca::{Config, Controller, Measurement};
+use amca::{Amca, Config, Controller, Measurement};
 use nalgebra::{SVector, Vector2};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -59,7 +59,7 @@ fn controller_steps_do_not_allocate() {
             ..Config::default()
         },
     ] {
-        let mut ctl = Controller::new(arm, config, SVector::<f64, 8>::zeros()).unwrap();
+        let mut ctl = Controller::new(Amca::new(arm, config, SVector::<f64, 8>::zeros()).unwrap());
         let n = allocations_during(|| {
             for k in 0..2000u32 {
                 let t = f64::from(k) * 1e-3;
@@ -117,7 +117,7 @@ fn plant_and_simulation_steps_do_not_allocate() {
             "{n} allocations in 2000 simulation steps with {overrides:?}"
         );
         // A whole run into a pre-sized series allocates only up front, not per step.
-        let mut series = sim::Series::new(1, sc.steps as usize);
+        let mut series = sim::Series::new(1, sc.steps() as usize);
         let n = allocations_during(|| {
             std::hint::black_box(sim::run(&sc, &mut series));
         });

@@ -58,6 +58,8 @@ pub struct Run {
     pub file: &'static str,
     /// The scenario.
     pub scenario: Scenario,
+    /// The scenario file resolved (every default filled in), for the parameter table.
+    pub resolved: sim::ScenarioFile,
     /// Every control step.
     pub rows: Vec<StepRecord>,
     /// Its figures of merit.
@@ -103,8 +105,9 @@ pub fn workspace_root() -> PathBuf {
 
 fn run_scenario(name: &'static str, file: &'static str, opts: &Options) -> Result<Run, String> {
     let path = workspace_root().join(file);
-    let scenario = Scenario::load(&path, &[]).map_err(|e| format!("{file}: {e}"))?;
-    let mut series = Series::new(1, scenario.steps as usize);
+    let (resolved, scenario) =
+        Scenario::load_file(&path, &[]).map_err(|e| format!("{file}: {e}"))?;
+    let mut series = Series::new(1, scenario.steps() as usize);
     let outcome = sim::run(&scenario, &mut series);
     if let Some(e) = outcome.error {
         return Err(format!("{file}: the simulation failed: {e}"));
@@ -121,6 +124,7 @@ fn run_scenario(name: &'static str, file: &'static str, opts: &Options) -> Resul
         name,
         file,
         scenario,
+        resolved,
         rows: series.rows,
         summary: outcome.summary,
     })
@@ -230,7 +234,7 @@ fn figures(paper: &Run, ideal: &Run) -> Vec<Figure> {
             )],
         });
     }
-    let v_max = paper.scenario.controller.v_max;
+    let v_max = paper.scenario.v_max();
     for (axis, fig) in [(0usize, "fig6-voltage-v1"), (1, "fig7-voltage-v2")] {
         let mut panel = time_panel(
             &format!(
@@ -441,7 +445,7 @@ pub fn claims(paper: &Run, ideal: &Run) -> Vec<Claim> {
         .collect();
     let tail = max_abs(&last_second, |r| r.e[0]).max(max_abs(&last_second, |r| r.e[1]));
     let peak = s.max_abs_error[0].max(s.max_abs_error[1]);
-    let v_max = paper.scenario.controller.v_max;
+    let v_max = paper.scenario.v_max();
     let theta_inf = s.true_theta.iter().map(|v| v.abs()).fold(0.0, f64::max);
     let theta_hat_peak = paper
         .rows
@@ -633,8 +637,7 @@ fn summary_rows(runs: &[Run]) -> String {
     t
 }
 
-fn parameters_table(sc: &Scenario) -> String {
-    let f = &sc.file;
+fn parameters_table(f: &sim::ScenarioFile, sc: &Scenario) -> String {
     let g = &f.gains;
     let r = &f.robot.params;
     let mut t = String::from("| symbol | value | source |\n|---|---|---|\n");
@@ -727,8 +730,8 @@ fn parameters_table(sc: &Scenario) -> String {
             "y_f − y(0), t_f".into(),
             format!(
                 "({}, {}) px, {} s",
-                sc.target[0] - sc.y0[0],
-                sc.target[1] - sc.y0[1],
+                sc.target()[0] - sc.y0()[0],
+                sc.target()[1] - sc.y0()[1],
                 f.task.t_f
             ),
             "ours",
@@ -781,7 +784,7 @@ fn report(rep: &Reproduction, opts: &Options) -> String {
     md += "The paper publishes the gains and the camera constants but not the robot's dynamic parameters: the masses, inertias, friction \
            and amplifier gains below are **our assumptions** (spec section 3.2), so our curves can match the paper's in shape and \
            in the claims, not in every number.\n\n";
-    md += &parameters_table(&paper.scenario);
+    md += &parameters_table(&paper.resolved, &paper.scenario);
     md += "\n## The paper's claims, checked\n\n";
     md += &claims_table(&rep.claims);
     md += &format!(
@@ -894,7 +897,7 @@ pub fn reproduce(opts: &Options) -> Result<Reproduction, String> {
         for r in &runs {
             let dir = out.join("runs").join(r.name);
             std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-            let mut rec = CsvRecorder::new(Vec::new(), r.scenario.theta_hat0.len(), 1);
+            let mut rec = CsvRecorder::new(Vec::new(), r.scenario.n_theta(), 1);
             for row in &r.rows {
                 sim::Recorder::record(&mut rec, row).map_err(|e| e.to_string())?;
             }

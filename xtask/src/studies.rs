@@ -172,7 +172,7 @@ pub struct Point {
 
 impl Point {
     fn final_err(&self) -> f64 {
-        if self.summary.status == "ok" {
+        if self.summary.is_ok() {
             self.summary.final_abs_error[0].max(self.summary.final_abs_error[1])
         } else {
             f64::NAN
@@ -182,9 +182,7 @@ impl Point {
         self.summary.max_abs_volts[0].max(self.summary.max_abs_volts[1])
     }
     fn holds(&self) -> bool {
-        self.summary.status == "ok"
-            && self.final_err() < 1.0
-            && self.summary.saturated_fraction == 0.0
+        self.summary.claims_hold()
     }
 }
 
@@ -260,7 +258,7 @@ pub fn baselines(fig_dir: &Path) -> Result<(String, &'static Contender), String>
             let pl = format!("robot.payload={payload}");
             set.push(&pl);
             let sc = scenario(&set)?;
-            let mut series = Series::new(1, sc.steps as usize);
+            let mut series = Series::new(1, sc.steps() as usize);
             let out = sim::run(&sc, &mut series);
             let s = &out.summary;
             let p = Point { summary: s.clone() };
@@ -735,10 +733,12 @@ pub fn monte_carlo(
         let mut under_1px = 0u64;
         run_sweep(&sweep, jobs, |r| {
             stats.add(r);
-            if r.result
-                .as_ref()
-                .is_ok_and(|s| s.status == "ok" && s.final_abs_error.iter().all(|e| *e < 1.0))
-            {
+            if r.result.as_ref().is_ok_and(|s| {
+                s.is_ok()
+                    && s.final_abs_error
+                        .iter()
+                        .all(|e| *e < sim::CLAIM_FINAL_ERROR_PX)
+            }) {
                 under_1px += 1;
             }
             Ok(())

@@ -26,23 +26,23 @@ fn step(c: &mut Criterion) {
     };
 
     let mut torque = Controller::new(
-        TwoLinkArm::new(params.geometry()),
-        Config::default(),
-        SVector::zeros(),
-    )
-    .unwrap();
+        Amca::new(
+            TwoLinkArm::new(params.geometry()),
+            Config::default(),
+            SVector::zeros(),
+        )
+        .unwrap(),
+    );
     torque.step(&m, &r).unwrap();
     c.bench_function("amca/step torque mode (P = 8)", |b| {
         b.iter(|| torque.step(black_box(&m), black_box(&r)))
     });
 
-    let vcfg = Config {
-        output: OutputMode::Voltage,
-        ..Config::default()
-    };
+    let vcfg = Config::default();
     let theta_v = voltage_parameters(&params.base_parameters(), &Vector2::new(4.0, 2.5));
-    let mut voltage =
-        Controller::new(TwoLinkVoltageArm::new(params.geometry()), vcfg, theta_v).unwrap();
+    let mut voltage = Controller::new(
+        Amca::new(TwoLinkVoltageArm::new(params.geometry()), vcfg, theta_v).unwrap(),
+    );
     voltage.step(&m, &r).unwrap();
     c.bench_function("amca/step voltage mode (P = 11)", |b| {
         b.iter(|| voltage.step(black_box(&m), black_box(&r)))

@@ -3,7 +3,7 @@
 //! difference between two N divided by their difference is the cost of one step,
 //! independent of the machine's clock.
 
-use amca::{Config, Controller, Measurement};
+use amca::{Amca, Config, Controller, Measurement};
 use camera_model::CameraParams;
 use nalgebra::{SVector, Vector2};
 use robot_model::TwoLinkArm;
@@ -20,8 +20,9 @@ fn main() {
     let q = Vector2::new(0.5, 1.3);
     let y = cam.project(&arm.geometry.forward_kinematics(&q));
     let path = Quintic::new(y, y + Vector2::new(-50.0, 80.0), 3.0).expect("path");
-    let mut ctl =
-        Controller::new(arm, Config::default(), SVector::<f64, 8>::zeros()).expect("config");
+    let mut ctl = Controller::new(
+        Amca::new(arm, Config::default(), SVector::<f64, 8>::zeros()).expect("config"),
+    );
     let mut acc = 0.0;
     for k in 0..n {
         let t = f64::from(k) * 1e-3;

@@ -1,28 +1,32 @@
-//! Classical baselines to compare AMCA against, on the same [`Measurement`] /
+//! Classical baselines to compare AMCA against, as [`Law`]s on the same [`Measurement`] /
 //! [`Reference`] interface.
 //!
 //! The adaptive baselines (Slotine–Li without the sliding terms, fixed θ̂) are
-//! configurations of [`crate::Controller`] ([`crate::Config::sliding_terms`],
+//! configurations of [`crate::Amca`] ([`crate::Config::sliding_terms`],
 //! [`crate::Config::adaptive`]). This module holds the one that is a different law.
 
-use crate::{Error, Measurement, Reference};
+use crate::{Error, Law, Measurement, Output, Reference, SignalSet};
 use camera_model::ImageScaling;
 use nalgebra::{SVector, Vector2};
-use robot_model::ArmModel;
+use robot_model::{ArmModel, Torque};
 
-/// Output of [`PdGravity::step`].
+/// The signals of [`PdGravity`].
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PdOutput {
-    /// The amplifier command after saturation, V.
-    pub volts: Vector2<f64>,
-    /// Before saturation, V.
-    pub volts_unsaturated: Vector2<f64>,
-    /// Whether each axis saturated.
-    pub saturated: [bool; 2],
+pub struct PdSignals {
     /// Δy = y − y_d, px.
     pub delta_y: Vector2<f64>,
+    /// ĝ(q) = Y(q, 0, 0, 0) θ̂, N·m.
+    pub g_hat: Vector2<f64>,
     /// The torque τ, N·m.
     pub tau: Vector2<f64>,
+}
+
+impl SignalSet for PdSignals {
+    fn visit(&self, f: &mut dyn FnMut(&'static str, &[f64])) {
+        f("delta_y", self.delta_y.as_slice());
+        f("g_hat", self.g_hat.as_slice());
+        f("tau", self.tau.as_slice());
+    }
 }
 
 /// Image-based transpose-Jacobian PD with gravity compensation, the classical
@@ -33,9 +37,10 @@ pub struct PdOutput {
 /// ```
 ///
 /// with ĝ(q) = Y(q, 0, 0, 0) θ̂ from a fixed estimate θ̂. It regulates toward y_d(t) (no
-/// feedforward of ẏ_d, ÿ_d), so it lags a moving reference.
+/// feedforward of ẏ_d, ÿ_d), so it lags a moving reference. A torque-mode law: its arm
+/// model's output is [`Torque`]. Its state is empty.
 #[derive(Debug, Clone)]
-pub struct PdGravity<A: ArmModel<P>, const P: usize> {
+pub struct PdGravity<A: ArmModel<P, Output = Torque>, const P: usize> {
     arm: A,
     camera: ImageScaling,
     k_p: Vector2<f64>,
@@ -45,7 +50,7 @@ pub struct PdGravity<A: ArmModel<P>, const P: usize> {
     v_max: f64,
 }
 
-impl<A: ArmModel<P>, const P: usize> PdGravity<A, P> {
+impl<A: ArmModel<P, Output = Torque>, const P: usize> PdGravity<A, P> {
     /// The baseline with gains K_p (N/px), K_v (N·m·s/rad), the camera belief, the
     /// gravity estimate θ̂, the believed amplifier gains and the voltage limit.
     pub fn new(
@@ -73,6 +78,20 @@ impl<A: ArmModel<P>, const P: usize> PdGravity<A, P> {
                 });
             }
         }
+        if v_max.is_nan() || v_max <= 0.0 {
+            return Err(Error::InvalidConfig {
+                name: "v_max",
+                value: v_max,
+                reason: "must be positive (or +inf for no limit)",
+            });
+        }
+        if theta_hat.iter().any(|v| !v.is_finite()) {
+            return Err(Error::InvalidConfig {
+                name: "theta_hat0",
+                value: f64::NAN,
+                reason: "must be finite",
+            });
+        }
         Ok(Self {
             arm,
             camera,
@@ -88,9 +107,17 @@ impl<A: ArmModel<P>, const P: usize> PdGravity<A, P> {
     pub fn theta_hat(&self) -> &SVector<f64, P> {
         &self.theta_hat
     }
+}
 
-    /// One control step: the command for this instant.
-    pub fn step(&mut self, m: &Measurement, r: &Reference) -> Result<PdOutput, Error> {
+impl<A: ArmModel<P, Output = Torque>, const P: usize> Law for PdGravity<A, P> {
+    type State = ();
+    type Signals = PdSignals;
+
+    fn initial_state(&self) {}
+
+    /// The command for this instant.
+    #[inline]
+    fn evaluate(&self, _: &(), m: &Measurement, r: &Reference) -> Result<Output<PdSignals>, Error> {
         let (kin, prepared) = self
             .arm
             .kinematics(&m.q, &m.qd)
@@ -102,16 +129,21 @@ impl<A: ArmModel<P>, const P: usize> PdGravity<A, P> {
             - self.k_v.component_mul(&m.qd)
             + g_hat;
         let volts_unsaturated = tau.component_mul(&self.inv_k_a_hat);
-        let v_max = self.v_max;
-        Ok(PdOutput {
-            volts: volts_unsaturated.map(|v| v.clamp(-v_max, v_max)),
+        Ok(Output::saturating(
             volts_unsaturated,
-            saturated: [
-                volts_unsaturated[0].abs() > v_max,
-                volts_unsaturated[1].abs() > v_max,
-            ],
-            delta_y,
-            tau,
-        })
+            self.v_max,
+            PdSignals {
+                delta_y,
+                g_hat,
+                tau,
+            },
+        ))
+    }
+
+    #[inline]
+    fn advance(&self, _: &mut (), _: &Measurement, _: &Output<PdSignals>) {}
+
+    fn parameters<'a>(&'a self, _: &'a ()) -> &'a [f64] {
+        self.theta_hat.as_slice()
     }
 }

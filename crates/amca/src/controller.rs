@@ -1,6 +1,6 @@
 //! The AMCA control law (spec section 2, equations (8)–(23)) as a sans-IO state machine.
 
-use crate::{Error, Gains};
+use crate::{ContinuousLaw, Error, Gains, Integrable, Law, Output, SignalSet};
 use camera_model::ImageScaling;
 use nalgebra::{SVector, Vector2};
 use robot_model::ArmModel;
@@ -54,26 +54,27 @@ impl SignFunction {
     }
 }
 
-/// What the law's output drives (spec 2.1).
-#[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub enum OutputMode {
-    /// The law computes τ (N·m); the command is V = K̂_a⁻¹ τ with the controller's
-    /// data-sheet amplifier gains K̂_a (N·m/V). Pair with a P = 8 arm model.
-    Torque {
-        /// The believed amplifier gains diag K̂_a, N·m/V.
-        k_a_hat: [f64; 2],
-    },
-    /// The law's output is volts directly; the row-decoupled regressor's parameters absorb
-    /// the amplifier (pair with a P = 11 arm model); K_p is then in volt units.
-    Voltage,
+/// How the law's output becomes the amplifier command (spec 2.1), decided by the arm
+/// model's [`ArmModel::Output`]: a torque-mode law on a voltage-mode model does not compile.
+pub trait Actuation {
+    /// Volts per unit of the law's output, per axis, given the believed amplifier gains.
+    fn volts_per_unit(k_a_hat: &[f64; 2]) -> Vector2<f64>;
 }
 
-impl Default for OutputMode {
-    fn default() -> Self {
-        OutputMode::Torque {
-            k_a_hat: [4.0, 2.5],
-        }
+/// Torque mode: the law computes τ (N·m) and commands V = K̂_a⁻¹ τ.
+impl Actuation for robot_model::Torque {
+    #[inline]
+    fn volts_per_unit(k_a_hat: &[f64; 2]) -> Vector2<f64> {
+        Vector2::new(1.0 / k_a_hat[0], 1.0 / k_a_hat[1])
+    }
+}
+
+/// Voltage mode: the row-decoupled regressor's parameters absorb the amplifier, so the
+/// law's output is volts; K_p is then in volt units.
+impl Actuation for robot_model::Voltage {
+    #[inline]
+    fn volts_per_unit(_: &[f64; 2]) -> Vector2<f64> {
+        Vector2::new(1.0, 1.0)
     }
 }
 
@@ -84,8 +85,9 @@ pub struct Config {
     pub gains: Gains,
     /// The controller's belief of the camera (α̂_λ, φ̂), never the true camera.
     pub camera: ImageScaling,
-    /// Torque or voltage output.
-    pub output: OutputMode,
+    /// The believed (data-sheet) amplifier gains diag K̂_a, N·m/V: V = K̂_a⁻¹ τ in torque
+    /// mode; unused by the law in voltage mode.
+    pub k_a_hat: [f64; 2],
     /// Amplifier input limit |V_i| ≤ V_max, V (may be +∞ for no saturation).
     pub v_max: f64,
     /// Control period h, s: θ̂ and σ advance by explicit Euler over it (spec 2.2 step 4).
@@ -111,7 +113,7 @@ impl Default for Config {
             gains: Gains::default(),
             camera: camera_model::CameraParams::default()
                 .believed(&camera_model::Calibration::default()),
-            output: OutputMode::default(),
+            k_a_hat: [4.0, 2.5],
             v_max: 10.0,
             period: 1e-3,
             velocity: VelocitySource::default(),
@@ -162,11 +164,12 @@ impl Config {
         if !self.camera.phi.is_finite() {
             bad("camera.phi", self.camera.phi, "must be finite");
         }
-        if let OutputMode::Torque { k_a_hat } = self.output {
-            for (name, v) in [("k_a_hat[0]", k_a_hat[0]), ("k_a_hat[1]", k_a_hat[1])] {
-                if !(v.is_finite() && v > 0.0) {
-                    bad(name, v, "must be positive and finite");
-                }
+        for (name, v) in [
+            ("k_a_hat[0]", self.k_a_hat[0]),
+            ("k_a_hat[1]", self.k_a_hat[1]),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                bad(name, v, "must be positive and finite");
             }
         }
         if self.v_max.is_nan() || self.v_max <= 0.0 {
@@ -267,19 +270,6 @@ pub struct Signals<const P: usize> {
     pub law: Vector2<f64>,
 }
 
-/// The command and the signals behind it.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Output<const P: usize> {
-    /// The amplifier command V after saturation at ±V_max, V.
-    pub volts: Vector2<f64>,
-    /// The command before saturation, V.
-    pub volts_unsaturated: Vector2<f64>,
-    /// Whether each axis saturated.
-    pub saturated: [bool; 2],
-    /// All intermediate signals.
-    pub signals: Signals<P>,
-}
-
 /// Number of past end-effector positions kept for feature prediction (at h = 1 ms this
 /// covers frames up to 0.128 s old, four 33 Hz frames).
 pub const HISTORY: usize = 128;
@@ -327,17 +317,22 @@ impl<const P: usize> State<P> {
     }
 }
 
-/// The AMCA adaptive visual-servoing controller over an arm model with P parameters.
+/// The AMCA law (spec 2, (8)–(23)) over an arm model with P parameters, as a [`Law`]:
+/// immutable configuration; its [`State`] (σ, θ̂, s(0), frame memory) is a value the caller
+/// owns.
 ///
-/// Sans-IO: it reads no clock, prints nothing and allocates nothing. Call
-/// [`step`](Self::step) once per control instant t_k = k h, in order; it follows the
-/// canonical order of spec 2.2: the command uses σ and θ̂ from before the step, then both
-/// advance by explicit Euler over h.
+/// Sans-IO: it reads no clock, prints nothing and allocates nothing. Per control instant
+/// t_k = k h, in order: [`Law::evaluate`] (the command uses σ and θ̂ from before the step),
+/// then [`Law::advance`] (s(0) latched on the first step, σ and θ̂ by explicit Euler over
+/// h) — or use [`Controller`](crate::Controller), which does both.
+///
+/// The output mode is the arm model's ([`ArmModel::Output`]): torque with
+/// [`robot_model::TwoLinkArm`], voltage with [`robot_model::TwoLinkVoltageArm`].
 #[derive(Debug, Clone)]
-pub struct Controller<A: ArmModel<P>, const P: usize> {
+pub struct Amca<A: ArmModel<P>, const P: usize> {
     arm: A,
     config: Config,
-    state: State<P>,
+    theta_hat0: SVector<f64, P>,
     // Gains as vectors, precomputed once.
     lambda_y: Vector2<f64>,
     k_gamma: Vector2<f64>,
@@ -346,8 +341,11 @@ pub struct Controller<A: ArmModel<P>, const P: usize> {
     output_scale: Vector2<f64>,
 }
 
-impl<A: ArmModel<P>, const P: usize> Controller<A, P> {
-    /// A controller for `arm` with initial estimate `theta_hat0`; the configuration is
+impl<A: ArmModel<P>, const P: usize> Amca<A, P>
+where
+    A::Output: Actuation,
+{
+    /// The law for `arm` with initial estimate `theta_hat0`; the configuration is
     /// validated here (first problem returned as [`Error::InvalidConfig`]).
     pub fn new(arm: A, config: Config, theta_hat0: SVector<f64, P>) -> Result<Self, Error> {
         let mut first = None;
@@ -369,10 +367,6 @@ impl<A: ArmModel<P>, const P: usize> Controller<A, P> {
             });
         }
         let g = &config.gains;
-        let output_scale = match config.output {
-            OutputMode::Torque { k_a_hat } => Vector2::new(1.0 / k_a_hat[0], 1.0 / k_a_hat[1]),
-            OutputMode::Voltage => Vector2::new(1.0, 1.0),
-        };
         let k_gamma = if config.sliding_terms {
             Vector2::from(g.k_gamma)
         } else {
@@ -381,12 +375,12 @@ impl<A: ArmModel<P>, const P: usize> Controller<A, P> {
         Ok(Self {
             arm,
             config,
-            state: State::new(theta_hat0),
+            theta_hat0,
             lambda_y: Vector2::from(g.lambda_y),
             k_gamma,
             k_beta: Vector2::from(g.k_beta),
             k_p: Vector2::from(g.k_p),
-            output_scale,
+            output_scale: A::Output::volts_per_unit(&config.k_a_hat),
         })
     }
 
@@ -400,22 +394,21 @@ impl<A: ArmModel<P>, const P: usize> Controller<A, P> {
         &self.arm
     }
 
-    /// The current state.
-    pub fn state(&self) -> &State<P> {
-        &self.state
+    /// θ̂(0).
+    pub fn theta_hat0(&self) -> &SVector<f64, P> {
+        &self.theta_hat0
     }
 
-    /// Mutable access to the state, for a simulator that integrates σ and θ̂ itself from
-    /// the rates [`evaluate`](Self::evaluate) returns.
-    pub fn state_mut(&mut self) -> &mut State<P> {
-        &mut self.state
-    }
-
-    /// Evaluates the law at this instant without changing the state: the command and every
-    /// signal, including the continuous-time rates σ̇ and θ̂̇. Before the first
-    /// [`step`](Self::step), s(0) is taken to be this instant's s.
+    /// Evaluates the law at this instant from `st` without changing it: the command and
+    /// every signal, including the continuous-time rates σ̇ and θ̂̇. Before the first
+    /// advance, s(0) is taken to be this instant's s.
     #[inline]
-    pub fn evaluate(&self, m: &Measurement, r: &Reference) -> Result<Output<P>, Error> {
+    pub fn evaluate(
+        &self,
+        st: &State<P>,
+        m: &Measurement,
+        r: &Reference,
+    ) -> Result<Output<Signals<P>>, Error> {
         let t = m.t;
         check_finite(t, "measured q", &m.q)?;
         check_finite(t, "measured q̇", &m.qd)?;
@@ -424,7 +417,6 @@ impl<A: ArmModel<P>, const P: usize> Controller<A, P> {
         check_finite(t, "reference ẏ_d", &r.y_dot_d)?;
         check_finite(t, "reference ÿ_d", &r.y_ddot_d)?;
         let cfg = &self.config;
-        let st = &self.state;
         let (kin, prepared) = self
             .arm
             .kinematics(&m.q, &m.qd)
@@ -490,17 +482,10 @@ impl<A: ArmModel<P>, const P: usize> Controller<A, P> {
         };
 
         let volts_unsaturated = law.component_mul(&self.output_scale);
-        let v_max = cfg.v_max;
-        let volts = volts_unsaturated.map(|v| v.clamp(-v_max, v_max));
-        let saturated = [
-            volts_unsaturated[0].abs() > v_max,
-            volts_unsaturated[1].abs() > v_max,
-        ];
-        Ok(Output {
-            volts,
+        Ok(Output::saturating(
             volts_unsaturated,
-            saturated,
-            signals: Signals {
+            cfg.v_max,
+            Signals {
                 x_r: kin.x,
                 y,
                 delta_y,
@@ -521,21 +506,16 @@ impl<A: ArmModel<P>, const P: usize> Controller<A, P> {
                 theta_hat_dot,
                 law,
             },
-        })
+        ))
     }
 
-    /// One control step at t_k (spec 2.2 steps 2–4): evaluates the law, latches s(0) on
-    /// the first call, then advances θ̂ += h θ̂̇ and σ += h σ̇. On error the state is
-    /// unchanged and no command is produced.
-    pub fn step(&mut self, m: &Measurement, r: &Reference) -> Result<Output<P>, Error> {
-        let out = self.evaluate(m, r)?;
-        let h = self.config.period;
-        let st = &mut self.state;
+    /// Spec 2.2 step 4 without the Euler update: latches s(0) on the first step, keeps the
+    /// frame memory and the history of f_R(q), counts the step.
+    #[inline]
+    fn advance_discrete(&self, st: &mut State<P>, m: &Measurement, out: &Output<Signals<P>>) {
         if st.s0.is_none() {
             st.s0 = Some((m.t, out.signals.s));
         }
-        st.theta_hat += out.signals.theta_hat_dot * h;
-        st.sigma += out.signals.sigma_dot * h;
         if self.config.velocity == VelocitySource::FrameDifference {
             match st.last_frame {
                 Some((tf, _)) if m.frame_time > tf => {
@@ -550,7 +530,136 @@ impl<A: ArmModel<P>, const P: usize> Controller<A, P> {
             st.history[(st.steps % HISTORY as u64) as usize] = (m.t, out.signals.x_r);
         }
         st.steps += 1;
-        Ok(out)
+    }
+}
+
+impl<A: ArmModel<P>, const P: usize> Law for Amca<A, P>
+where
+    A::Output: Actuation,
+{
+    type State = State<P>;
+    type Signals = Signals<P>;
+
+    fn initial_state(&self) -> State<P> {
+        State::new(self.theta_hat0)
+    }
+
+    #[inline]
+    fn evaluate(
+        &self,
+        state: &State<P>,
+        m: &Measurement,
+        r: &Reference,
+    ) -> Result<Output<Signals<P>>, Error> {
+        Amca::evaluate(self, state, m, r)
+    }
+
+    /// Spec 2.2 steps 2–4 after the command: latches s(0) on the first step, then advances
+    /// θ̂ += h θ̂̇ and σ += h σ̇ (explicit Euler over the control period h).
+    #[inline]
+    fn advance(&self, st: &mut State<P>, m: &Measurement, out: &Output<Signals<P>>) {
+        let h = self.config.period;
+        st.theta_hat += out.signals.theta_hat_dot * h;
+        st.sigma += out.signals.sigma_dot * h;
+        self.advance_discrete(st, m, out);
+    }
+
+    fn parameters<'a>(&'a self, state: &'a State<P>) -> &'a [f64] {
+        state.theta_hat.as_slice()
+    }
+}
+
+/// σ and θ̂ of AMCA's state, the part an outer integrator may advance.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SigmaTheta<const P: usize> {
+    /// σ (13).
+    pub sigma: Vector2<f64>,
+    /// θ̂.
+    pub theta_hat: SVector<f64, P>,
+}
+
+impl<const P: usize> Integrable for SigmaTheta<P> {
+    #[inline]
+    fn scaled(&self, s: f64) -> Self {
+        Self {
+            sigma: self.sigma * s,
+            theta_hat: self.theta_hat * s,
+        }
+    }
+
+    #[inline]
+    fn add_scaled(&self, k: &Self, s: f64) -> Self {
+        Self {
+            sigma: self.sigma + k.sigma * s,
+            theta_hat: self.theta_hat + k.theta_hat * s,
+        }
+    }
+
+    #[inline]
+    fn rk4_sum(k1: &Self, k2: &Self, k3: &Self, k4: &Self) -> Self {
+        Self {
+            sigma: k1.sigma + k2.sigma * 2.0 + k3.sigma * 2.0 + k4.sigma,
+            theta_hat: k1.theta_hat + k2.theta_hat * 2.0 + k3.theta_hat * 2.0 + k4.theta_hat,
+        }
+    }
+}
+
+impl<A: ArmModel<P>, const P: usize> ContinuousLaw for Amca<A, P>
+where
+    A::Output: Actuation,
+{
+    type Continuous = SigmaTheta<P>;
+
+    #[inline]
+    fn continuous(&self, st: &State<P>) -> SigmaTheta<P> {
+        SigmaTheta {
+            sigma: st.sigma,
+            theta_hat: st.theta_hat,
+        }
+    }
+
+    #[inline]
+    fn set_continuous(&self, st: &mut State<P>, x: &SigmaTheta<P>) {
+        st.sigma = x.sigma;
+        st.theta_hat = x.theta_hat;
+    }
+
+    /// (σ̇, θ̂̇) of (13) and (23).
+    #[inline]
+    fn rate(&self, s: &Signals<P>) -> SigmaTheta<P> {
+        SigmaTheta {
+            sigma: s.sigma_dot,
+            theta_hat: s.theta_hat_dot,
+        }
+    }
+
+    #[inline]
+    fn advance_discrete(&self, st: &mut State<P>, m: &Measurement, out: &Output<Signals<P>>) {
+        Amca::advance_discrete(self, st, m, out)
+    }
+}
+
+impl<const P: usize> SignalSet for Signals<P> {
+    fn visit(&self, f: &mut dyn FnMut(&'static str, &[f64])) {
+        f("x_r", self.x_r.as_slice());
+        f("y", self.y.as_slice());
+        f("delta_y", self.delta_y.as_slice());
+        f("y_dot", self.y_dot.as_slice());
+        f("delta_y_dot", self.delta_y_dot.as_slice());
+        f("s", self.s.as_slice());
+        f("s_d", self.s_d.as_slice());
+        f("s1", self.s1.as_slice());
+        f("sigma", self.sigma.as_slice());
+        f("sigma_dot", self.sigma_dot.as_slice());
+        f("y_dot_r", self.y_dot_r.as_slice());
+        f("y_ddot_r", self.y_ddot_r.as_slice());
+        f("s_y", self.s_y.as_slice());
+        f("q_dot_r", self.q_dot_r.as_slice());
+        f("q_ddot_r", self.q_ddot_r.as_slice());
+        f("s_r", self.s_r.as_slice());
+        f("theta_hat", self.theta_hat.as_slice());
+        f("theta_hat_dot", self.theta_hat_dot.as_slice());
+        f("law", self.law.as_slice());
     }
 }
 

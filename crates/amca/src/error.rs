@@ -21,6 +21,11 @@ pub enum Error {
         /// Which input.
         what: &'static str,
     },
+    /// The desired path could not be built from the first image feature (non-finite).
+    Path {
+        /// Time of the step, s.
+        t: f64,
+    },
     /// A configuration value is out of range.
     InvalidConfig {
         /// The field (`gains.k_p[0]`, `v_max`, …).
@@ -39,6 +44,10 @@ impl fmt::Display for Error {
             Error::NonFiniteInput { t, what } => {
                 write!(f, "at t = {t:.4} s: the {what} is not finite")
             }
+            Error::Path { t } => write!(
+                f,
+                "at t = {t:.4} s: the desired path cannot start from a non-finite image feature"
+            ),
             Error::InvalidConfig {
                 name,
                 value,

@@ -16,12 +16,18 @@
 //! θ̂̇   = −Γ Yᵀ s_r                                                         (23)
 //! ```
 //!
-//! [`Controller`] is a sans-IO state machine in the manner of quinn-proto: it reads no
-//! clock, does no I/O and allocates nothing; the caller passes a [`Measurement`] (t, q, q̇,
-//! the latest y) and a [`Reference`] (y_d, ẏ_d, ÿ_d) and gets an [`Output`]: the volts to
-//! apply and every intermediate [`Signals`] value. One type runs in the simulator and on
-//! hardware. It is generic over [`robot_model::ArmModel`], so it sees only kinematics and
-//! the regressor's structure — never the true parameters — and over the camera belief
+//! A control law is a [`Law`]: immutable configuration, with its state a value the caller
+//! owns (Drake's `Context` pattern). [`Law::evaluate`] is pure and sans-IO in the manner of
+//! quinn-proto — no clock, no I/O, no allocation: the caller passes a [`Measurement`]
+//! (t, q, q̇, the latest y) and a [`Reference`] (y_d, ẏ_d, ÿ_d) and gets an [`Output`]: the
+//! volts to apply and every intermediate signal; [`Law::advance`] moves the state on over
+//! one control period. [`Controller`] pairs a law with its state for hardware, and
+//! [`Servo`] adds the desired path ([`Task`]); the simulator owns the state itself (and,
+//! for laws that are [`ContinuousLaw`]s, may integrate it with the plant).
+//!
+//! [`Amca`] is the paper's law; [`baselines::PdGravity`] a classical alternative. Both are
+//! generic over [`robot_model::ArmModel`], so they see only kinematics and the regressor's
+//! structure — never the true parameters — and take the camera belief
 //! ([`camera_model::ImageScaling`]), never the true camera.
 //!
 //! | symbol | identifier |
@@ -29,23 +35,24 @@
 //! | k, K_γ, Λ_y, Γ, K_p, K_β | fields of [`Gains`] |
 //! | σ, θ̂, s(0) | fields of [`State`] |
 //! | Δy, s, s_d, s1, σ̇, ẏ_r, ÿ_r, s_y, q̇_r, q̈_r, s_r, θ̂̇ | fields of [`Signals`] |
-//! | τ = K_a sat(V), torque/voltage mode | [`OutputMode`], [`Output::volts`] |
+//! | τ = K_a sat(V), torque/voltage mode | [`Actuation`] of the arm model's output, [`Output::volts`] |
 //!
-//! Torque mode (default) pairs with [`robot_model::TwoLinkArm`] (P = 8) and outputs
-//! V = K̂_a⁻¹ τ; voltage mode pairs with [`robot_model::TwoLinkVoltageArm`] (P = 11).
+//! The output mode belongs to the arm model: [`robot_model::TwoLinkArm`] (P = 8) is torque
+//! mode, V = K̂_a⁻¹ τ; [`robot_model::TwoLinkVoltageArm`] (P = 11) voltage mode.
 //! The crate builds `no_std` with its `std` feature off.
 //!
 //! ## Example: one step at rest on the reference task
 //!
 //! ```
-//! use amca::{Config, Controller, Measurement, Reference};
+//! use amca::{Amca, Config, Controller, Measurement, Reference};
 //! use camera_model::CameraParams;
 //! use nalgebra::{SVector, Vector2};
 //! use robot_model::TwoLinkArm;
 //!
 //! let camera = CameraParams::default().validate().unwrap();
 //! let arm = TwoLinkArm::default();
-//! let mut ctl = Controller::new(arm, Config::default(), SVector::<f64, 8>::zeros()).unwrap();
+//! let law = Amca::new(arm, Config::default(), SVector::<f64, 8>::zeros()).unwrap();
+//! let mut ctl = Controller::new(law);
 //! let q = Vector2::new(0.5, 1.3);
 //! let y = camera.project(&arm.geometry.forward_kinematics(&q));
 //! let m = Measurement { t: 0.0, q, qd: Vector2::zeros(), y, frame_time: 0.0 };
@@ -60,16 +67,23 @@ pub mod baselines;
 mod controller;
 mod error;
 mod gains;
+mod law;
 
 pub use controller::{
-    Config, Controller, HISTORY, Measurement, Output, OutputMode, Reference, SignFunction, Signals,
+    Actuation, Amca, Config, HISTORY, Measurement, Reference, SigmaTheta, SignFunction, Signals,
     State, VelocitySource,
 };
 pub use error::Error;
 pub use gains::Gains;
+pub use law::{
+    ContinuousLaw, Controller, Integrable, Law, Output, Servo, ServoOutput, SignalSet, Task,
+};
 
-/// The torque-mode AMCA controller of the two-link arm (P = 8).
-pub type TorqueController = Controller<robot_model::TwoLinkArm, { robot_model::N_THETA }>;
-/// The voltage-mode AMCA controller of the two-link arm (P = 11).
-pub type VoltageController =
-    Controller<robot_model::TwoLinkVoltageArm, { robot_model::N_THETA_VOLTAGE }>;
+/// The torque-mode AMCA law of the two-link arm (P = 8).
+pub type TorqueAmca = Amca<robot_model::TwoLinkArm, { robot_model::N_THETA }>;
+/// The voltage-mode AMCA law of the two-link arm (P = 11).
+pub type VoltageAmca = Amca<robot_model::TwoLinkVoltageArm, { robot_model::N_THETA_VOLTAGE }>;
+/// The torque-mode AMCA controller (law and state) of the two-link arm.
+pub type TorqueController = Controller<TorqueAmca>;
+/// The voltage-mode AMCA controller (law and state) of the two-link arm.
+pub type VoltageController = Controller<VoltageAmca>;

@@ -82,7 +82,7 @@ fn config(camera: ImageScaling, k_p: f64, k_a: [f64; 2]) -> Config {
             ..Gains::default()
         },
         camera,
-        output: OutputMode::Torque { k_a_hat: k_a },
+        k_a_hat: k_a,
         v_max: f64::INFINITY,
         ..Config::default()
     }
@@ -97,21 +97,28 @@ fn camera_with_phi(phi: f64) -> camera_model::Camera {
     .unwrap()
 }
 
-/// Builds a controller in the case's state and evaluates it.
+/// The law's state of a case: σ, θ̂ and s(0) set, the rest initial.
+fn case_state<const P: usize>(c: &Case, theta_hat: SVector<f64, P>) -> State<P> {
+    let mut st = State::new(theta_hat);
+    st.sigma = c.sigma;
+    st.s0 = Some((0.0, c.s0));
+    st
+}
+
+/// Builds the law and the case's state and evaluates it.
 fn evaluate(
     c: &Case,
 ) -> (
-    TorqueController,
-    Output<8>,
+    TorqueAmca,
+    State<8>,
+    Output<Signals<8>>,
     camera_model::Camera,
     Measurement,
 ) {
     let cam = camera_with_phi(c.phi);
     let arm = TwoLinkArm::new(c.p.geometry());
-    let mut ctl =
-        Controller::new(arm, config(cam.scaling, c.k_p, [4.0, 2.5]), c.theta_hat).unwrap();
-    ctl.state_mut().sigma = c.sigma;
-    ctl.state_mut().s0 = Some((0.0, c.s0));
+    let law = Amca::new(arm, config(cam.scaling, c.k_p, [4.0, 2.5]), c.theta_hat).unwrap();
+    let st = case_state(c, c.theta_hat);
     let y = c.r.y_d + c.dy;
     let m = Measurement {
         t: c.t,
@@ -120,8 +127,8 @@ fn evaluate(
         y,
         frame_time: c.t,
     };
-    let out = ctl.evaluate(&m, &c.r).unwrap();
-    (ctl, out, cam, m)
+    let out = law.evaluate(&st, &m, &c.r).unwrap();
+    (law, st, out, cam, m)
 }
 
 proptest! {
@@ -131,7 +138,7 @@ proptest! {
     /// forward dynamics and the adaptive law equals −s_rᵀ K_DP s_r ≤ 0.
     #[test]
     fn lyapunov_derivative_is_minus_sr_kdp_sr(c in case()) {
-        let (_, out, cam, _) = evaluate(&c);
+        let (_, _, out, cam, _) = evaluate(&c);
         let sg = out.signals;
         let theta = c.p.base_parameters();
         let tau = sg.law; // torque mode, K̂_a = K_a, no saturation: applied torque = law
@@ -159,7 +166,7 @@ proptest! {
     /// (16), (17): s_r = (1/α_λ) J⁻¹ R_φ s_y = q̇ − q̇_r and s_y = α_λ R_φ J s_r.
     #[test]
     fn sliding_variable_identities(c in case()) {
-        let (_, out, cam, _) = evaluate(&c);
+        let (_, _, out, cam, _) = evaluate(&c);
         let sg = out.signals;
         let j = c.p.geometry().jacobian(&c.q);
         let a = cam.scaling.alpha_lambda;
@@ -175,7 +182,7 @@ proptest! {
     /// to q̈_r.
     #[test]
     fn q_ddot_r_is_the_derivative_of_q_dot_r(c in case()) {
-        let (mut ctl, out, cam, _) = evaluate(&c);
+        let (law, st, out, cam, _) = evaluate(&c);
         let theta = c.p.base_parameters();
         let qdd = forward_dynamics(&theta, &c.q, &c.qd, &out.signals.law).unwrap();
         let path = trajectory::Quintic::new(c.r.y_d, c.r.y_d + Vector2::new(-50.0, 80.0), 3.0).unwrap();
@@ -183,19 +190,20 @@ proptest! {
         let eps = 1e-6;
         // q̇_r depends on (t, q, σ) only (y = y(q), ẏ_r has no ẏ), so any smooth q̈ works
         // for the flow; the plant's is used.
-        let at = |ctl: &mut TorqueController, dt: f64, sigma_dot: Vector2<f64>| {
-            ctl.state_mut().sigma = c.sigma + sigma_dot * dt;
+        let at = |dt: f64, sigma_dot: Vector2<f64>| {
+            let mut st = st.clone();
+            st.sigma = c.sigma + sigma_dot * dt;
             let q = c.q + c.qd * dt + qdd * (0.5 * dt * dt);
             let qd = c.qd + qdd * dt;
             let y = cam.project(&geo.forward_kinematics(&q));
             let t = 1.0 + dt;
             let m = Measurement { t, q, qd, y, frame_time: t };
-            ctl.evaluate(&m, &path.sample(t).into()).unwrap().signals
+            law.evaluate(&st, &m, &path.sample(t).into()).unwrap().signals
         };
-        let s0 = at(&mut ctl, 0.0, Vector2::zeros());
+        let s0 = at(0.0, Vector2::zeros());
         prop_assume!(s0.s1.iter().all(|x| x.abs() > 1e-3)); // sign(s1) constant over ±ε
-        let plus = at(&mut ctl, eps, s0.sigma_dot);
-        let minus = at(&mut ctl, -eps, s0.sigma_dot);
+        let plus = at(eps, s0.sigma_dot);
+        let minus = at(-eps, s0.sigma_dot);
         let fd = (plus.q_dot_r - minus.q_dot_r) / (2.0 * eps);
         prop_assert!((fd - s0.q_ddot_r).norm() <= 1e-5 * (1.0 + s0.q_ddot_r.norm()), "fd {fd} vs q̈_r {}", s0.q_ddot_r);
     }
@@ -208,19 +216,15 @@ proptest! {
         let theta = c.p.base_parameters();
         let cam = camera_with_phi(c.phi);
         let m = Measurement { t: c.t, q: c.q, qd: c.qd, y: c.r.y_d + c.dy, frame_time: c.t };
-        let mut tq = Controller::new(TwoLinkArm::new(c.p.geometry()), config(cam.scaling, c.k_p, [ka.0, ka.1]), theta).unwrap();
-        tq.state_mut().sigma = c.sigma;
-        tq.state_mut().s0 = Some((0.0, c.s0));
+        let tq = Amca::new(TwoLinkArm::new(c.p.geometry()), config(cam.scaling, c.k_p, [ka.0, ka.1]), theta).unwrap();
         let vcfg = Config {
             gains: Gains { k_p: [c.k_p / k_a[0], c.k_p / k_a[1]], ..Gains::default() },
-            output: OutputMode::Voltage,
             ..config(cam.scaling, c.k_p, [1.0, 1.0])
         };
-        let mut vq = Controller::new(TwoLinkVoltageArm::new(c.p.geometry()), vcfg, voltage_parameters(&theta, &k_a)).unwrap();
-        vq.state_mut().sigma = c.sigma;
-        vq.state_mut().s0 = Some((0.0, c.s0));
-        let t_out = tq.evaluate(&m, &c.r).unwrap();
-        let v_out = vq.evaluate(&m, &c.r).unwrap();
+        let theta_v = voltage_parameters(&theta, &k_a);
+        let vq = Amca::new(TwoLinkVoltageArm::new(c.p.geometry()), vcfg, theta_v).unwrap();
+        let t_out = tq.evaluate(&case_state(&c, theta), &m, &c.r).unwrap();
+        let v_out = vq.evaluate(&case_state(&c, theta_v), &m, &c.r).unwrap();
         prop_assert!((v_out.volts - t_out.volts).norm() <= 1e-9 * (1.0 + t_out.volts.norm()));
         prop_assert!((t_out.volts - t_out.signals.law.component_div(&k_a)).norm() <= 1e-12 * (1.0 + t_out.volts.norm()));
     }
@@ -245,11 +249,13 @@ fn feedforward_is_exact_inverse_dynamics() {
         y_ddot_d,
     };
     let mut ctl = Controller::new(
-        TwoLinkArm::new(geo),
-        config(cam.scaling, 7.0, [4.0, 2.5]),
-        theta,
-    )
-    .unwrap();
+        Amca::new(
+            TwoLinkArm::new(geo),
+            config(cam.scaling, 7.0, [4.0, 2.5]),
+            theta,
+        )
+        .unwrap(),
+    );
     let out = ctl
         .step(
             &Measurement {
@@ -282,8 +288,9 @@ fn first_step_latches_s0() {
     let cam = CameraParams::default().validate().unwrap();
     let geo = Geometry::default();
     let q = Vector2::new(0.5, 1.3);
-    let mut ctl =
-        Controller::new(TwoLinkArm::new(geo), Config::default(), SVector::zeros()).unwrap();
+    let mut ctl = Controller::new(
+        Amca::new(TwoLinkArm::new(geo), Config::default(), SVector::zeros()).unwrap(),
+    );
     assert_eq!(ctl.state().sigma, Vector2::zeros());
     let y = cam.project(&geo.forward_kinematics(&q)) + Vector2::new(3.0, -4.0);
     let m = Measurement {
@@ -313,8 +320,9 @@ fn first_step_latches_s0() {
 
 #[test]
 fn singular_jacobian_is_an_error_and_leaves_state_unchanged() {
-    let mut ctl =
-        Controller::new(TwoLinkArm::default(), Config::default(), SVector::zeros()).unwrap();
+    let mut ctl = Controller::new(
+        Amca::new(TwoLinkArm::default(), Config::default(), SVector::zeros()).unwrap(),
+    );
     let m = Measurement {
         t: 0.5,
         q: Vector2::new(0.3, 0.0),
@@ -364,7 +372,7 @@ fn invalid_configuration_is_rejected() {
     assert_eq!(bad.check(|n, _, _| names.push(n)), 2);
     assert_eq!(names, ["gains.k_p[0]", "period"]);
     assert!(matches!(
-        Controller::new(TwoLinkArm::default(), bad, SVector::<f64, 8>::zeros()),
+        Amca::new(TwoLinkArm::default(), bad, SVector::<f64, 8>::zeros()),
         Err(Error::InvalidConfig {
             name: "gains.k_p[0]",
             ..
@@ -411,8 +419,9 @@ fn closed_loop_reaches_the_target() {
     let geo = p.geometry();
     let k_a = Vector2::new(4.0, 2.5);
     let h = 1e-3;
-    let mut ctl =
-        Controller::new(TwoLinkArm::new(geo), Config::default(), SVector::zeros()).unwrap();
+    let mut ctl = Controller::new(
+        Amca::new(TwoLinkArm::new(geo), Config::default(), SVector::zeros()).unwrap(),
+    );
     let (mut q, mut qd) = (Vector2::new(0.5, 1.3), Vector2::<f64>::zeros());
     let y0 = cam.project(&geo.forward_kinematics(&q));
     let path = trajectory::Quintic::new(y0, y0 + Vector2::new(-50.0, 80.0), 3.0).unwrap();

@@ -129,7 +129,7 @@ fn run(path: &Path, out: &Path, set: &[String]) -> Result<(), Failure> {
     let scenario = load(path, set)?;
     let start = Instant::now();
     // A bar only on a terminal, and only once a run has taken more than a second.
-    let bar = ProgressBar::with_draw_target(Some(scenario.steps), ProgressDrawTarget::hidden());
+    let bar = ProgressBar::with_draw_target(Some(scenario.steps()), ProgressDrawTarget::hidden());
     bar.set_style(
         ProgressStyle::with_template("{bar:40} {percent}% simulated, {elapsed} elapsed, ETA {eta}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
@@ -154,7 +154,8 @@ fn run(path: &Path, out: &Path, set: &[String]) -> Result<(), Failure> {
         None => Ok(()),
         Some(e) => Err(Failure::simulation(format!(
             "the simulation failed ({} of {} steps kept in run.csv): {e}",
-            s.steps, scenario.steps
+            s.steps,
+            scenario.steps()
         ))),
     }
 }
@@ -200,8 +201,14 @@ fn summary_table(s: &sim::Summary) -> String {
 }
 
 fn check(path: &Path, set: &[String]) -> Result<(), Failure> {
-    let scenario = load(path, set)?;
-    let text = toml::to_string(&scenario.file).map_err(Failure::input)?;
+    let (file, scenario) = sim::Scenario::load_file(path, set).map_err(Failure::input)?;
+    // Whatever would fail at t = 0 fails here.
+    scenario.dry_run().map_err(|e| {
+        Failure::input(format!(
+            "the scenario is valid but its first control step fails: {e}"
+        ))
+    })?;
+    let text = toml::to_string(&file).map_err(Failure::input)?;
     println!(
         "# {} is valid; resolved with every default:",
         path.display()
@@ -209,12 +216,12 @@ fn check(path: &Path, set: &[String]) -> Result<(), Failure> {
     print!("{text}");
     println!(
         "\n# derived: y(0) = ({:.3}, {:.3}) px, target y_f = ({:.3}, {:.3}) px, {} control steps, θ = {:?}",
-        scenario.y0[0],
-        scenario.y0[1],
-        scenario.target[0],
-        scenario.target[1],
-        scenario.steps,
-        scenario.theta.as_slice()
+        scenario.y0()[0],
+        scenario.y0()[1],
+        scenario.target()[0],
+        scenario.target()[1],
+        scenario.steps(),
+        scenario.theta().as_slice()
     );
     Ok(())
 }

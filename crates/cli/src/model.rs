@@ -57,11 +57,10 @@ fn rows<const R: usize, const C: usize>(m: &nalgebra::SMatrix<f64, R, C>) -> Vec
 
 pub fn model(args: &ModelArgs) -> Result<(), Failure> {
     let params = match &args.scenario {
-        Some(path) => {
-            sim::Scenario::load(path, &[])
-                .map_err(Failure::input)?
-                .plant
-        }
+        Some(path) => sim::Scenario::load(path, &[])
+            .map_err(Failure::input)?
+            .physical_params()
+            .to_owned(),
         None => PhysicalParams::default(),
     };
     let theta = params.base_parameters();

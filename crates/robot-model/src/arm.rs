@@ -21,6 +21,16 @@ pub struct KinematicState {
     pub j_inv: Matrix2<f64>,
 }
 
+/// The regressor's output is a joint torque, N·m (torque mode, spec 2.1): a law on such a
+/// model commands V = K̂_a⁻¹ τ through the believed amplifier gains.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Torque;
+
+/// The regressor's output is an amplifier voltage, V (voltage mode, spec 2.1): its
+/// parameters absorb the unknown amplifier gains K_a, so the law's output is the command.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Voltage;
+
 /// What an adaptive visual-servoing controller needs from a two-degree-of-freedom arm:
 /// kinematics, the Jacobian with its derivative and inverse, and a regressor linear in P
 /// unknown parameters. Nothing here exposes the arm's true dynamic parameters.
@@ -31,6 +41,10 @@ pub struct KinematicState {
 pub trait ArmModel<const P: usize> {
     /// Configuration-dependent terms shared between kinematics and the regressor.
     type Prepared: Copy;
+
+    /// What Y θ is in: [`Torque`] (N·m) or [`Voltage`] (V). The output mode belongs to
+    /// the model, so a torque-mode law on a voltage-mode model does not compile.
+    type Output: Copy + core::fmt::Debug + PartialEq + Default + 'static;
 
     /// Evaluates f_R, J, J̇ and J⁻¹ at (q, q̇); [`Error::Singular`] near a singularity.
     fn kinematics(
@@ -70,8 +84,10 @@ impl TwoLinkArm {
     }
 }
 
+/// f_R, J, J̇ and J⁻¹ of the two-link arm from one [`Trig`]; shared by every two-link
+/// model.
 #[inline]
-fn two_link_kinematics(
+pub fn two_link_kinematics(
     g: &Geometry,
     q: &Vector2<f64>,
     qd: &Vector2<f64>,
@@ -92,6 +108,7 @@ fn two_link_kinematics(
 
 impl ArmModel<N_THETA> for TwoLinkArm {
     type Prepared = Trig;
+    type Output = Torque;
 
     #[inline]
     fn kinematics(
@@ -136,6 +153,7 @@ impl TwoLinkVoltageArm {
 
 impl ArmModel<N_THETA_VOLTAGE> for TwoLinkVoltageArm {
     type Prepared = Trig;
+    type Output = Voltage;
 
     #[inline]
     fn kinematics(

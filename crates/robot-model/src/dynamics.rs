@@ -156,7 +156,15 @@ pub fn inertia_bounds(theta: &Theta) -> (f64, f64) {
         let d = theta[2] + theta[3];
         let mean = 0.5 * (a + d);
         let r = libm::sqrt(0.25 * (a - d) * (a - d) + b * b);
-        (mean - r, mean + r)
+        let hi = mean + r;
+        // λ_min = det / λ_max: mean − r cancels catastrophically when one diagonal entry
+        // dwarfs the other (an inertia of 1e16 beside 0.2 would read as 0 or below).
+        let lo = if hi > 0.0 {
+            (a * d - b * b) / hi
+        } else {
+            mean - r
+        };
+        (lo, hi)
     };
     let (lo1, hi1) = eig(1.0);
     let (lo2, hi2) = eig(-1.0);

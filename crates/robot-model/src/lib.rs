@@ -26,9 +26,14 @@
 //! | Y_v, θ_v (voltage mode) | [`voltage_regressor`], [`voltage_parameters`] | spec 2.1 |
 //! | λ_h, λ_H | [`inertia_bounds`] | Property 1 |
 //!
-//! The [`ArmModel`] trait is what the controller (crate `amca`) is generic over: it
-//! exposes kinematics and a regressor, never the true parameters. [`TwoLinkArm`] is its
-//! torque-mode implementation (P = 8), [`TwoLinkVoltageArm`] the voltage-mode one (P = 11).
+//! Two traits keep what the controller knows apart from what the world is:
+//!
+//! - [`ArmModel`] is what the controller (crate `amca`) is generic over: kinematics and a
+//!   regressor, never the true parameters, and the unit of its output
+//!   ([`Torque`] or [`Voltage`]). [`TwoLinkArm`] is its torque-mode implementation (P = 8),
+//!   [`TwoLinkVoltageArm`] the voltage-mode one (P = 11).
+//! - [`Plant`] is the true dynamics a simulator integrates, q̈ from (q, q̇, τ);
+//!   [`TwoLinkPlant`] holds the true θ.
 //!
 //! Angles: q1 is the shoulder angle from the base frame's horizontal x-axis, q2 the elbow
 //! angle relative to link 1; gravity acts along −y.
@@ -59,9 +64,12 @@ mod dynamics;
 mod error;
 mod kinematics;
 mod params;
+mod plant;
 mod regressor;
 
-pub use arm::{ArmModel, KinematicState, TwoLinkArm, TwoLinkVoltageArm};
+pub use arm::{
+    ArmModel, KinematicState, Torque, TwoLinkArm, TwoLinkVoltageArm, Voltage, two_link_kinematics,
+};
 pub use dynamics::{
     coriolis_matrix, coriolis_matrix_trig, forward_dynamics, forward_dynamics_trig,
     friction_matrix, gravity_torque, gravity_torque_trig, inertia_bounds, inverse_dynamics,
@@ -70,6 +78,7 @@ pub use dynamics::{
 pub use error::Error;
 pub use kinematics::{Geometry, SINGULARITY_THRESHOLD, Trig, inverse_2x2_checked};
 pub use params::{N_THETA, PhysicalParams, Theta};
+pub use plant::{Plant, TwoLinkPlant};
 pub use regressor::{
     N_THETA_VOLTAGE, Regressor, VOLTAGE_ROW1_COLUMNS, VOLTAGE_ROW2_COLUMNS, VoltageRegressor,
     VoltageTheta, regressor, regressor_trig, voltage_parameters, voltage_regressor,

@@ -164,11 +164,24 @@ impl PhysicalParams {
         }
         if all_ok {
             let (lo, _) = crate::inertia_bounds(&self.base_parameters());
-            if lo <= 0.0 || !lo.is_finite() {
+            if !lo.is_finite() {
                 bad(
-                    "m2",
-                    p.m2,
-                    "the inertia matrix is not positive definite for every q (add link or rotor inertia)",
+                    "i1",
+                    p.i1,
+                    "the inertia matrix H(q) overflows: masses, inertias and lengths are too large",
+                );
+            } else if lo <= 0.0 {
+                // H is singular for some q only when link 2 and rotor 2 carry no inertia
+                // about the elbow (θ3 + θ4 = 0) or link 1 none about the shoulder.
+                let (name, value) = if p.m2 * p.lc2 * p.lc2 + p.i2 + p.jm2 <= 0.0 {
+                    ("m2", p.m2)
+                } else {
+                    ("i1", p.i1)
+                };
+                bad(
+                    name,
+                    value,
+                    "the inertia matrix H(q) is not positive definite for every q: give the link or its rotor some inertia",
                 );
             }
         }

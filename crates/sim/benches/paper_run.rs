@@ -16,7 +16,7 @@ fn paper(c: &mut Criterion) {
     });
     g.bench_function("paper run, recording every step", |b| {
         b.iter(|| {
-            let mut s = Series::new(1, sc.steps as usize);
+            let mut s = Series::new(1, sc.steps() as usize);
             let out = run(black_box(&sc), &mut s);
             black_box(s.rows.len());
             out

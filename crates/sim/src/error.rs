@@ -1,6 +1,7 @@
 //! Errors of loading scenarios and of running them.
 
-use crate::scenario::Issue;
+use crate::report::Issue;
+use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::path::PathBuf;
 
@@ -68,6 +69,22 @@ pub enum SimError {
         /// Joint velocities.
         qd: [f64; 2],
     },
+    /// A quantity of the loop became NaN or infinite: the first one found is named.
+    #[error("at t = {t:.4} s the {what} is not finite ({value:?})")]
+    NonFinite {
+        /// Time, s.
+        t: f64,
+        /// Which quantity.
+        what: &'static str,
+        /// Its value.
+        value: [f64; 2],
+    },
+    /// The scenario asks for something its parts cannot do together.
+    #[error("{what}")]
+    Unsupported {
+        /// What.
+        what: &'static str,
+    },
     /// A joint moved faster than `limits.max_joint_speed`.
     #[error(
         "at t = {t:.4} s joint {joint} reached {speed:.1} rad/s, beyond the limit {limit} rad/s (blow-up)"
@@ -109,25 +126,73 @@ impl SimError {
     pub fn time(&self) -> f64 {
         match self {
             SimError::NonFiniteState { t, .. }
+            | SimError::NonFinite { t, .. }
             | SimError::JointSpeed { t, .. }
             | SimError::LeftFieldOfView { t, .. }
             | SimError::Plant { t, .. } => *t,
             SimError::Controller(e) => match e {
-                amca::Error::Arm { t, .. } | amca::Error::NonFiniteInput { t, .. } => *t,
-                _ => f64::NAN,
+                amca::Error::Arm { t, .. }
+                | amca::Error::NonFiniteInput { t, .. }
+                | amca::Error::Path { t } => *t,
+                _ => 0.0,
             },
+            SimError::Unsupported { .. } => 0.0,
         }
     }
 
-    /// A short machine-readable cause (for sweep tables).
-    pub fn cause(&self) -> &'static str {
+    /// The cause as a typed value (for summaries and sweep tables).
+    pub fn cause(&self) -> FailureCause {
         match self {
-            SimError::NonFiniteState { .. } => "non-finite-state",
-            SimError::JointSpeed { .. } => "joint-speed",
-            SimError::LeftFieldOfView { .. } => "left-field-of-view",
-            SimError::Controller(amca::Error::Arm { .. }) => "singularity",
-            SimError::Controller(_) => "controller",
-            SimError::Plant { .. } => "plant",
+            SimError::NonFiniteState { .. } | SimError::NonFinite { .. } => {
+                FailureCause::NonFiniteState
+            }
+            SimError::JointSpeed { .. } => FailureCause::JointSpeed,
+            SimError::LeftFieldOfView { .. } => FailureCause::LeftFieldOfView,
+            SimError::Controller(amca::Error::Arm { .. }) => FailureCause::Singularity,
+            SimError::Controller(_) | SimError::Unsupported { .. } => FailureCause::Controller,
+            SimError::Plant { .. } => FailureCause::Plant,
         }
+    }
+}
+
+/// Why a run stopped early, as a value (`failure_cause` in summary.json, kebab-case).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+#[non_exhaustive]
+pub enum FailureCause {
+    /// The plant state (or a quantity of the loop) became NaN or infinite.
+    NonFiniteState,
+    /// A joint exceeded `limits.max_joint_speed`.
+    JointSpeed,
+    /// The target left the camera's field of view.
+    LeftFieldOfView,
+    /// The controller met a singular Jacobian.
+    Singularity,
+    /// The controller refused for another reason.
+    Controller,
+    /// The plant's dynamics could not be evaluated.
+    Plant,
+    /// The camera pipeline lost the target.
+    TargetLost,
+}
+
+impl FailureCause {
+    /// The kebab-case name written in summaries and tables.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            FailureCause::NonFiniteState => "non-finite-state",
+            FailureCause::JointSpeed => "joint-speed",
+            FailureCause::LeftFieldOfView => "left-field-of-view",
+            FailureCause::Singularity => "singularity",
+            FailureCause::Controller => "controller",
+            FailureCause::Plant => "plant",
+            FailureCause::TargetLost => "target-lost",
+        }
+    }
+}
+
+impl fmt::Display for FailureCause {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
     }
 }

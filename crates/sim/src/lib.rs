@@ -29,17 +29,31 @@
 //! assert!(outcome.summary.final_abs_error.iter().all(|e| *e < 1.0));
 //! ```
 
+mod camera;
 mod error;
+mod laws;
 pub mod overrides;
+mod plant;
 mod record;
+mod report;
 mod scenario;
 mod simulator;
 pub mod sweep;
 
-pub use error::{ScenarioError, SimError};
-pub use record::{CsvRecorder, MAX_THETA, Recorder, Series, StepRecord, Summary, csv_header};
+pub use camera::{FramePipeline, GeometricPipeline, TrueImage};
+pub use error::{FailureCause, ScenarioError, SimError};
+pub use laws::{
+    ArmModelKind, ControllerKind, ControllerSection, DynServo, Mode, PdGains, ServoCommand,
+    SignKind,
+};
+pub use plant::{JointState, Scheme, TruePlant, rk4};
+pub use record::{
+    CLAIM_FINAL_ERROR_PX, CsvRecorder, MAX_THETA, Recorder, RunStatus, Series, StepRecord, Summary,
+    csv_header,
+};
+pub use report::{Issue, Report};
 pub use scenario::*;
-pub use simulator::{RunError, RunOutcome, Simulation, run, run_with_progress, true_parameters};
+pub use simulator::{RunError, RunOutcome, Simulation, run, run_with_progress};
 
 use std::io::{self, Write};
 use std::path::Path;
@@ -77,8 +91,7 @@ pub fn run_to_dir_with_progress(
     let csv_path = dir.join("run.csv");
     let tmp = dir.join("run.csv.tmp");
     let file = io::BufWriter::with_capacity(1 << 16, std::fs::File::create(&tmp)?);
-    let n_theta = scenario.theta_hat0.len();
-    let mut rec = CsvRecorder::new(file, n_theta, scenario.file.record.decimation);
+    let mut rec = CsvRecorder::new(file, scenario.n_theta(), scenario.decimation());
     let outcome = run_with_progress(scenario, &mut rec, progress);
     rec.finish()?;
     std::fs::rename(&tmp, &csv_path)?;

@@ -1,7 +1,7 @@
 //! What a run records: one [`StepRecord`] per control step, recorders that keep or write
 //! them, and the figures of merit ([`Summary`]).
 
-use crate::SimError;
+use crate::{FailureCause, SimError};
 use serde::{Deserialize, Serialize};
 use std::io::{self, Write};
 use std::path::Path;
@@ -181,15 +181,41 @@ impl<W: Write> Recorder for CsvRecorder<W> {
     }
 }
 
+/// Whether a run reached its end (`status` in summary.json: `"ok"` or `"failed"`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RunStatus {
+    /// The run reached its duration.
+    Ok,
+    /// The run stopped early (diverged, or the controller refused).
+    Failed,
+}
+
+impl RunStatus {
+    /// `"ok"` or `"failed"`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            RunStatus::Ok => "ok",
+            RunStatus::Failed => "failed",
+        }
+    }
+}
+
+impl std::fmt::Display for RunStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
 /// Figures of merit of one run (`summary.json`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
-    /// `ok` or `failed`.
-    pub status: String,
+    /// Whether the run reached its end.
+    pub status: RunStatus,
     /// Why the run stopped early, if it did.
     pub failure: Option<String>,
-    /// Short cause (`joint-speed`, `singularity`, …), if it failed.
-    pub failure_cause: Option<String>,
+    /// The cause, if it failed.
+    pub failure_cause: Option<FailureCause>,
     /// When it failed, s.
     pub failure_time: Option<f64>,
     /// Control steps completed.
@@ -222,7 +248,27 @@ pub struct Summary {
     pub wall_time: f64,
 }
 
+/// The final error below which the paper's claim "the final position is reached" holds, px.
+pub const CLAIM_FINAL_ERROR_PX: f64 = 1.0;
+
 impl Summary {
+    /// Whether the run finished.
+    pub fn is_ok(&self) -> bool {
+        self.status == RunStatus::Ok
+    }
+
+    /// Whether the paper's claims hold in this run — the one definition used by sweeps,
+    /// studies and the reproduction: it finished, the final max |Δy| is below
+    /// [`CLAIM_FINAL_ERROR_PX`] and the amplifiers never saturated.
+    pub fn claims_hold(&self) -> bool {
+        self.is_ok()
+            && self
+                .final_abs_error
+                .iter()
+                .all(|e| *e < CLAIM_FINAL_ERROR_PX)
+            && self.saturated_fraction == 0.0
+    }
+
     /// Writes the summary as pretty JSON to `path`, atomically.
     pub fn write_json(&self, path: &Path) -> io::Result<()> {
         let json = serde_json::to_string_pretty(self).map_err(io::Error::other)?;
@@ -297,9 +343,13 @@ impl SummaryAccumulator {
             _ => None,
         };
         Summary {
-            status: if failure.is_some() { "failed" } else { "ok" }.into(),
+            status: if failure.is_some() {
+                RunStatus::Failed
+            } else {
+                RunStatus::Ok
+            },
             failure: failure.map(|e| e.to_string()),
-            failure_cause: failure.map(|e| e.cause().to_string()),
+            failure_cause: failure.map(SimError::cause),
             failure_time: failure.map(SimError::time),
             steps: self.steps,
             simulated_time: self.steps as f64 * period,

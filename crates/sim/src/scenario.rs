@@ -1,13 +1,18 @@
 //! Scenario files: the raw TOML form ([`ScenarioFile`], one-to-one with the file) and the
 //! validated experiment ([`Scenario`]) built from it once, at load.
 
-use crate::ScenarioError;
-use amca::{Gains, OutputMode, SignFunction, VelocitySource};
+use crate::camera::{CameraClock, GeometricPipeline};
+use crate::laws::{
+    ControllerSection, DynServo, LawContext, LawInLoop, LawSpec, LoopBuilder, PdGains, ServoBuilder,
+};
+use crate::plant::{Scheme, TruePlant};
+use crate::report::{Issue, Report};
+use crate::{ScenarioError, SimError};
+use amca::Gains;
 use camera_model::{Calibration, Camera, CameraParams};
 use nalgebra::Vector2;
-use robot_model::{N_THETA, N_THETA_VOLTAGE, PhysicalParams, Theta};
+use robot_model::{PhysicalParams, Theta, TwoLinkPlant};
 use serde::{Deserialize, Serialize};
-use std::fmt;
 use std::path::Path;
 
 /// The reference experiment written out in full, with comments (what `amca scenario`
@@ -23,56 +28,8 @@ pub const MIN_CONTROL_PERIOD: f64 = 1e-5;
 /// The most control steps one run may take (10⁹: 11.6 days at 1 kHz).
 pub const MAX_STEPS: f64 = 1e9;
 
-fn t_duration_steps(duration: f64, h: f64) -> f64 {
-    if duration.is_finite() {
-        duration / h
-    } else {
-        0.0
-    }
-}
-
 /// Margin on |sin q2| under which q(0) or the target counts as near-singular (≈ 2.9°).
 pub const NEAR_SINGULAR_SIN_Q2: f64 = 0.05;
-
-/// Which controller drives the arm.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "kebab-case")]
-pub enum ControllerKind {
-    /// The AMCA law of the paper.
-    #[default]
-    Amca,
-    /// AMCA without the second-order sliding terms (K_γ = 0, s_d = 0): Slotine–Li style
-    /// adaptive control in image coordinates.
-    SlotineLi,
-    /// The same law with adaptation off and θ̂ fixed at θ (1 + `theta_error`), θ of the
-    /// nominal arm (without payload).
-    Fixed,
-    /// Image-based transpose-Jacobian PD with gravity compensation,
-    /// τ = −Jᵀ R_φ K_p Δy − K_v q̇ + ĝ(q), with ĝ from the nominal θ (1 + `theta_error`).
-    PdGravity,
-}
-
-/// Torque or voltage output (spec 2.1).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "kebab-case")]
-pub enum Mode {
-    /// The law computes τ; V = K̂_a⁻¹ τ.
-    #[default]
-    Torque,
-    /// The law computes volts with the 11-parameter row-decoupled regressor.
-    Voltage,
-}
-
-/// sign(s1) or tanh(s1/ε).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "kebab-case")]
-pub enum SignKind {
-    /// The paper's discontinuous sign.
-    #[default]
-    Discontinuous,
-    /// tanh(s1/ε), ε = `sign_epsilon`.
-    Tanh,
-}
 
 /// Plant integrator.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -88,53 +45,6 @@ pub enum Integrator {
     /// frame held: the continuous-time controller of the paper's analysis, sampled only by
     /// the camera. An option for studying the discretisation, never the default.
     CoupledRk4,
-}
-
-/// `[controller]`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-#[allow(missing_docs)]
-pub struct ControllerSection {
-    pub kind: ControllerKind,
-    pub mode: Mode,
-    pub velocity: VelocitySource,
-    pub sign: SignKind,
-    pub sign_epsilon: f64,
-    pub feature_prediction: bool,
-    pub theta_error: f64,
-}
-
-impl Default for ControllerSection {
-    fn default() -> Self {
-        Self {
-            kind: ControllerKind::Amca,
-            mode: Mode::Torque,
-            velocity: VelocitySource::Encoders,
-            sign: SignKind::Discontinuous,
-            sign_epsilon: 1.0,
-            feature_prediction: false,
-            theta_error: 0.0,
-        }
-    }
-}
-
-/// `[pd_gains]`: gains of the transpose-Jacobian PD baseline.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct PdGains {
-    /// diag K_p, N/px.
-    pub k_p: [f64; 2],
-    /// diag K_v, N·m·s/rad.
-    pub k_v: [f64; 2],
-}
-
-impl Default for PdGains {
-    fn default() -> Self {
-        Self {
-            k_p: [1.0, 1.0],
-            k_v: [10.0, 6.0],
-        }
-    }
 }
 
 /// `[robot]`: the true plant's physical parameters (the fields of [`PhysicalParams`],
@@ -343,80 +253,16 @@ pub struct ScenarioFile {
     pub limits: LimitsSection,
 }
 
-/// One invalid value: its TOML path and why.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Issue {
-    /// TOML path, e.g. `gains.k_p[0]`.
-    pub path: String,
-    /// What is wrong.
-    pub reason: String,
-}
-
-impl fmt::Display for Issue {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}: {}", self.path, self.reason)
-    }
-}
-
-/// The validated experiment: nalgebra types, derived quantities, all checks passed.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Scenario {
-    /// The file it was built from (after overrides), for reporting and `amca check`.
-    pub file: ScenarioFile,
-    /// The true plant's parameters, payload included.
-    pub plant: PhysicalParams,
-    /// The true plant's θ.
-    pub theta: Theta,
-    /// The true camera.
-    pub camera: Camera,
-    /// The controller's configuration (gains, camera belief, output mode, …).
-    pub controller: amca::Config,
-    /// θ̂(0) (length 8 in torque mode, 11 in voltage mode).
-    pub theta_hat0: Vec<f64>,
-    /// True amplifier gains.
-    pub k_a: Vector2<f64>,
-    /// q(0), q̇(0).
-    pub q0: Vector2<f64>,
-    /// q̇(0).
-    pub qd0: Vector2<f64>,
-    /// y(0) of the true camera, px.
-    pub y0: Vector2<f64>,
-    /// The target pixel y_f.
-    pub target: Vector2<f64>,
-    /// Number of control steps simulated (duration / h, rounded).
-    pub steps: u64,
-}
-
-impl Scenario {
-    /// Reads, parses and validates a scenario file, with `overrides` (`path=value`, as
-    /// `amca run --set`) applied before validation.
-    pub fn load(path: &Path, overrides: &[String]) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        Self::from_toml_with(&text, overrides)
-    }
-
-    /// Parses and validates scenario text.
-    pub fn from_toml(text: &str) -> Result<Self, ScenarioError> {
-        Self::from_toml_with(text, &[])
-    }
-
-    /// Parses scenario text, applies `path=value` overrides, validates.
+impl ScenarioFile {
+    /// Parses scenario text over the defaults and applies `path=value` overrides (as
+    /// `amca run --set`); the values are not validated yet (see [`Scenario::build`]).
     pub fn from_toml_with(text: &str, overrides: &[String]) -> Result<Self, ScenarioError> {
-        let user: toml::Table =
-            text.parse()
-                .map_err(|e: toml::de::Error| ScenarioError::Parse {
-                    message: e.to_string(),
-                })?;
+        let parse = |e: toml::de::Error| ScenarioError::Parse {
+            message: e.to_string(),
+        };
+        let user: toml::Table = text.parse().map_err(parse)?;
         // Check the file as written first, so unknown keys are reported against it.
-        let _: ScenarioFile =
-            user.clone()
-                .try_into()
-                .map_err(|e: toml::de::Error| ScenarioError::Parse {
-                    message: e.to_string(),
-                })?;
+        let _: ScenarioFile = user.clone().try_into().map_err(parse)?;
         let mut table = crate::overrides::default_table();
         // A file that names an absolute target drops the default offset.
         if user
@@ -431,400 +277,642 @@ impl Scenario {
         for o in overrides {
             crate::overrides::apply(&mut table, o)?;
         }
-        let file: ScenarioFile =
-            table
-                .try_into()
-                .map_err(|e: toml::de::Error| ScenarioError::Parse {
-                    message: e.to_string(),
-                })?;
-        Self::try_from(file)
+        table.try_into().map_err(parse)
+    }
+}
+
+/// The validated experiment: every section checked and built into its part. It keeps no
+/// raw file and exposes its parts read-only, so it cannot be made inconsistent.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    seed: u64,
+    physical: PhysicalParams,
+    payload: f64,
+    plant: TruePlant,
+    camera: Camera,
+    law: LawSpec,
+    frame_rate: f64,
+    latency_frames: u32,
+    pixel_sigma: f64,
+    pixel_quantization: bool,
+    encoder_resolution: f64,
+    q0: Vector2<f64>,
+    qd0: Vector2<f64>,
+    y0: Vector2<f64>,
+    target: Vector2<f64>,
+    t_f: f64,
+    duration: f64,
+    steps: u64,
+    period: f64,
+    substeps: u32,
+    integrator: Integrator,
+    decimation: u32,
+    max_joint_speed: f64,
+}
+
+impl Scenario {
+    /// Reads, parses and validates a scenario file, with `overrides` (`path=value`, as
+    /// `amca run --set`) applied before validation.
+    pub fn load(path: &Path, overrides: &[String]) -> Result<Self, ScenarioError> {
+        Self::load_file(path, overrides).map(|(_, s)| s)
+    }
+
+    /// [`load`](Self::load), also returning the resolved file (every default filled in).
+    pub fn load_file(
+        path: &Path,
+        overrides: &[String],
+    ) -> Result<(ScenarioFile, Self), ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let file = ScenarioFile::from_toml_with(&text, overrides)?;
+        let sc = Self::build(&file)?;
+        Ok((file, sc))
+    }
+
+    /// Parses and validates scenario text.
+    pub fn from_toml(text: &str) -> Result<Self, ScenarioError> {
+        Self::from_toml_with(text, &[])
+    }
+
+    /// Parses scenario text, applies `path=value` overrides, validates.
+    pub fn from_toml_with(text: &str, overrides: &[String]) -> Result<Self, ScenarioError> {
+        Self::build(&ScenarioFile::from_toml_with(text, overrides)?)
+    }
+
+    /// Validates every section of `f` — each under its own path — and builds its part;
+    /// reports every problem at once.
+    pub fn build(f: &ScenarioFile) -> Result<Self, ScenarioError> {
+        let mut issues = Vec::new();
+        let built = build(f, &mut Report::root(&mut issues));
+        match built {
+            Some(sc) if issues.is_empty() => Ok(sc),
+            _ => {
+                if issues.is_empty() {
+                    issues.push(Issue {
+                        path: String::new(),
+                        reason: "the scenario is invalid".into(),
+                    });
+                }
+                Err(ScenarioError::Invalid(issues))
+            }
+        }
+    }
+
+    /// The seed of the scenario's random numbers (pixel noise).
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// The true arm's physical parameters, payload included.
+    pub fn physical_params(&self) -> &PhysicalParams {
+        &self.physical
+    }
+
+    /// The payload at the target centroid, kg (true plant only).
+    pub fn payload(&self) -> f64 {
+        self.payload
+    }
+
+    /// The true plant: θ, K_a and the disturbances.
+    pub fn plant(&self) -> &TruePlant {
+        &self.plant
+    }
+
+    /// The true base parameters θ.
+    pub fn theta(&self) -> &Theta {
+        self.plant.theta()
+    }
+
+    /// The true amplifier gains K_a, N·m/V.
+    pub fn k_a(&self) -> Vector2<f64> {
+        self.plant.k_a()
+    }
+
+    /// The true camera.
+    pub fn camera(&self) -> &Camera {
+        &self.camera
     }
 
     /// The controller's view of the arm: link lengths only.
     pub fn geometry(&self) -> robot_model::Geometry {
-        self.plant.geometry()
+        self.physical.geometry()
+    }
+
+    /// Which law drives the arm.
+    pub fn controller_kind(&self) -> crate::ControllerKind {
+        self.law.kind()
+    }
+
+    /// The law's configuration (gains, camera belief, amplifier belief, options).
+    pub fn controller_config(&self) -> &amca::Config {
+        self.law.config()
+    }
+
+    /// θ̂(0) (length [`n_theta`](Self::n_theta)).
+    pub fn theta_hat0(&self) -> &[f64] {
+        self.law.theta_hat0()
+    }
+
+    /// Number of parameters the law estimates (8 torque, 11 voltage, …).
+    pub fn n_theta(&self) -> usize {
+        self.law.n_theta()
+    }
+
+    /// The true parameters in the law's parameterisation (θ, or θ_v with the true K_a).
+    pub fn true_parameters(&self) -> Vec<f64> {
+        self.law.true_parameters(&self.plant)
+    }
+
+    /// The amplifier limit V_max, V.
+    pub fn v_max(&self) -> f64 {
+        self.law.config().v_max
     }
 
     /// The control period h, s.
     pub fn period(&self) -> f64 {
-        self.controller.period
+        self.period
+    }
+
+    /// Plant substeps per control period.
+    pub fn substeps(&self) -> u32 {
+        self.substeps
+    }
+
+    /// The integrator.
+    pub fn integrator(&self) -> Integrator {
+        self.integrator
+    }
+
+    /// Camera frames per second.
+    pub fn frame_rate(&self) -> f64 {
+        self.frame_rate
+    }
+
+    /// Camera latency, frames.
+    pub fn latency_frames(&self) -> u32 {
+        self.latency_frames
+    }
+
+    /// Encoder quantisation step, rad (0 = exact).
+    pub fn encoder_resolution(&self) -> f64 {
+        self.encoder_resolution
+    }
+
+    /// q(0), rad.
+    pub fn q0(&self) -> Vector2<f64> {
+        self.q0
+    }
+
+    /// q̇(0), rad/s.
+    pub fn qd0(&self) -> Vector2<f64> {
+        self.qd0
+    }
+
+    /// y(0) of the true camera, px.
+    pub fn y0(&self) -> Vector2<f64> {
+        self.y0
+    }
+
+    /// The target pixel y_f.
+    pub fn target(&self) -> Vector2<f64> {
+        self.target
+    }
+
+    /// Duration of the quintic, s.
+    pub fn t_f(&self) -> f64 {
+        self.t_f
+    }
+
+    /// Simulated time, s.
+    pub fn duration(&self) -> f64 {
+        self.duration
+    }
+
+    /// Number of control steps simulated (duration / h, rounded).
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Keep every n-th step in run.csv.
+    pub fn decimation(&self) -> u32 {
+        self.decimation
+    }
+
+    /// |q̇_i| beyond which a run is stopped as a blow-up, rad/s.
+    pub fn max_joint_speed(&self) -> f64 {
+        self.max_joint_speed
+    }
+
+    /// The scenario's controller for use outside the simulator (a real robot, Python, the
+    /// real-time runner): its law, state and desired path to the target.
+    pub fn servo(&self) -> Result<Box<dyn DynServo>, amca::Error> {
+        self.law.dispatch(ServoBuilder {
+            task: amca::Task::new(self.target, self.t_f),
+        })
+    }
+
+    /// The law inside the closed loop for this scenario's integrator.
+    pub(crate) fn law_in_loop(&self) -> Result<Box<dyn LawInLoop>, SimError> {
+        let coupled = self.integrator == Integrator::CoupledRk4;
+        self.law
+            .dispatch(LoopBuilder { coupled })?
+            .ok_or(SimError::Unsupported {
+                what: "the coupled-rk4 integrator needs a law with a continuous state; this law has none (use rk4)",
+            })
+    }
+
+    /// The plant's scheme under a held command.
+    pub(crate) fn scheme(&self) -> Scheme {
+        match self.integrator {
+            Integrator::Euler => Scheme::Euler,
+            Integrator::Rk4 | Integrator::CoupledRk4 => Scheme::Rk4,
+        }
+    }
+
+    /// The camera clock with this scenario's pipeline.
+    pub(crate) fn camera_clock(&self) -> CameraClock {
+        CameraClock::new(
+            self.frame_rate,
+            self.latency_frames,
+            Box::new(GeometricPipeline::new(
+                self.pixel_sigma,
+                self.pixel_quantization,
+                self.seed,
+            )),
+        )
+    }
+
+    /// The first control step at t = 0, as a run would take it: whatever fails at t = 0
+    /// fails here (`amca check` calls it).
+    pub fn dry_run(&self) -> Result<(), SimError> {
+        let mut sim = crate::Simulation::new(self)?;
+        sim.step().map(|_| ())
     }
 }
 
 impl TryFrom<ScenarioFile> for Scenario {
     type Error = ScenarioError;
 
-    /// Validates every field and reports every problem at once, with its TOML path.
+    /// [`Scenario::build`].
     fn try_from(file: ScenarioFile) -> Result<Self, ScenarioError> {
-        let mut issues = Vec::new();
-        let mut push = |path: String, reason: String| issues.push(Issue { path, reason });
-        let f = &file;
+        Scenario::build(&file)
+    }
+}
 
-        // [robot]
-        let base = f.robot.params;
-        base.check(|name, v, why| push(format!("robot.{name}"), format!("{v}: {why}")));
-        if !(f.robot.payload.is_finite() && f.robot.payload >= 0.0) {
-            push(
-                "robot.payload".into(),
-                format!("{}: must be a non-negative mass", f.robot.payload),
-            );
-        }
-        let plant = base.with_payload(f.robot.payload.max(0.0));
+/// Upper bound on pixel noise, as a fraction of the sensor's smaller side.
+const MAX_PIXEL_SIGMA_FRACTION: f64 = 0.05;
 
-        // [camera], [calibration]
-        f.camera
-            .check(|name, v, why| push(format!("camera.{name}"), format!("{v}: {why}")));
-        let cal = &f.calibration;
-        if !(cal.alpha_lambda_error.is_finite() && cal.alpha_lambda_error > -1.0) {
-            push(
-                "calibration.alpha_lambda_error".into(),
-                format!(
+/// Validates and builds; `None` when a part could not be built.
+fn build(f: &ScenarioFile, r: &mut Report) -> Option<Scenario> {
+    // [robot]
+    let base = f.robot.params;
+    let robot_ok = {
+        let mut rr = r.section("robot");
+        let n = base.check(rr.forward());
+        rr.non_negative("payload", f.robot.payload) && n == 0
+    };
+    let physical = base.with_payload(f.robot.payload.max(0.0));
+
+    // [camera], [calibration]: the true camera and the controller's belief of it.
+    let camera_ok = f.camera.check(r.section("camera").forward()) == 0;
+    let cal = &f.calibration;
+    let cal_ok = {
+        let mut rc = r.section("calibration");
+        let ok_a = if !(cal.alpha_lambda_error.is_finite() && cal.alpha_lambda_error > -1.0) {
+            rc.bad(
+                "alpha_lambda_error",
+                format_args!(
                     "{}: must be finite and above −1 (a positive α_λ)",
                     cal.alpha_lambda_error
                 ),
             );
+            false
+        } else {
+            true
+        };
+        rc.finite("phi_error", cal.phi_error) && ok_a
+    };
+    let camera = if camera_ok {
+        match f.camera.validate() {
+            Ok(c) => Some(c),
+            Err(e) => {
+                r.section("camera").bad("", e);
+                None
+            }
         }
-        if !cal.phi_error.is_finite() {
-            push(
-                "calibration.phi_error".into(),
-                format!("{}: must be finite", cal.phi_error),
-            );
-        }
-
-        // [rates]
-        let r = &f.rates;
-        let h = r.control_period;
-        if !(h.is_finite() && h >= MIN_CONTROL_PERIOD) {
-            push(
-                "rates.control_period".into(),
-                format!("{h}: must be at least {MIN_CONTROL_PERIOD} s (100 kHz)"),
-            );
-        } else if t_duration_steps(f.task.duration, h) > MAX_STEPS {
-            push(
-                "task.duration".into(),
-                format!(
-                    "{} s at h = {h} s is more than {MAX_STEPS} control steps",
-                    f.task.duration
+    } else {
+        None
+    };
+    let belief = f.camera.believed(cal);
+    if let (Some(cam), true) = (&camera, cal_ok) {
+        if !(belief.alpha_lambda.is_finite() && belief.alpha_lambda > 0.0) {
+            r.section("calibration").bad(
+                "alpha_lambda_error",
+                format_args!(
+                    "{}: the believed α_λ = α λ / (λ + Z) (1 + alpha_lambda_error) = {} px/m is not finite",
+                    cal.alpha_lambda_error, belief.alpha_lambda
                 ),
             );
-        } else if f.camera.frame_rate.is_finite() && f.camera.frame_rate > 1.0 / h * (1.0 + 1e-9) {
-            push(
-                "camera.frame_rate".into(),
-                format!(
+        }
+        if !cam.scaling.alpha_lambda.is_finite() {
+            r.section("camera").bad(
+                "alpha",
+                format_args!(
+                    "α_λ = α λ / (λ + Z) = {} px/m from camera.alpha, camera.lambda and camera.z is not finite",
+                    cam.scaling.alpha_lambda
+                ),
+            );
+        }
+        if !belief.phi.is_finite() {
+            r.section("calibration")
+                .bad("phi_error", "the believed φ = φ + phi_error is not finite");
+        }
+    }
+
+    // [rates]
+    let rt = &f.rates;
+    let h = rt.control_period;
+    {
+        let mut rr = r.section("rates");
+        if !(h.is_finite() && h >= MIN_CONTROL_PERIOD) {
+            rr.bad(
+                "control_period",
+                format_args!("{h}: must be at least {MIN_CONTROL_PERIOD} s (100 kHz)"),
+            );
+        }
+        if rt.plant_substeps == 0 || rt.plant_substeps > 1000 {
+            rr.bad(
+                "plant_substeps",
+                format_args!("{}: must be between 1 and 1000", rt.plant_substeps),
+            );
+        }
+        if rt.latency_frames > crate::MAX_LATENCY_FRAMES {
+            rr.bad(
+                "latency_frames",
+                format_args!(
+                    "{}: at most {} frames",
+                    rt.latency_frames,
+                    crate::MAX_LATENCY_FRAMES
+                ),
+            );
+        }
+    }
+    let h_ok = h.is_finite() && h >= MIN_CONTROL_PERIOD;
+    let t = &f.task;
+    if h_ok {
+        if t.duration.is_finite() && t.duration / h > MAX_STEPS {
+            r.section("task").bad(
+                "duration",
+                format_args!(
+                    "{} s at h = {h} s is more than {MAX_STEPS} control steps",
+                    t.duration
+                ),
+            );
+        }
+        if f.camera.frame_rate.is_finite() && f.camera.frame_rate > 1.0 / h * (1.0 + 1e-9) {
+            r.section("camera").bad(
+                "frame_rate",
+                format_args!(
                     "{} Hz is above the control rate {} Hz: frames would be lost",
                     f.camera.frame_rate,
                     1.0 / h
                 ),
             );
         }
-        if r.plant_substeps == 0 || r.plant_substeps > 1000 {
-            push(
-                "rates.plant_substeps".into(),
-                format!("{}: must be between 1 and 1000", r.plant_substeps),
-            );
-        }
-        if r.latency_frames > crate::MAX_LATENCY_FRAMES {
-            push(
-                "rates.latency_frames".into(),
-                format!(
-                    "{}: at most {} frames",
-                    r.latency_frames,
-                    crate::MAX_LATENCY_FRAMES
-                ),
-            );
-        }
+    }
 
-        // [controller], [gains], [amplifier]
-        let c = &f.controller;
-        let amp = &f.amplifier;
-        let sign = match c.sign {
-            SignKind::Discontinuous => SignFunction::Discontinuous,
-            SignKind::Tanh => SignFunction::Tanh {
-                epsilon: c.sign_epsilon,
-            },
-        };
-        let output = match c.mode {
-            Mode::Torque => OutputMode::Torque {
-                k_a_hat: amp.k_a_hat,
-            },
-            Mode::Voltage => OutputMode::Voltage,
-        };
-        let kind = c.kind;
-        let gains = match kind {
-            ControllerKind::SlotineLi => Gains {
-                k_gamma: [0.0; 2],
-                k_beta: [0.0; 2],
-                ..f.gains
-            },
-            _ => f.gains,
-        };
-        let controller = amca::Config {
-            gains,
-            camera: f.camera.believed(cal),
-            output,
+    // [amplifier]
+    let amp = &f.amplifier;
+    {
+        let mut ra = r.section("amplifier");
+        ra.positive_each("k_a", &amp.k_a);
+        ra.positive_each("k_a_hat", &amp.k_a_hat);
+        if amp.v_max.is_nan() || amp.v_max <= 0.0 {
+            ra.bad(
+                "v_max",
+                format_args!("{}: must be positive (or +inf for no limit)", amp.v_max),
+            );
+        }
+    }
+
+    // [controller], its gains, θ̂(0).
+    let law = LawSpec::build(
+        f,
+        &LawContext {
+            nominal: base,
+            camera: belief,
+            k_a_hat: amp.k_a_hat,
             v_max: amp.v_max,
             period: h,
-            velocity: c.velocity,
-            sign,
-            sliding_terms: kind != ControllerKind::SlotineLi,
-            adaptive: !matches!(kind, ControllerKind::Fixed | ControllerKind::PdGravity),
-            feature_prediction: c.feature_prediction,
-        };
-        controller.check(|name, v, why| {
-            let path = match name {
-                "k_a_hat[0]" | "k_a_hat[1]" | "v_max" => format!("amplifier.{name}"),
-                "period" => "rates.control_period".into(),
-                "camera.alpha_lambda" => "calibration.alpha_lambda_error".into(),
-                "camera.phi" => "calibration.phi_error".into(),
-                "sign.epsilon" => "controller.sign_epsilon".into(),
-                other => other.into(),
-            };
-            // Already reported above under their own paths.
-            if !(path == "rates.control_period" || path.starts_with("calibration.")) {
-                push(path, format!("{v}: {why}"));
-            }
-        });
-        for (i, v) in amp.k_a.iter().enumerate() {
-            if !(v.is_finite() && *v > 0.0) {
-                push(
-                    format!("amplifier.k_a[{i}]"),
-                    format!("{v}: must be positive"),
-                );
-            }
-        }
-        if !c.theta_error.is_finite() {
-            push(
-                "controller.theta_error".into(),
-                format!("{}: must be finite", c.theta_error),
-            );
-        }
-        if r.integrator == Integrator::CoupledRk4 {
-            if kind == ControllerKind::PdGravity {
-                push(
-                    "rates.integrator".into(),
-                    "coupled-rk4 integrates a controller state; pd-gravity has none (use rk4)"
-                        .into(),
-                );
-            }
-            if c.velocity != VelocitySource::Encoders || c.feature_prediction {
-                push(
-                    "rates.integrator".into(),
-                    "coupled-rk4 needs ẏ from the encoders and no feature prediction".into(),
-                );
-            }
-        }
-        if kind == ControllerKind::PdGravity {
-            if c.mode == Mode::Voltage {
-                push(
-                    "controller.mode".into(),
-                    "the pd-gravity baseline is torque mode only".into(),
-                );
-            }
-            for (name, v) in [
-                ("pd_gains.k_p[0]", f.pd_gains.k_p[0]),
-                ("pd_gains.k_p[1]", f.pd_gains.k_p[1]),
-                ("pd_gains.k_v[0]", f.pd_gains.k_v[0]),
-                ("pd_gains.k_v[1]", f.pd_gains.k_v[1]),
-            ] {
-                if !(v.is_finite() && v > 0.0) {
-                    push(name.into(), format!("{v}: must be positive"));
-                }
-            }
-        }
+        },
+        r,
+    );
 
-        // [task]
-        let t = &f.task;
-        let n_theta = match c.mode {
-            Mode::Torque => N_THETA,
-            Mode::Voltage => N_THETA_VOLTAGE,
-        };
-        let theta = plant.base_parameters();
-        let theta_hat0 = if t.theta_hat0.is_empty() {
-            match kind {
-                ControllerKind::Fixed | ControllerKind::PdGravity => {
-                    // The nominal arm's θ: a payload is what the fixed law does not know.
-                    let th = base.base_parameters() * (1.0 + c.theta_error);
-                    match c.mode {
-                        Mode::Torque => th.as_slice().to_vec(),
-                        Mode::Voltage => {
-                            robot_model::voltage_parameters(&th, &Vector2::from(amp.k_a_hat))
-                                .as_slice()
-                                .to_vec()
-                        }
-                    }
-                }
-                _ => vec![0.0; n_theta],
-            }
-        } else {
-            if t.theta_hat0.len() != n_theta {
-                push(
-                    "task.theta_hat0".into(),
-                    format!(
-                        "has {} values; {:?} mode needs {n_theta} (or leave it empty for zeros)",
-                        t.theta_hat0.len(),
-                        c.mode
-                    ),
-                );
-            }
-            if t.theta_hat0.iter().any(|v| !v.is_finite()) {
-                push("task.theta_hat0".into(), "values must be finite".into());
-            }
-            t.theta_hat0.clone()
-        };
-        for (i, v) in t.q0.iter().enumerate() {
-            if !v.is_finite() {
-                push(format!("task.q0[{i}]"), format!("{v}: must be finite"));
-            }
-        }
-        for (i, v) in t.qd0.iter().enumerate() {
-            if !v.is_finite() {
-                push(format!("task.qd0[{i}]"), format!("{v}: must be finite"));
-            }
-        }
-        if t.q0[1].is_finite() && t.q0[1].sin().abs() < NEAR_SINGULAR_SIN_Q2 {
-            push(
-                "task.q0[1]".into(),
-                format!(
+    // [task]
+    let q0 = Vector2::from(t.q0);
+    let qd0 = Vector2::from(t.qd0);
+    {
+        let mut rt = r.section("task");
+        let q_ok = rt.finite_each("q0", &t.q0);
+        rt.finite_each("qd0", &t.qd0);
+        if q_ok && t.q0[1].sin().abs() < NEAR_SINGULAR_SIN_Q2 {
+            rt.bad(
+                "q0[1]",
+                format_args!(
                     "{}: the elbow is at or near a singularity (|sin q2| < {NEAR_SINGULAR_SIN_Q2})",
                     t.q0[1]
                 ),
             );
         }
-        if !(t.t_f.is_finite() && t.t_f > 0.0) {
-            push("task.t_f".into(), format!("{}: must be positive", t.t_f));
-        }
-        if !(t.duration.is_finite() && t.duration > 0.0) {
-            push(
-                "task.duration".into(),
-                format!("{}: must be positive", t.duration),
-            );
-        }
-        if t.target.is_some() && t.target_offset.is_some() {
-            push(
-                "task.target".into(),
-                "give either target (absolute) or target_offset (from y(0)), not both".into(),
-            );
-        }
-
-        // [disturbance], [noise], [record], [limits]
-        let d = &f.disturbance;
-        for (name, v) in [
-            ("disturbance.constant[0]", d.constant[0]),
-            ("disturbance.constant[1]", d.constant[1]),
-            ("disturbance.sine_amplitude[0]", d.sine_amplitude[0]),
-            ("disturbance.sine_amplitude[1]", d.sine_amplitude[1]),
-        ] {
-            if !v.is_finite() {
-                push(name.into(), format!("{v}: must be finite"));
-            }
-        }
-        for (name, v) in [
-            ("disturbance.sine_frequency", d.sine_frequency),
-            ("disturbance.coulomb[0]", d.coulomb[0]),
-            ("disturbance.coulomb[1]", d.coulomb[1]),
-            ("noise.pixel_sigma", f.noise.pixel_sigma),
-            ("noise.encoder_resolution", f.noise.encoder_resolution),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                push(name.into(), format!("{v}: must be finite and non-negative"));
-            }
-        }
-        if f.record.decimation == 0 {
-            push("record.decimation".into(), "must be at least 1".into());
-        }
-        if !(f.limits.max_joint_speed.is_finite() && f.limits.max_joint_speed > 0.0) {
-            push(
-                "limits.max_joint_speed".into(),
-                format!("{}: must be positive", f.limits.max_joint_speed),
-            );
-        }
-
-        // Geometry of the task: needs a valid camera and arm.
-        let camera = f.camera.validate().ok();
-        let q0 = Vector2::from(t.q0);
-        let mut y0 = Vector2::zeros();
-        let mut target = Vector2::zeros();
-        let geometry_ok = [plant.l1, plant.l2]
-            .iter()
-            .all(|l| l.is_finite() && *l > 0.0);
-        if let (Some(cam), true) = (camera, geometry_ok && q0.iter().all(|v| v.is_finite())) {
-            let geo = plant.geometry();
-            y0 = cam.project(&geo.forward_kinematics(&q0));
-            if !cam.contains(&y0) {
-                push(
-                    "task.q0".into(),
-                    format!(
-                        "y(0) = ({:.1}, {:.1}) px is outside the sensor",
-                        y0[0], y0[1]
+        let limit = f.limits.max_joint_speed;
+        for (i, v) in t.qd0.iter().enumerate() {
+            if v.is_finite() && limit.is_finite() && v.abs() > limit {
+                rt.bad_at(
+                    "qd0",
+                    i,
+                    format_args!(
+                        "{v} rad/s is beyond limits.max_joint_speed = {limit} rad/s: the run would stop at once"
                     ),
                 );
             }
-            let (path, yf) = match (t.target, t.target_offset) {
-                (Some(abs), None) => ("task.target", Vector2::from(abs)),
-                (None, Some(off)) => ("task.target_offset", y0 + Vector2::from(off)),
-                (None, None) => (
-                    "task.target_offset",
-                    y0 + Vector2::from(DEFAULT_TARGET_OFFSET),
+        }
+        if !(t.t_f.is_finite() && t.t_f > 0.0) {
+            rt.bad("t_f", format_args!("{}: must be positive", t.t_f));
+        } else if h_ok && t.t_f < h {
+            rt.bad(
+                "t_f",
+                format_args!(
+                    "{} s is shorter than one control period ({h} s): the path cannot be followed",
+                    t.t_f
                 ),
-                (Some(abs), Some(_)) => ("task.target", Vector2::from(abs)),
-            };
-            target = yf;
-            if !yf.iter().all(|v| v.is_finite()) {
-                push(path.into(), "must be finite".into());
-            } else {
-                if !cam.contains(&yf) {
-                    push(
-                        path.into(),
-                        format!(
-                            "the target ({:.1}, {:.1}) px is outside the sensor",
-                            yf[0], yf[1]
-                        ),
-                    );
-                }
-                // Reachable with the elbow away from singularity: the distance from the
-                // shoulder must leave |sin q2| ≥ NEAR_SINGULAR_SIN_Q2.
-                let x = cam.unproject(&yf);
-                let dist = x.norm();
-                let (l1, l2) = (plant.l1, plant.l2);
-                let cos_q2 = (dist * dist - l1 * l1 - l2 * l2) / (2.0 * l1 * l2);
-                if cos_q2.abs() > (1.0 - NEAR_SINGULAR_SIN_Q2 * NEAR_SINGULAR_SIN_Q2).sqrt() {
-                    push(
-                        path.into(),
-                        format!(
-                            "the target ({:.1}, {:.1}) px is {dist:.3} m from the shoulder: outside the arm's reach ({:.3}–{:.3} m) or at its singular edge",
-                            yf[0],
-                            yf[1],
-                            (l1 - l2).abs(),
-                            l1 + l2
-                        ),
-                    );
-                }
+            );
+        }
+        if !(t.duration.is_finite() && t.duration > 0.0) {
+            rt.bad("duration", format_args!("{}: must be positive", t.duration));
+        } else if h_ok && (t.duration / h).round() < 1.0 {
+            rt.bad(
+                "duration",
+                format_args!(
+                    "{} s is less than one control period ({h} s): no step would run",
+                    t.duration
+                ),
+            );
+        }
+        if t.target.is_some() && t.target_offset.is_some() {
+            rt.bad(
+                "target",
+                "give either target (absolute) or target_offset (from y(0)), not both",
+            );
+        }
+    }
+
+    // [disturbance], [noise], [record], [limits]
+    {
+        let d = &f.disturbance;
+        let mut rd = r.section("disturbance");
+        rd.finite_each("constant", &d.constant);
+        rd.finite_each("sine_amplitude", &d.sine_amplitude);
+        rd.non_negative("sine_frequency", d.sine_frequency);
+        rd.non_negative_each("coulomb", &d.coulomb);
+    }
+    {
+        let n = &f.noise;
+        let mut rn = r.section("noise");
+        if rn.non_negative("pixel_sigma", n.pixel_sigma) {
+            let side = f64::from(f.camera.resolution[0].min(f.camera.resolution[1]));
+            let max = MAX_PIXEL_SIGMA_FRACTION * side;
+            if n.pixel_sigma > max {
+                rn.bad(
+                    "pixel_sigma",
+                    format_args!(
+                        "{} px is more than {MAX_PIXEL_SIGMA_FRACTION} of the sensor's {side} px: frames would land anywhere on it (at most {max} px)",
+                        n.pixel_sigma
+                    ),
+                );
             }
         }
-
-        if !issues.is_empty() {
-            return Err(ScenarioError::Invalid(issues));
+        let e = n.encoder_resolution;
+        if rn.non_negative("encoder_resolution", e) && e != 0.0 && !(1e-9..=0.1).contains(&e) {
+            rn.bad(
+                "encoder_resolution",
+                format_args!("{e} rad: must be 0 (exact) or between 1e-9 and 0.1 rad"),
+            );
         }
-        let camera = camera.ok_or_else(|| {
-            ScenarioError::Invalid(vec![Issue {
-                path: "camera".into(),
-                reason: "invalid".into(),
-            }])
-        })?;
-        let steps = (t.duration / h).round() as u64;
-        Ok(Scenario {
-            plant,
-            theta,
-            camera,
-            controller,
-            theta_hat0,
-            k_a: Vector2::from(amp.k_a),
-            q0,
-            qd0: Vector2::from(t.qd0),
-            y0,
-            target,
-            steps,
-            file,
-        })
     }
+    if f.record.decimation == 0 {
+        r.section("record").bad("decimation", "must be at least 1");
+    }
+    r.section("limits")
+        .positive("max_joint_speed", f.limits.max_joint_speed);
+
+    // The task's geometry: needs a valid camera and arm.
+    let mut y0 = Vector2::zeros();
+    let mut target = Vector2::zeros();
+    let geometry_ok = robot_ok
+        || [physical.l1, physical.l2]
+            .iter()
+            .all(|l| l.is_finite() && *l > 0.0);
+    if let (Some(cam), true) = (&camera, geometry_ok && q0.iter().all(|v| v.is_finite())) {
+        let geo = physical.geometry();
+        y0 = cam.project(&geo.forward_kinematics(&q0));
+        let mut rt = r.section("task");
+        if !cam.contains(&y0) {
+            rt.bad(
+                "q0",
+                format_args!(
+                    "y(0) = ({:.1}, {:.1}) px is outside the {}×{} px sensor (α_λ = α λ / (λ + Z) = {:.6} px/m from camera.alpha, camera.lambda, camera.z; the optical axis at camera.optical_center)",
+                    y0[0],
+                    y0[1],
+                    f.camera.resolution[0],
+                    f.camera.resolution[1],
+                    cam.scaling.alpha_lambda
+                ),
+            );
+        }
+        let (key, yf) = match (t.target, t.target_offset) {
+            (Some(abs), _) => ("target", Vector2::from(abs)),
+            (None, Some(off)) => ("target_offset", y0 + Vector2::from(off)),
+            (None, None) => ("target_offset", y0 + Vector2::from(DEFAULT_TARGET_OFFSET)),
+        };
+        target = yf;
+        if !yf.iter().all(|v| v.is_finite()) {
+            rt.bad(key, "must be finite");
+        } else {
+            if !cam.contains(&yf) {
+                rt.bad(
+                    key,
+                    format_args!(
+                        "the target ({:.1}, {:.1}) px is outside the sensor",
+                        yf[0], yf[1]
+                    ),
+                );
+            }
+            // Reachable with the elbow away from singularity: the distance from the
+            // shoulder must leave |sin q2| ≥ NEAR_SINGULAR_SIN_Q2.
+            let x = cam.unproject(&yf);
+            let dist = x.norm();
+            let (l1, l2) = (physical.l1, physical.l2);
+            let cos_q2 = (dist * dist - l1 * l1 - l2 * l2) / (2.0 * l1 * l2);
+            let reachable =
+                cos_q2.abs() <= (1.0 - NEAR_SINGULAR_SIN_Q2 * NEAR_SINGULAR_SIN_Q2).sqrt();
+            if !reachable {
+                rt.bad(
+                    key,
+                    format_args!(
+                        "the target ({:.1}, {:.1}) px is {dist:.3} m from the shoulder: outside the arm's reach ({:.3}–{:.3} m) or at its singular edge",
+                        yf[0],
+                        yf[1],
+                        (l1 - l2).abs(),
+                        l1 + l2
+                    ),
+                );
+            }
+        }
+    }
+
+    let camera = camera?;
+    let law = law?;
+    let sc = Scenario {
+        seed: f.seed,
+        physical,
+        payload: f.robot.payload,
+        plant: TruePlant::new(
+            TwoLinkPlant {
+                theta: physical.base_parameters(),
+            },
+            Vector2::from(amp.k_a),
+            f.disturbance,
+        ),
+        camera,
+        law,
+        frame_rate: f.camera.frame_rate,
+        latency_frames: rt.latency_frames,
+        pixel_sigma: f.noise.pixel_sigma,
+        pixel_quantization: f.noise.pixel_quantization,
+        encoder_resolution: f.noise.encoder_resolution,
+        q0,
+        qd0,
+        y0,
+        target,
+        t_f: t.t_f,
+        duration: t.duration,
+        steps: (t.duration / h).round() as u64,
+        period: h,
+        substeps: rt.plant_substeps,
+        integrator: rt.integrator,
+        decimation: f.record.decimation,
+        max_joint_speed: f.limits.max_joint_speed,
+    };
+    // Validate by construction: the law must build, and build for this integrator.
+    if let Err(e) = sc.law_in_loop() {
+        let key = match e {
+            SimError::Unsupported { .. } => "rates.integrator",
+            _ => "controller",
+        };
+        r.bad(key, e);
+        return None;
+    }
+    Some(sc)
 }

@@ -392,11 +392,7 @@ impl RunRow {
     /// Whether the paper's claims hold in this run: it finished, final max |Δy| < 1 px and
     /// the amplifiers never saturated.
     pub fn claims_hold(&self) -> bool {
-        self.result.as_ref().is_ok_and(|s| {
-            s.status == "ok"
-                && s.final_abs_error.iter().all(|e| *e < 1.0)
-                && s.saturated_fraction == 0.0
-        })
+        self.result.as_ref().is_ok_and(Summary::claims_hold)
     }
 }
 
@@ -436,7 +432,7 @@ pub fn csv_row(sweep: &Sweep, row: &RunRow) -> String {
                 r,
                 ",{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                 s.status,
-                s.failure_cause.clone().unwrap_or_default(),
+                s.failure_cause.map_or("", |c| c.as_str()),
                 opt(s.failure_time),
                 s.max_abs_error[0],
                 s.max_abs_error[1],
@@ -544,7 +540,7 @@ impl SweepStats {
             self.claims_hold += 1;
         }
         let cause = match &row.result {
-            Ok(s) if s.status == "ok" => {
+            Ok(s) if s.is_ok() => {
                 self.ok += 1;
                 let e = s.final_abs_error[0].max(s.final_abs_error[1]);
                 self.worst = self.worst.max(e);
@@ -554,7 +550,7 @@ impl SweepStats {
                 self.histogram[k] += 1;
                 return;
             }
-            Ok(s) => s.failure_cause.clone().unwrap_or_else(|| "failed".into()),
+            Ok(s) => s.failure_cause.map_or("failed", |c| c.as_str()).to_string(),
             Err(_) => "invalid-scenario".into(),
         };
         match self.causes.iter_mut().find(|(c, _)| *c == cause) {

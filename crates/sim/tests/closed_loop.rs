@@ -1,6 +1,7 @@
 //! The closed loop driven on a virtual clock: convergence, determinism, recording,
 //! gravity hold, divergence handling.
 
+use sim::RunStatus;
 use sim::*;
 
 fn scenario(overrides: &[&str]) -> Scenario {
@@ -165,7 +166,7 @@ fn virtual_clock_step_and_run_until() {
     sim.run_until(100.0, &mut series).unwrap();
     assert!(sim.is_done());
     assert_eq!(sim.steps_taken(), 10_000);
-    let e = sim.path().unwrap().end() - sc.target;
+    let e = sim.path().unwrap().end() - sc.target();
     assert_eq!(e.norm(), 0.0);
 }
 
@@ -188,7 +189,7 @@ fn blow_up_stops_with_time_and_cause_and_keeps_the_record() {
         panic!("{msg}")
     };
     assert!(e.time() > 0.0 && e.time() < 10.0);
-    assert_eq!(out.summary.status, "failed");
+    assert_eq!(out.summary.status, RunStatus::Failed);
     assert_eq!(out.summary.failure_time, Some(e.time()));
     assert_eq!(series.rows.len() as u64, out.summary.steps);
     assert!(out.summary.steps < 10_000);
@@ -324,14 +325,14 @@ fn coupled_rk4_is_an_option_not_the_default() {
         )
         .is_err()
     );
-    assert!(
-        Scenario::from_toml_with(
-            "",
-            &[
-                "rates.integrator=coupled-rk4".into(),
-                "controller.feature_prediction=true".into()
-            ]
-        )
-        .is_err()
-    );
+    // Through the law interface the coupled integrator advances the law's discrete state
+    // (frame memory, the f_R history of feature prediction) once per control period, so
+    // the options it once refused now run.
+    for option in [
+        "controller.feature_prediction=true",
+        "controller.velocity=frame-difference",
+    ] {
+        let sc = scenario(&["rates.integrator=coupled-rk4", option]);
+        assert!(run(&sc, &mut ()).is_ok(), "{option}");
+    }
 }

@@ -12,22 +12,25 @@ fn repo() -> PathBuf {
 fn empty_file_is_the_reference_experiment_and_paper_toml_writes_it_out() {
     let empty = Scenario::from_toml("").unwrap();
     let paper = Scenario::load(&repo().join("scenarios/paper.toml"), &[]).unwrap();
-    assert_eq!(empty.plant, paper.plant);
-    assert_eq!(empty.controller, paper.controller);
-    assert_eq!(empty.target, paper.target);
-    assert_eq!(empty.camera, paper.camera);
+    assert_eq!(empty.physical_params(), paper.physical_params());
+    assert_eq!(empty.controller_config(), paper.controller_config());
+    assert_eq!(empty.target(), paper.target());
+    assert_eq!(empty.camera(), paper.camera());
     assert_eq!(
         DEFAULT_SCENARIO_TOML,
         std::fs::read_to_string(repo().join("scenarios/paper.toml")).unwrap()
     );
     // The spec's reference task.
-    assert_eq!(empty.q0, nalgebra::Vector2::new(0.5, 1.3));
-    assert_eq!(empty.target - empty.y0, nalgebra::Vector2::new(-50.0, 80.0));
-    assert_eq!(empty.steps, 10_000);
-    assert_eq!(empty.theta_hat0, vec![0.0; 8]);
+    assert_eq!(empty.q0(), nalgebra::Vector2::new(0.5, 1.3));
+    assert_eq!(
+        empty.target() - empty.y0(),
+        nalgebra::Vector2::new(-50.0, 80.0)
+    );
+    assert_eq!(empty.steps(), 10_000);
+    assert_eq!(empty.theta_hat0(), vec![0.0; 8]);
     let ideal = Scenario::load(&repo().join("scenarios/ideal-camera.toml"), &[]).unwrap();
-    assert_eq!(ideal.file.camera.frame_rate, 1000.0);
-    assert_eq!(ideal.plant, paper.plant);
+    assert_eq!(ideal.frame_rate(), 1000.0);
+    assert_eq!(ideal.physical_params(), paper.physical_params());
 }
 
 #[test]
@@ -97,8 +100,10 @@ fn unknown_keys_are_rejected_with_the_valid_names() {
         .unwrap_err()
         .to_string();
     assert!(err.contains("payload"), "{err}");
-    let sc = Scenario::from_toml("[robot]\npayload = 1\nm2 = 3.5\n").unwrap();
-    assert_eq!((sc.file.robot.payload, sc.file.robot.params.m2), (1.0, 3.5));
+    let text = "[robot]\npayload = 1\nm2 = 3.5\n";
+    let file = ScenarioFile::from_toml_with(text, &[]).unwrap();
+    assert_eq!((file.robot.payload, file.robot.params.m2), (1.0, 3.5));
+    assert_eq!(Scenario::from_toml(text).unwrap().payload(), 1.0);
 }
 
 #[test]
@@ -112,7 +117,7 @@ fn target_outside_reach_or_sensor() {
         .unwrap_err();
     assert!(err.to_string().contains("not both"), "{err}");
     let ok = Scenario::from_toml("[task]\ntarget = [500.0, 400.0]\n").unwrap();
-    assert_eq!(ok.target, nalgebra::Vector2::new(500.0, 400.0));
+    assert_eq!(ok.target(), nalgebra::Vector2::new(500.0, 400.0));
 }
 
 #[test]
@@ -127,11 +132,11 @@ fn overrides_set_any_value_by_path() {
         ],
     )
     .unwrap();
-    assert_eq!(sc.controller.gains.k_p, [7.0, 9.0]);
-    assert_eq!(sc.file.controller.mode, Mode::Voltage);
-    assert_eq!(sc.theta_hat0.len(), 11);
-    assert_eq!(sc.file.camera.frame_rate, 100.0);
-    assert_eq!(sc.target - sc.y0, nalgebra::Vector2::new(10.0, -10.0));
+    assert_eq!(sc.controller_config().gains.k_p, [7.0, 9.0]);
+    assert_eq!(sc.n_theta(), robot_model::N_THETA_VOLTAGE);
+    assert_eq!(sc.theta_hat0().len(), 11);
+    assert_eq!(sc.frame_rate(), 100.0);
+    assert_eq!(sc.target() - sc.y0(), nalgebra::Vector2::new(10.0, -10.0));
     for bad in ["gains.k_p[5]=1", "gains.k_p", "gains.k_p[0].x=1", "=3"] {
         assert!(
             Scenario::from_toml_with("", &[bad.to_string()]).is_err(),

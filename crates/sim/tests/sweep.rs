@@ -60,13 +60,13 @@ fn a_blow_up_is_recorded_and_the_sweep_goes_on() {
     })
     .unwrap();
     assert_eq!(results.len(), 3);
-    let status: Vec<String> = results
+    let status: Vec<&str> = results
         .iter()
-        .map(|r| r.result.as_ref().unwrap().status.clone())
+        .map(|r| r.result.as_ref().unwrap().status.as_str())
         .collect();
     assert_eq!(status, ["ok", "failed", "ok"]);
     let failed = results[1].result.as_ref().unwrap();
-    assert_eq!(failed.failure_cause.as_deref(), Some("joint-speed"));
+    assert_eq!(failed.failure_cause, Some(sim::FailureCause::JointSpeed));
     assert!(csv_row(&s, &results[1]).contains(",failed,joint-speed,"));
     let mut stats = SweepStats::default();
     for r in &results {
@@ -129,9 +129,9 @@ fn ranges_keep_integer_fields_integer_and_variants_multiply() {
     );
     assert_eq!(s.len(), 8);
     assert_eq!(s.varied_columns(), ["variant", "rates.latency_frames"]);
-    assert_eq!(s.scenario(7).unwrap().file.rates.latency_frames, 3);
+    assert_eq!(s.scenario(7).unwrap().latency_frames(), 3);
     assert_eq!(
-        s.scenario(7).unwrap().file.controller.kind,
+        s.scenario(7).unwrap().controller_kind(),
         sim::ControllerKind::PdGravity
     );
     let r = rows(&s, 2);
@@ -173,8 +173,8 @@ fn variants_see_common_random_numbers() {
         assert_eq!((va, vb), (0, 1));
         assert_eq!(a, b, "variants must draw the same values at the same point");
         assert_eq!(
-            s.scenario(j).unwrap().file.seed,
-            s.scenario(4 + j).unwrap().file.seed
+            s.scenario(j).unwrap().seed(),
+            s.scenario(4 + j).unwrap().seed()
         );
     }
     assert_ne!(s.point(0).1, s.point(1).1);

@@ -1,0 +1,662 @@
+//! The controllers a scenario can select: their sections, their validation, and the one
+//! place that maps (arm model × law kind) to a law ([`LawSpec::dispatch`]), from which the
+//! closed loop ([`crate::Simulation`]) and the hardware-facing servo
+//! ([`crate::Scenario::servo`]) are built.
+//!
+//! To add a law: implement [`amca::Law`] (and [`amca::ContinuousLaw`] if its state can be
+//! integrated with the plant) in `amca`, give it a [`ControllerKind`] and, if it has
+//! gains of its own, a section here (and its field in [`crate::ScenarioFile`]); then one
+//! arm of [`LawSpec::dispatch`].
+
+use crate::MAX_THETA;
+use crate::SimError;
+use crate::plant::{JointState, Scheme, TruePlant, rk4};
+use crate::report::Report;
+use crate::scenario::ScenarioFile;
+use amca::baselines::PdGravity;
+use amca::{
+    Amca, ContinuousLaw, Gains, Integrable, Law, Measurement, Reference, Servo, SignFunction,
+    SignalSet, Task, VelocitySource,
+};
+use camera_model::ImageScaling;
+use nalgebra::{SVector, Vector2};
+use robot_model::{Geometry, PhysicalParams, Theta, TwoLinkArm, TwoLinkVoltageArm};
+use serde::{Deserialize, Serialize};
+use trajectory::Quintic;
+
+/// Which law drives the arm.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum ControllerKind {
+    /// The AMCA law of the paper.
+    #[default]
+    Amca,
+    /// AMCA without the second-order sliding terms (K_γ = 0, s_d = 0): Slotine–Li style
+    /// adaptive control in image coordinates.
+    SlotineLi,
+    /// The same law with adaptation off and θ̂ fixed at θ (1 + `theta_error`), θ of the
+    /// nominal arm (without payload).
+    Fixed,
+    /// Image-based transpose-Jacobian PD with gravity compensation,
+    /// τ = −Jᵀ R_φ K_p Δy − K_v q̇ + ĝ(q), with ĝ from the nominal θ (1 + `theta_error`).
+    PdGravity,
+}
+
+/// What the controller knows of the arm: the structure of its regressor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum ArmModelKind {
+    /// The two-link rigid arm with viscous friction (θ ∈ R⁸; R¹¹ in voltage mode).
+    #[default]
+    TwoLink,
+}
+
+/// Torque or voltage output (spec 2.1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Mode {
+    /// The law computes τ; V = K̂_a⁻¹ τ.
+    #[default]
+    Torque,
+    /// The law computes volts with the row-decoupled regressor.
+    Voltage,
+}
+
+/// sign(s1) or tanh(s1/ε).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum SignKind {
+    /// The paper's discontinuous sign.
+    #[default]
+    Discontinuous,
+    /// tanh(s1/ε), ε = `sign_epsilon`.
+    Tanh,
+}
+
+/// `[controller]`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct ControllerSection {
+    pub kind: ControllerKind,
+    pub model: ArmModelKind,
+    pub mode: Mode,
+    pub velocity: VelocitySource,
+    pub sign: SignKind,
+    pub sign_epsilon: f64,
+    pub feature_prediction: bool,
+    pub theta_error: f64,
+}
+
+impl Default for ControllerSection {
+    fn default() -> Self {
+        Self {
+            kind: ControllerKind::Amca,
+            model: ArmModelKind::TwoLink,
+            mode: Mode::Torque,
+            velocity: VelocitySource::Encoders,
+            sign: SignKind::Discontinuous,
+            sign_epsilon: 1.0,
+            feature_prediction: false,
+            theta_error: 0.0,
+        }
+    }
+}
+
+/// `[pd_gains]`: gains of the transpose-Jacobian PD baseline.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PdGains {
+    /// diag K_p, N/px.
+    pub k_p: [f64; 2],
+    /// diag K_v, N·m·s/rad.
+    pub k_v: [f64; 2],
+}
+
+impl Default for PdGains {
+    fn default() -> Self {
+        Self {
+            k_p: [1.0, 1.0],
+            k_v: [10.0, 6.0],
+        }
+    }
+}
+
+/// The controller of a validated scenario: everything needed to build its law.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct LawSpec {
+    kind: ControllerKind,
+    model: ArmModelKind,
+    mode: Mode,
+    geometry: Geometry,
+    config: amca::Config,
+    pd: PdGains,
+    theta_hat0: Vec<f64>,
+}
+
+/// Everything a law knows besides its own section: the nominal arm (for fixed estimates),
+/// the camera belief, the amplifier belief and limit, the control period.
+pub(crate) struct LawContext {
+    pub nominal: PhysicalParams,
+    pub camera: ImageScaling,
+    pub k_a_hat: [f64; 2],
+    pub v_max: f64,
+    pub period: f64,
+}
+
+impl LawSpec {
+    /// Validates `[controller]`, the law's gains and θ̂(0) (`task.theta_hat0`).
+    pub(crate) fn build(f: &ScenarioFile, cx: &LawContext, r: &mut Report) -> Option<Self> {
+        let c = &f.controller;
+        let before = r.count();
+        {
+            let mut rc = r.section("controller");
+            if c.sign == SignKind::Tanh {
+                rc.positive("sign_epsilon", c.sign_epsilon);
+            }
+            rc.finite("theta_error", c.theta_error);
+            if c.kind == ControllerKind::PdGravity && c.mode == Mode::Voltage {
+                rc.bad("mode", "the pd-gravity baseline is torque mode only");
+            }
+        }
+        let sliding_terms = c.kind != ControllerKind::SlotineLi;
+        let adaptive = !matches!(c.kind, ControllerKind::Fixed | ControllerKind::PdGravity);
+        match c.kind {
+            ControllerKind::PdGravity => {
+                let mut rp = r.section("pd_gains");
+                rp.positive_each("k_p", &f.pd_gains.k_p);
+                rp.positive_each("k_v", &f.pd_gains.k_v);
+            }
+            _ => {
+                f.gains
+                    .check(!sliding_terms, !adaptive, r.section("gains").forward());
+            }
+        }
+        let gains = if sliding_terms {
+            f.gains
+        } else {
+            Gains {
+                k_gamma: [0.0; 2],
+                k_beta: [0.0; 2],
+                ..f.gains
+            }
+        };
+        let config = amca::Config {
+            gains,
+            camera: cx.camera,
+            k_a_hat: cx.k_a_hat,
+            v_max: cx.v_max,
+            period: cx.period,
+            velocity: c.velocity,
+            sign: match c.sign {
+                SignKind::Discontinuous => SignFunction::Discontinuous,
+                SignKind::Tanh => SignFunction::Tanh {
+                    epsilon: c.sign_epsilon,
+                },
+            },
+            sliding_terms,
+            adaptive,
+            feature_prediction: c.feature_prediction,
+        };
+        let n_theta = n_theta(c.model, c.mode);
+        let given = &f.task.theta_hat0;
+        let theta_hat0 = if given.is_empty() {
+            match c.kind {
+                // The nominal arm's θ: a payload is what the fixed law does not know.
+                ControllerKind::Fixed | ControllerKind::PdGravity => nominal_parameters(
+                    c.model,
+                    c.mode,
+                    &(cx.nominal.base_parameters() * (1.0 + c.theta_error)),
+                    &Vector2::from(cx.k_a_hat),
+                ),
+                _ => vec![0.0; n_theta],
+            }
+        } else {
+            let mut rt = r.section("task");
+            if given.len() != n_theta {
+                rt.bad(
+                    "theta_hat0",
+                    format_args!(
+                        "has {} values; the {} model in {} mode has {n_theta} parameters (or leave it empty for zeros)",
+                        given.len(),
+                        model_name(c.model),
+                        mode_name(c.mode),
+                    ),
+                );
+            }
+            rt.finite_each("theta_hat0", given);
+            given.clone()
+        };
+        if theta_hat0.iter().any(|v| !v.is_finite()) && given.is_empty() {
+            r.section("controller").bad(
+                "theta_error",
+                "the fixed estimate θ_nominal (1 + theta_error) is not finite",
+            );
+        }
+        (r.count() == before).then(|| LawSpec {
+            kind: c.kind,
+            model: c.model,
+            mode: c.mode,
+            geometry: cx.nominal.geometry(),
+            config,
+            pd: f.pd_gains,
+            theta_hat0,
+        })
+    }
+
+    /// The law kind.
+    pub(crate) fn kind(&self) -> ControllerKind {
+        self.kind
+    }
+
+    /// The law's configuration.
+    pub(crate) fn config(&self) -> &amca::Config {
+        &self.config
+    }
+
+    /// Number of parameters the law estimates (or holds fixed).
+    pub(crate) fn n_theta(&self) -> usize {
+        self.theta_hat0.len()
+    }
+
+    /// θ̂(0).
+    pub(crate) fn theta_hat0(&self) -> &[f64] {
+        &self.theta_hat0
+    }
+
+    /// The true parameters in the law's parameterisation, for comparison with θ̂.
+    pub(crate) fn true_parameters(&self, plant: &TruePlant) -> Vec<f64> {
+        nominal_parameters(self.model, self.mode, plant.theta(), &plant.k_a())
+    }
+
+    /// Builds the law of this spec and hands it to `w`: the one place that maps
+    /// (arm model × law kind) to a law.
+    pub(crate) fn dispatch<W: WithLaw>(&self, w: W) -> Result<W::Out, amca::Error> {
+        let cfg = self.config;
+        let geo = self.geometry;
+        let th = &self.theta_hat0;
+        Ok(match (self.model, self.mode, self.kind) {
+            (ArmModelKind::TwoLink, Mode::Torque, ControllerKind::PdGravity) => {
+                w.with(PdGravity::new(
+                    TwoLinkArm::new(geo),
+                    cfg.camera,
+                    self.pd.k_p,
+                    self.pd.k_v,
+                    svector(th)?,
+                    cfg.k_a_hat,
+                    cfg.v_max,
+                )?)
+            }
+            (ArmModelKind::TwoLink, Mode::Torque, _) => {
+                w.with(Amca::new(TwoLinkArm::new(geo), cfg, svector(th)?)?)
+            }
+            (ArmModelKind::TwoLink, Mode::Voltage, ControllerKind::PdGravity) => {
+                return Err(amca::Error::InvalidConfig {
+                    name: "mode",
+                    value: f64::NAN,
+                    reason: "the pd-gravity baseline is torque mode only",
+                });
+            }
+            (ArmModelKind::TwoLink, Mode::Voltage, _) => {
+                w.with(Amca::new(TwoLinkVoltageArm::new(geo), cfg, svector(th)?)?)
+            }
+        })
+    }
+}
+
+fn model_name(m: ArmModelKind) -> &'static str {
+    match m {
+        ArmModelKind::TwoLink => "two-link",
+    }
+}
+
+fn mode_name(m: Mode) -> &'static str {
+    match m {
+        Mode::Torque => "torque",
+        Mode::Voltage => "voltage",
+    }
+}
+
+/// Parameters of the model's regressor.
+fn n_theta(model: ArmModelKind, mode: Mode) -> usize {
+    match (model, mode) {
+        (ArmModelKind::TwoLink, Mode::Torque) => robot_model::N_THETA,
+        (ArmModelKind::TwoLink, Mode::Voltage) => robot_model::N_THETA_VOLTAGE,
+    }
+}
+
+/// θ (the arm's base parameters) in the model's parameterisation with amplifier gains k_a.
+fn nominal_parameters(
+    model: ArmModelKind,
+    mode: Mode,
+    theta: &Theta,
+    k_a: &Vector2<f64>,
+) -> Vec<f64> {
+    match (model, mode) {
+        (ArmModelKind::TwoLink, Mode::Torque) => theta.as_slice().to_vec(),
+        (ArmModelKind::TwoLink, Mode::Voltage) => robot_model::voltage_parameters(theta, k_a)
+            .as_slice()
+            .to_vec(),
+    }
+}
+
+fn svector<const P: usize>(v: &[f64]) -> Result<SVector<f64, P>, amca::Error> {
+    if v.len() == P {
+        Ok(SVector::from_column_slice(v))
+    } else {
+        Err(amca::Error::InvalidConfig {
+            name: "theta_hat0",
+            value: v.len() as f64,
+            reason: "has the wrong number of parameters for the arm model",
+        })
+    }
+}
+
+/// A consumer of the law [`LawSpec::dispatch`] builds.
+pub(crate) trait WithLaw {
+    /// What it makes of the law.
+    type Out;
+    /// Takes the law.
+    fn with<L: LoopLaw>(self, law: L) -> Self::Out;
+}
+
+/// A law the simulator can run: sendable, and saying whether its state can be integrated
+/// with the plant (an [`amca::ContinuousLaw`]).
+pub(crate) trait LoopLaw: Law + Send + std::fmt::Debug + 'static {
+    /// The closed-loop form that integrates the law's continuous state with the plant, or
+    /// `None` when the law has no continuous state.
+    fn coupled(self) -> Option<Box<dyn LawInLoop>>;
+}
+
+impl<A, const P: usize> LoopLaw for Amca<A, P>
+where
+    A: robot_model::ArmModel<P> + Send + std::fmt::Debug + 'static,
+    A::Output: amca::Actuation,
+{
+    fn coupled(self) -> Option<Box<dyn LawInLoop>> {
+        let state = self.initial_state();
+        Some(Box::new(Coupled { law: self, state }))
+    }
+}
+
+impl<A, const P: usize> LoopLaw for PdGravity<A, P>
+where
+    A: robot_model::ArmModel<P, Output = robot_model::Torque> + Send + std::fmt::Debug + 'static,
+{
+    fn coupled(self) -> Option<Box<dyn LawInLoop>> {
+        None
+    }
+}
+
+/// What the loop records of a command.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Command {
+    pub volts: Vector2<f64>,
+    pub saturated: [bool; 2],
+    pub theta_hat: [f64; MAX_THETA],
+    pub n_theta: usize,
+}
+
+fn command<S>(out: &amca::Output<S>, parameters: &[f64]) -> Command {
+    let mut theta_hat = [0.0; MAX_THETA];
+    let n = parameters.len().min(MAX_THETA);
+    theta_hat[..n].copy_from_slice(&parameters[..n]);
+    Command {
+        volts: out.volts,
+        saturated: out.saturated,
+        theta_hat,
+        n_theta: n,
+    }
+}
+
+/// A law with its state inside the closed loop: the command of one control period, then
+/// the period's integration of the plant (and of the law's state, where it is coupled).
+pub(crate) trait LawInLoop: Send + std::fmt::Debug {
+    /// The command at t_k (spec 2.2 steps 2–4).
+    fn command(&mut self, m: &Measurement, r: &Reference) -> Result<Command, amca::Error>;
+
+    /// Spec 2.2 step 5: the plant (and the law's continuous state) over [t0, t0 + h].
+    #[allow(clippy::too_many_arguments)]
+    fn integrate(
+        &mut self,
+        plant: &TruePlant,
+        x: &mut JointState,
+        cmd: &Command,
+        m: &Measurement,
+        path: &Quintic<2>,
+        t0: f64,
+        h: f64,
+        substeps: u32,
+        scheme: Scheme,
+    ) -> Result<(), SimError>;
+}
+
+/// The canonical discrete-time loop: the law's state advances by its own update, the plant
+/// under the held command.
+#[derive(Debug)]
+pub(crate) struct Discrete<L: Law> {
+    law: L,
+    state: L::State,
+}
+
+impl<L: Law> Discrete<L> {
+    pub(crate) fn new(law: L) -> Self {
+        let state = law.initial_state();
+        Self { law, state }
+    }
+}
+
+impl<L: LoopLaw> LawInLoop for Discrete<L> {
+    #[inline]
+    fn command(&mut self, m: &Measurement, r: &Reference) -> Result<Command, amca::Error> {
+        let out = self.law.evaluate(&self.state, m, r)?;
+        let cmd = command(&out, self.law.parameters(&self.state));
+        self.law.advance(&mut self.state, m, &out);
+        Ok(cmd)
+    }
+
+    #[inline]
+    fn integrate(
+        &mut self,
+        plant: &TruePlant,
+        x: &mut JointState,
+        cmd: &Command,
+        _: &Measurement,
+        _: &Quintic<2>,
+        t0: f64,
+        h: f64,
+        substeps: u32,
+        scheme: Scheme,
+    ) -> Result<(), SimError> {
+        plant.integrate(x, &cmd.volts, t0, h, substeps, scheme)
+    }
+}
+
+/// Plant and law state together.
+#[derive(Debug, Clone, Copy)]
+struct Joint<C> {
+    x: JointState,
+    c: C,
+}
+
+impl<C: Integrable> Integrable for Joint<C> {
+    #[inline]
+    fn scaled(&self, s: f64) -> Self {
+        Self {
+            x: self.x.scaled(s),
+            c: self.c.scaled(s),
+        }
+    }
+    #[inline]
+    fn add_scaled(&self, k: &Self, s: f64) -> Self {
+        Self {
+            x: self.x.add_scaled(&k.x, s),
+            c: self.c.add_scaled(&k.c, s),
+        }
+    }
+    #[inline]
+    fn rk4_sum(k1: &Self, k2: &Self, k3: &Self, k4: &Self) -> Self {
+        Self {
+            x: JointState::rk4_sum(&k1.x, &k2.x, &k3.x, &k4.x),
+            c: C::rk4_sum(&k1.c, &k2.c, &k3.c, &k4.c),
+        }
+    }
+}
+
+/// The `coupled-rk4` loop: [q, q̇] and the law's continuous state integrated together by
+/// RK4 from the rates the law returns, the law re-evaluated at every stage with the frame
+/// of t_k held; the law's discrete state (s(0), frame memory) advances once per period.
+#[derive(Debug)]
+pub(crate) struct Coupled<L: Law> {
+    law: L,
+    state: L::State,
+}
+
+impl<L: ContinuousLaw + Send + std::fmt::Debug> LawInLoop for Coupled<L> {
+    fn command(&mut self, m: &Measurement, r: &Reference) -> Result<Command, amca::Error> {
+        let out = self.law.evaluate(&self.state, m, r)?;
+        let cmd = command(&out, self.law.parameters(&self.state));
+        self.law.advance_discrete(&mut self.state, m, &out);
+        Ok(cmd)
+    }
+
+    fn integrate(
+        &mut self,
+        plant: &TruePlant,
+        x: &mut JointState,
+        _: &Command,
+        m: &Measurement,
+        path: &Quintic<2>,
+        t0: f64,
+        h: f64,
+        substeps: u32,
+        _: Scheme,
+    ) -> Result<(), SimError> {
+        let law = &self.law;
+        let mut stage_state = self.state.clone();
+        let mut joint = Joint {
+            x: *x,
+            c: law.continuous(&self.state),
+        };
+        let n = substeps.max(1);
+        let dt = h / f64::from(n);
+        for i in 0..n {
+            let t = t0 + f64::from(i) * dt;
+            let base = joint;
+            let at_base = plant.configure(&base.x.q);
+            joint = rk4(
+                &base,
+                t,
+                dt,
+                &mut |ts, delta: Option<&Joint<L::Continuous>>| {
+                    let stage = match delta {
+                        None => base,
+                        Some(d) => base.add_scaled(d, 1.0),
+                    };
+                    law.set_continuous(&mut stage_state, &stage.c);
+                    let meas = Measurement {
+                        t: ts,
+                        q: stage.x.q,
+                        qd: stage.x.qd,
+                        ..*m
+                    };
+                    let out = law.evaluate(&stage_state, &meas, &path.sample(ts).into())?;
+                    let rate =
+                        plant.stage_rate(&base.x, &at_base, delta.map(|d| &d.x), &out.volts, ts)?;
+                    Ok::<_, SimError>(Joint {
+                        x: rate,
+                        c: law.rate(&out.signals),
+                    })
+                },
+            )?;
+        }
+        *x = joint.x;
+        law.set_continuous(&mut self.state, &joint.c);
+        Ok(())
+    }
+}
+
+/// The hardware-facing controller of a scenario: its law, state and desired path
+/// ([`amca::Servo`]) behind an object-safe interface, for Python, a real-time runner or
+/// any plant outside this crate. Built by [`crate::Scenario::servo`].
+pub trait DynServo: Send + std::fmt::Debug {
+    /// One control step from a measurement (the reference comes from the path, started at
+    /// the first measurement's y); `signals(name, values)` sees every signal of the law.
+    fn step(
+        &mut self,
+        m: &Measurement,
+        signals: &mut dyn FnMut(&'static str, &[f64]),
+    ) -> Result<ServoCommand, amca::Error>;
+
+    /// Back to the initial state, the path forgotten.
+    fn reset(&mut self);
+
+    /// The current parameter estimate θ̂ (or the fixed one).
+    fn parameters(&self) -> &[f64];
+}
+
+/// What [`DynServo::step`] returns.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ServoCommand {
+    /// y_d, ẏ_d, ÿ_d used.
+    pub reference: Reference,
+    /// The amplifier command after saturation, V.
+    pub volts: Vector2<f64>,
+    /// Before saturation, V.
+    pub volts_unsaturated: Vector2<f64>,
+    /// Whether each axis saturated.
+    pub saturated: [bool; 2],
+}
+
+impl<L: Law + Send + std::fmt::Debug> DynServo for Servo<L> {
+    fn step(
+        &mut self,
+        m: &Measurement,
+        signals: &mut dyn FnMut(&'static str, &[f64]),
+    ) -> Result<ServoCommand, amca::Error> {
+        let out = Servo::step(self, m)?;
+        out.output.signals.visit(signals);
+        Ok(ServoCommand {
+            reference: out.reference,
+            volts: out.output.volts,
+            volts_unsaturated: out.output.volts_unsaturated,
+            saturated: out.output.saturated,
+        })
+    }
+
+    fn reset(&mut self) {
+        Servo::reset(self);
+    }
+
+    fn parameters(&self) -> &[f64] {
+        self.controller().parameters()
+    }
+}
+
+/// Builds the closed-loop form of the law for an integrator.
+pub(crate) struct LoopBuilder {
+    pub coupled: bool,
+}
+
+impl WithLaw for LoopBuilder {
+    type Out = Option<Box<dyn LawInLoop>>;
+    fn with<L: LoopLaw>(self, law: L) -> Self::Out {
+        if self.coupled {
+            law.coupled()
+        } else {
+            Some(Box::new(Discrete::new(law)))
+        }
+    }
+}
+
+/// Builds the servo.
+pub(crate) struct ServoBuilder {
+    pub task: Task,
+}
+
+impl WithLaw for ServoBuilder {
+    type Out = Box<dyn DynServo>;
+    fn with<L: LoopLaw>(self, law: L) -> Self::Out {
+        Box::new(Servo::new(law, self.task))
+    }
+}

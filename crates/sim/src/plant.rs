@@ -1,0 +1,239 @@
+//! The true plant: the arm's dynamics ([`robot_model::Plant`]), the amplifiers
+//! (τ = K_a sat(V)) and the disturbances, integrated by the one RK4 of the workspace.
+
+use crate::SimError;
+use crate::scenario::DisturbanceSection;
+use amca::Integrable;
+use nalgebra::Vector2;
+use robot_model::{Plant, TwoLinkPlant};
+
+/// The joint state (q, q̇) of the true arm.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointState {
+    /// q, rad.
+    pub q: Vector2<f64>,
+    /// q̇, rad/s.
+    pub qd: Vector2<f64>,
+}
+
+impl Integrable for JointState {
+    #[inline(always)]
+    fn scaled(&self, s: f64) -> Self {
+        Self {
+            q: self.q * s,
+            qd: self.qd * s,
+        }
+    }
+
+    #[inline(always)]
+    fn add_scaled(&self, k: &Self, s: f64) -> Self {
+        Self {
+            q: self.q + k.q * s,
+            qd: self.qd + k.qd * s,
+        }
+    }
+
+    #[inline(always)]
+    fn rk4_sum(k1: &Self, k2: &Self, k3: &Self, k4: &Self) -> Self {
+        Self {
+            q: k1.q + k2.q * 2.0 + k3.q * 2.0 + k4.q,
+            qd: k1.qd + k2.qd * 2.0 + k3.qd * 2.0 + k4.qd,
+        }
+    }
+}
+
+/// The rate of a state at an integrator stage: `rate(t, delta)` is ẋ at x + delta
+/// (`None` at the first stage, where delta = 0), so it may reuse what it computed at x
+/// (the plant's sines and cosines, shifted by a series in delta). Closures implement it.
+pub trait StageRate<X> {
+    /// Why the rate could not be evaluated.
+    type Error;
+    /// ẋ at time `t` and state x + delta.
+    fn rate(&mut self, t: f64, delta: Option<&X>) -> Result<X, Self::Error>;
+}
+
+impl<X, E, F: FnMut(f64, Option<&X>) -> Result<X, E>> StageRate<X> for F {
+    type Error = E;
+    #[inline(always)]
+    fn rate(&mut self, t: f64, delta: Option<&X>) -> Result<X, E> {
+        self(t, delta)
+    }
+}
+
+/// One classical fourth-order Runge–Kutta step of x over [t, t + dt], the one RK4 of the
+/// workspace (plant alone, or plant and controller state together).
+#[inline(always)]
+pub fn rk4<X: Integrable, R: StageRate<X>>(
+    x: &X,
+    t: f64,
+    dt: f64,
+    f: &mut R,
+) -> Result<X, R::Error> {
+    let k1 = f.rate(t, None)?;
+    let k2 = f.rate(t + 0.5 * dt, Some(&k1.scaled(0.5 * dt)))?;
+    let k3 = f.rate(t + 0.5 * dt, Some(&k2.scaled(0.5 * dt)))?;
+    let k4 = f.rate(t + dt, Some(&k3.scaled(dt)))?;
+    Ok(x.add_scaled(&X::rk4_sum(&k1, &k2, &k3, &k4), dt / 6.0))
+}
+
+/// The plant's rate under a held command, from a step's base state (a type, not a closure,
+/// so that its four stages inline: as a closure it was left out of line, costing 28 % more
+/// instructions per run).
+struct PlantStage<'a> {
+    plant: &'a TruePlant,
+    base: JointState,
+    at_base: <TwoLinkPlant as Plant>::Configuration,
+    volts: &'a Vector2<f64>,
+}
+
+impl StageRate<JointState> for PlantStage<'_> {
+    type Error = SimError;
+    #[inline(always)]
+    fn rate(&mut self, t: f64, delta: Option<&JointState>) -> Result<JointState, SimError> {
+        self.plant
+            .stage_rate(&self.base, &self.at_base, delta, self.volts, t)
+    }
+}
+
+/// Which scheme advances the plant under a held command.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scheme {
+    /// [`rk4`].
+    Rk4,
+    /// Explicit Euler (for studies of the discretisation only).
+    Euler,
+}
+
+/// The true plant of a scenario.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TruePlant {
+    arm: TwoLinkPlant,
+    k_a: Vector2<f64>,
+    disturbance: DisturbanceSection,
+}
+
+impl TruePlant {
+    /// The arm with true θ, true amplifier gains K_a and disturbances.
+    pub fn new(arm: TwoLinkPlant, k_a: Vector2<f64>, disturbance: DisturbanceSection) -> Self {
+        Self {
+            arm,
+            k_a,
+            disturbance,
+        }
+    }
+
+    /// The true base parameters θ.
+    pub fn theta(&self) -> &robot_model::Theta {
+        &self.arm.theta
+    }
+
+    /// The true amplifier gains K_a, N·m/V.
+    pub fn k_a(&self) -> Vector2<f64> {
+        self.k_a
+    }
+
+    /// The torque reaching the joints: K_a sat(V) (V already saturated) plus the
+    /// disturbances at time t and velocity q̇ (constant, sinusoidal, Coulomb −F_c sign q̇).
+    #[inline]
+    pub fn applied_torque(&self, volts: &Vector2<f64>, t: f64, qd: &Vector2<f64>) -> Vector2<f64> {
+        let d = &self.disturbance;
+        let mut tau = self.k_a.component_mul(volts) + Vector2::from(d.constant);
+        if d.sine_frequency > 0.0 || d.sine_amplitude != [0.0; 2] {
+            let s = (2.0 * std::f64::consts::PI * d.sine_frequency * t).sin();
+            tau += Vector2::from(d.sine_amplitude) * s;
+        }
+        for i in 0..2 {
+            if d.coulomb[i] != 0.0 && qd[i] != 0.0 {
+                tau[i] -= d.coulomb[i] * qd[i].signum();
+            }
+        }
+        tau
+    }
+
+    /// The plant's precomputation at q (sines and cosines).
+    #[inline(always)]
+    pub(crate) fn configure(&self, q: &Vector2<f64>) -> <TwoLinkPlant as Plant>::Configuration {
+        self.arm.configure(q)
+    }
+
+    /// q̈ at a stage: the applied torque, then the dynamics; the first non-finite quantity
+    /// is named.
+    #[inline(always)]
+    pub(crate) fn acceleration(
+        &self,
+        configuration: &<TwoLinkPlant as Plant>::Configuration,
+        volts: &Vector2<f64>,
+        t: f64,
+        qd: &Vector2<f64>,
+    ) -> Result<Vector2<f64>, SimError> {
+        let tau = self.applied_torque(volts, t, qd);
+        if !(tau[0].is_finite() && tau[1].is_finite()) {
+            return Err(SimError::NonFinite {
+                t,
+                what: "torque applied to the joints (amplifier plus disturbances)",
+                value: [tau[0], tau[1]],
+            });
+        }
+        let qdd = self
+            .arm
+            .acceleration(configuration, qd, &tau)
+            .map_err(|source| SimError::Plant { t, source })?;
+        if !(qdd[0].is_finite() && qdd[1].is_finite()) {
+            return Err(SimError::NonFinite {
+                t,
+                what: "joint acceleration q̈ (Coriolis and friction terms of q̇ overflow)",
+                value: [qdd[0], qdd[1]],
+            });
+        }
+        Ok(qdd)
+    }
+
+    /// The rate of x = (q, q̇) at an [`rk4`] stage of a step from `base` whose
+    /// configuration is `at_base`, with `delta` the stage's increment.
+    #[inline(always)]
+    pub(crate) fn stage_rate(
+        &self,
+        base: &JointState,
+        at_base: &<TwoLinkPlant as Plant>::Configuration,
+        delta: Option<&JointState>,
+        volts: &Vector2<f64>,
+        t: f64,
+    ) -> Result<JointState, SimError> {
+        let (configuration, qd) = match delta {
+            None => (*at_base, base.qd),
+            Some(d) => (self.arm.shifted(at_base, &base.q, &d.q), base.qd + d.qd),
+        };
+        let qdd = self.acceleration(&configuration, volts, t, &qd)?;
+        Ok(JointState { q: qd, qd: qdd })
+    }
+
+    /// Integrates x over [t0, t0 + h] in `substeps` steps with the command `volts` held.
+    #[inline]
+    pub fn integrate(
+        &self,
+        x: &mut JointState,
+        volts: &Vector2<f64>,
+        t0: f64,
+        h: f64,
+        substeps: u32,
+        scheme: Scheme,
+    ) -> Result<(), SimError> {
+        let n = substeps.max(1);
+        let dt = h / f64::from(n);
+        for i in 0..n {
+            let t = t0 + f64::from(i) * dt;
+            let base = *x;
+            let mut stage = PlantStage {
+                plant: self,
+                base,
+                at_base: self.arm.configure(&base.q),
+                volts,
+            };
+            *x = match scheme {
+                Scheme::Rk4 => rk4(&base, t, dt, &mut stage)?,
+                Scheme::Euler => base.add_scaled(&stage.rate(t, None)?, dt),
+            };
+        }
+        Ok(())
+    }
+}
