@@ -1,0 +1,47 @@
+//! # rt: the AMCA servo on a robot, in real time
+//!
+//! A [`Hardware`] trait (encoders, the camera's latest feature with its capture time, the
+//! amplifier command, fault counters), a [`Runner`] that calls a scenario's law
+//! ([`sim::DynServo`]) at a fixed period on absolute deadlines start + k h (no
+//! accumulated drift; sleep, then a short spin), real-time scheduling, memory locking and
+//! CPU pinning when the process is allowed to ([`RealtimeSetup`] records what was
+//! granted), the safety limits and watchdogs of a `[runtime]` section
+//! ([`RuntimeConfig`]), timing statistics in constant memory ([`Timing`]), a UDP protocol
+//! ([`protocol`]) with its controller side ([`UdpRobot`]) and a virtual robot
+//! ([`virtual_robot::serve`]) that integrates the scenario's true plant in real time.
+//!
+//! ## Example
+//!
+//! ```no_run
+//! use std::net::UdpSocket;
+//! let (runtime, rest) = rt::split_runtime("").unwrap();
+//! let scenario = sim::Scenario::from_toml(&rest).unwrap();
+//! let socket = UdpSocket::bind("127.0.0.1:0").unwrap();
+//! let addr = socket.local_addr().unwrap();
+//! let sc = scenario.clone();
+//! std::thread::spawn(move || {
+//!     let pipeline = Box::new(sim::GeometricPipeline::new(0.0, false, 0));
+//!     rt::virtual_robot::serve(&sc, &socket, pipeline, &Default::default())
+//! });
+//! let mut robot = rt::UdpRobot::connect(addr).unwrap();
+//! let mut servo = scenario.servo().unwrap();
+//! let report = rt::Runner::new(runtime, &scenario, 1.0).run(&mut robot, servo.as_mut());
+//! assert!(report.stop.is_none());
+//! println!("{}", report.timing.table());
+//! ```
+
+mod config;
+mod hardware;
+mod os;
+pub mod protocol;
+mod runner;
+mod timing;
+mod udp;
+pub mod virtual_robot;
+
+pub use config::{ConfigError, LoadError, Loaded, RuntimeConfig, split_runtime};
+pub use hardware::{FaultCounters, Frame, Hardware, HardwareError, Joints};
+pub use os::{RealtimeSetup, make_normal, make_realtime};
+pub use runner::{MAX_RECORDED_STEPS, RunReport, Runner, SafetyStop, StopCause, sleep_until};
+pub use timing::{Histogram, Stats, Timing};
+pub use udp::UdpRobot;

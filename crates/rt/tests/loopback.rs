@@ -1,0 +1,264 @@
+//! The runner against the virtual robot over loopback UDP: tracking versus the offline
+//! simulation, and faults with their outcomes. Each test is bounded by its scenario
+//! duration (robot time) plus the watchdogs; no assertion is on a wall-clock time.
+
+use rt::virtual_robot::{FaultInjection, RobotConfig, RobotReport, serve};
+use rt::{Loaded, RunReport, Runner, StopCause, UdpRobot};
+use std::net::UdpSocket;
+use std::sync::{Mutex, MutexGuard};
+use std::thread::JoinHandle;
+use std::time::Duration;
+
+const PAPER: &str = include_str!("../../../scenarios/paper.toml");
+
+/// The tests share two cores with whatever else runs: one loopback test at a time.
+static SERIAL: Mutex<()> = Mutex::new(());
+
+fn serial() -> MutexGuard<'static, ()> {
+    SERIAL.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// The paper scenario with `[runtime]` keys: real-time scheduling where the process may
+/// have it (runner on the last CPU, robot on the first), a lenient hardware watchdog (50 periods) unless the test sets its own.
+fn loaded(extra_runtime: &str) -> Loaded {
+    let mut runtime = String::from(extra_runtime);
+
+    if !runtime.contains("hardware_timeout_periods") {
+        runtime += "\nhardware_timeout_periods = 50";
+    }
+    let text = format!("{PAPER}\n[runtime]\n{runtime}\n");
+    Loaded::from_toml_with(&text, &[]).expect("the paper scenario loads")
+}
+
+fn robot(
+    l: &Loaded,
+    faults: FaultInjection,
+    zero_latency: bool,
+) -> (std::net::SocketAddr, JoinHandle<RobotReport>) {
+    let socket = UdpSocket::bind("127.0.0.1:0").expect("bind");
+    let addr = socket.local_addr().expect("addr");
+    let sc = l.scenario.clone();
+    let pipeline = l.pipeline();
+    let config = RobotConfig {
+        faults,
+        idle_timeout: Duration::from_secs(1),
+        max_duration: 30.0,
+        zero_latency,
+        realtime: true,
+        cpu: None,
+    };
+    let handle =
+        std::thread::spawn(move || serve(&sc, &socket, pipeline, &config).expect("robot serves"));
+    (addr, handle)
+}
+
+fn drive(l: &Loaded, faults: FaultInjection, duration: f64) -> (RunReport, RobotReport) {
+    drive_with(l, faults, duration, false)
+}
+
+fn drive_with(
+    l: &Loaded,
+    faults: FaultInjection,
+    duration: f64,
+    zero_latency: bool,
+) -> (RunReport, RobotReport) {
+    let _one_at_a_time = serial();
+    let (addr, handle) = robot(l, faults, zero_latency);
+    let mut hw = UdpRobot::connect(addr).expect("connect");
+    let mut servo = l.scenario.servo().expect("servo");
+    let report = Runner::new(l.runtime.clone(), &l.scenario, duration).run(&mut hw, servo.as_mut());
+    let robot = handle.join().expect("robot thread");
+    (report, robot)
+}
+
+/// The offline simulation's y at t (linear interpolation between control instants).
+fn offline_y(rows: &[sim::StepRecord], h: f64, t: f64) -> [f64; 2] {
+    let i = ((t / h).floor() as usize).min(rows.len() - 2);
+    let a = (t - rows[i].t) / h;
+    let r = |k: usize| (1.0 - a) * rows[i].y[k] + a * rows[i + 1].y[k];
+    [r(0), r(1)]
+}
+
+/// max over the run of |y_udp(t) − y_offline(t)| per axis, px.
+fn deviation(l: &Loaded, report: &RunReport) -> f64 {
+    let sc = &l.scenario;
+    let mut series = sim::Series::new(1, sc.steps() as usize);
+    assert!(sim::run(sc, &mut series).is_ok());
+    let h = sc.period();
+    let mut max_dev = 0.0f64;
+    for r in &report.records {
+        let y = offline_y(&series.rows, h, r.t);
+        max_dev = max_dev
+            .max((r.y[0] - y[0]).abs())
+            .max((r.y[1] - y[1]).abs());
+    }
+    max_dev
+}
+
+/// With the commands applied from the start of their period (the offline timing), the
+/// UDP loop reproduces the offline simulation: the transport, the protocol, the robot's
+/// plant and camera clock and the runner's time base add nothing.
+#[test]
+fn zero_latency_loop_over_udp_reproduces_the_offline_simulation() {
+    let l = loaded("");
+    let (report, _) = drive_with(&l, FaultInjection::default(), 4.0, true);
+    assert_eq!(report.stop, None, "{:?}", report.stop);
+    let dev = deviation(&l, &report);
+    println!("zero latency: max |y_udp - y_offline| = {dev:.4} px");
+    assert!(dev < 1.0, "deviation from the offline run {dev} px");
+}
+
+/// The paper task for 10 s of real time, commands applied at their arrival (about a
+/// quarter period after the state they answer): the target is reached and the image
+/// trajectory stays within 3 px of the offline simulation's (measured: ~2 px; the
+/// discontinuous sign term of AMCA makes the loop sensitive to that extra delay).
+#[test]
+fn paper_task_over_udp_reaches_the_target_near_the_offline_trajectory() {
+    let l = loaded("");
+    let sc = &l.scenario;
+    let (report, robot) = drive(&l, FaultInjection::default(), sc.duration());
+    assert_eq!(report.stop, None, "{:?}", report.stop);
+    let last = report.records.last().expect("records");
+    assert!(last.t > sc.duration() - 0.01);
+    let dev = deviation(&l, &report);
+    println!(
+        "max |y_udp - y_offline| = {dev:.4} px over {} steps; final e {:?}; robot final y {:?}, target {:?}\n{}\nrealtime: {:?}\nfaults: {:?}",
+        report.records.len(),
+        last.e,
+        robot.y_true,
+        sc.target(),
+        report.timing.table(),
+        report.realtime,
+        report.faults
+    );
+    let target = sc.target();
+    for i in 0..2 {
+        assert!(last.e[i].abs() < 2.0, "final |e| = {:?}", last.e);
+        assert!(
+            (robot.y_true[i] - target[i]).abs() < 2.0,
+            "final y = {:?}",
+            robot.y_true
+        );
+    }
+    assert!(dev < 3.0, "deviation from the offline run {dev} px");
+}
+
+#[test]
+fn robot_killed_mid_run_stops_within_two_periods_of_the_watchdog() {
+    let l = loaded("hardware_timeout_periods = 5");
+    let faults = FaultInjection {
+        stop_at: Some(0.5),
+        ..Default::default()
+    };
+    let (report, robot) = drive(&l, faults, 3.0);
+    assert!(
+        robot.ended.contains("stop_at"),
+        "{robot:?} {:?}",
+        report.stop
+    );
+    let stop = report.stop.expect("a safety stop");
+    assert_eq!(stop.cause, StopCause::HardwareWatchdog);
+    let since_last = stop.step - report.last_fresh_step;
+    // Within 2 periods of the limit, plus any deadline the loaded machine made the
+    // runner skip (counted in deadline_misses; 0 with real-time scheduling).
+    let slack = report.timing.deadline_misses;
+    assert!(
+        since_last > 5 && since_last <= 5 + 2 + slack,
+        "stopped {since_last} periods after the last reading ({slack} misses)"
+    );
+    assert_eq!(report.last_volts, [0.0, 0.0]);
+    assert!(stop.t >= 0.5 - 1e-9 && stop.t < 0.6, "{stop:?}");
+}
+
+#[test]
+fn frozen_camera_trips_the_camera_watchdog() {
+    let l = loaded("camera_timeout_frames = 5");
+    let faults = FaultInjection {
+        freeze_camera_at: Some(0.5),
+        ..Default::default()
+    };
+    let (report, _) = drive(&l, faults, 3.0);
+    let stop = report.stop.expect("a safety stop");
+    assert_eq!(stop.cause, StopCause::CameraWatchdog);
+    // Robot time: the last frame before 0.5 s is at most one frame older; the stop comes
+    // once it is 5 frame periods old.
+    let f = 1.0 / 33.0;
+    assert!(
+        stop.t > 0.5 + 4.0 * f && stop.t <= 0.5 + 5.0 * f + 0.01,
+        "{stop:?}"
+    );
+    assert_eq!(report.last_volts, [0.0, 0.0]);
+}
+
+#[test]
+fn ten_percent_of_datagrams_dropped_the_run_goes_on_and_counts_them() {
+    let l = loaded("");
+    let faults = FaultInjection {
+        drop: 0.1,
+        seed: 3,
+        ..Default::default()
+    };
+    let (report, robot) = drive(&l, faults, 2.0);
+    assert_eq!(report.stop, None);
+    assert!(report.records.last().expect("records").t > 1.99);
+    let periods = robot.periods as f64;
+    assert!(robot.dropped as f64 > 0.05 * periods && (robot.dropped as f64) < 0.15 * periods);
+    // Every dropped datagram is a gap the controller counted (the last few may be past
+    // the end of its run).
+    assert!(report.faults.lost + 3 >= robot.dropped && report.faults.lost <= robot.dropped);
+    assert_eq!(report.faults.malformed, 0);
+}
+
+#[test]
+fn datagrams_delayed_beyond_a_period_are_dropped_as_stale() {
+    let l = loaded("");
+    let faults = FaultInjection {
+        delay_fraction: 0.1,
+        delay: Duration::from_millis(3),
+        seed: 5,
+        ..Default::default()
+    };
+    let (report, robot) = drive(&l, faults, 2.0);
+    assert_eq!(report.stop, None);
+    assert!(robot.delayed > 50);
+    // A datagram 3 periods late arrives after newer ones: counted stale, never used.
+    assert!(report.faults.stale + 5 >= robot.delayed && report.faults.stale <= robot.delayed);
+}
+
+#[test]
+fn garbage_datagrams_are_counted_and_dropped() {
+    let l = loaded("");
+    let faults = FaultInjection {
+        garbage_every: 20,
+        seed: 9,
+        ..Default::default()
+    };
+    let (report, robot) = drive(&l, faults, 1.0);
+    assert_eq!(report.stop, None);
+    let dropped = report.faults.malformed + report.faults.wrong_version;
+    assert!(robot.garbage >= 40);
+    assert!(
+        dropped + 2 >= robot.garbage && dropped <= robot.garbage,
+        "{:?}",
+        report.faults
+    );
+    assert!(report.faults.wrong_version > 0);
+}
+
+#[test]
+fn a_joint_limit_crossed_stops_the_run() {
+    // The limit halfway along the offline motion of joint 1.
+    let base = loaded("");
+    let mut series = sim::Series::new(1, base.scenario.steps() as usize);
+    assert!(sim::run(&base.scenario, &mut series).is_ok());
+    let q0 = base.scenario.q0()[0];
+    let q_end = series.rows.last().expect("rows").q[0];
+    let mid = 0.5 * (q0 + q_end);
+    let (lo, hi) = if q_end > q0 { (-3.0, mid) } else { (mid, 3.0) };
+    let l = loaded(&format!("q_min = [{lo}, -3.0]\nq_max = [{hi}, 3.0]"));
+    let (report, _) = drive(&l, FaultInjection::default(), 5.0);
+    let stop = report.stop.expect("a safety stop");
+    assert_eq!(stop.cause, StopCause::JointPosition, "{stop:?}");
+    assert!(stop.detail.starts_with("q1"));
+    assert_eq!(report.last_volts, [0.0, 0.0]);
+}
