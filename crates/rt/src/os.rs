@@ -43,7 +43,7 @@ fn allowed_cpus(last: bool) -> Option<usize> {
             return None;
         }
         let mut cpus = (0..libc::CPU_SETSIZE as usize).filter(|&c| libc::CPU_ISSET(c, &set));
-        if last { cpus.last() } else { cpus.next() }
+        if last { cpus.next_back() } else { cpus.next() }
     }
 }
 
