@@ -7,70 +7,48 @@ use sim::{Scenario, Series, StepRecord, Summary};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// A controller under study: a name and the overrides that select it.
-#[derive(Debug, Clone)]
+/// A controller under study: a name and the overrides that select it (from
+/// `xtask/contenders.toml`).
+#[derive(Debug, Clone, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Contender {
     /// Display name.
-    pub name: &'static str,
+    pub name: String,
     /// What it is.
-    pub description: &'static str,
+    pub description: String,
     /// `--set` overrides.
-    pub set: &'static [&'static str],
+    pub set: Vec<String>,
     /// Whether it knows the true θ (an oracle, not a deployable baseline).
+    #[serde(default)]
     pub oracle: bool,
+    /// Robustness axes on whose figure it is drawn as an extra contender.
+    #[serde(default)]
+    pub robustness: Vec<String>,
 }
 
-/// The controllers of the baseline study.
-pub const CONTENDERS: [Contender; 8] = [
-    Contender {
-        name: "amca",
-        description: "AMCA, the paper's law (θ̂(0) = 0)",
-        set: &[],
-        oracle: false,
-    },
-    Contender {
-        name: "slotine-li",
-        description: "AMCA without the second-order sliding terms (K_γ = 0, s_d = 0)",
-        set: &["controller.kind=slotine-li"],
-        oracle: false,
-    },
-    Contender {
-        name: "fixed-exact",
-        description: "the law with adaptation off, θ̂ = θ (an oracle)",
-        set: &["controller.kind=fixed"],
-        oracle: true,
-    },
-    Contender {
-        name: "fixed+30%",
-        description: "adaptation off, θ̂ = 1.3 θ",
-        set: &["controller.kind=fixed", "controller.theta_error=0.3"],
-        oracle: false,
-    },
-    Contender {
-        name: "fixed-30%",
-        description: "adaptation off, θ̂ = 0.7 θ",
-        set: &["controller.kind=fixed", "controller.theta_error=-0.3"],
-        oracle: false,
-    },
-    Contender {
-        name: "pd-gravity",
-        description: "transpose-Jacobian image PD with gravity compensation from the nominal θ",
-        set: &["controller.kind=pd-gravity"],
-        oracle: false,
-    },
-    Contender {
-        name: "amca+prediction",
-        description: "AMCA with feature prediction between frames (option)",
-        set: &["controller.feature_prediction=true"],
-        oracle: false,
-    },
-    Contender {
-        name: "amca-voltage",
-        description: "AMCA in voltage mode, K_p = K_p,torque / K_a = (1.75, 2.8) (option)",
-        set: &["controller.mode=voltage", "gains.k_p=[1.75, 2.8]"],
-        oracle: false,
-    },
-];
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ContenderFile {
+    contender: Vec<Contender>,
+}
+
+/// The controllers of the baseline study, in `xtask/contenders.toml` order (AMCA first).
+pub fn contenders() -> &'static [Contender] {
+    static LIST: std::sync::OnceLock<Vec<Contender>> = std::sync::OnceLock::new();
+    LIST.get_or_init(|| {
+        toml::from_str::<ContenderFile>(include_str!("../contenders.toml"))
+            .map(|f| f.contender)
+            .unwrap_or_else(|e| panic!("xtask/contenders.toml is invalid: {e}"))
+    })
+}
+
+/// The contender called `name`.
+fn contender(name: &str) -> Result<&'static Contender, String> {
+    contenders()
+        .iter()
+        .find(|c| c.name == name)
+        .ok_or_else(|| format!("xtask/contenders.toml has no contender {name:?}"))
+}
 
 /// One robustness axis.
 #[derive(Debug, Clone)]
@@ -224,7 +202,7 @@ pub fn baselines(fig_dir: &Path) -> Result<(String, &'static Contender), String>
            θ̂(0) = 0 for the adaptive laws). The robot's dynamic parameters are our assumptions (spec 3.2). Each controller is selectable \
            in a scenario with `controller.kind` (see the overrides column); `sweeps/baselines.toml` runs the same table with `amca sweep`.\n\n";
     md += "| controller | what it is | overrides |\n|---|---|---|\n";
-    for c in &CONTENDERS {
+    for c in contenders() {
         let _ = writeln!(
             md,
             "| `{}` | {} | `{}` |",
@@ -253,8 +231,8 @@ pub fn baselines(fig_dir: &Path) -> Result<(String, &'static Contender), String>
             }
         );
         let mut lines = Vec::new();
-        for (k, c) in CONTENDERS.iter().enumerate() {
-            let mut set: Vec<&str> = c.set.to_vec();
+        for (k, c) in contenders().iter().enumerate() {
+            let mut set: Vec<&str> = c.set.iter().map(String::as_str).collect();
             let pl = format!("robot.payload={payload}");
             set.push(&pl);
             let sc = scenario(&set)?;
@@ -402,8 +380,8 @@ fn boundary(values: &[f64], points: &[Point], nominal: f64) -> (Option<f64>, Opt
 
 /// The robustness study.
 pub fn robustness(fig_dir: &Path, best: &'static Contender, jobs: usize) -> Result<String, String> {
-    let amca = &CONTENDERS[0];
-    let contenders = [amca, best, &CONTENDERS[6]];
+    let amca = contender("amca")?;
+    let contenders = [amca, best, contender("amca+prediction")?];
     let mut md = String::from("# Robustness: when do the paper's claims stop holding?\n\n");
     let _ = write!(
         md,
@@ -435,7 +413,17 @@ pub fn robustness(fig_dir: &Path, best: &'static Contender, jobs: usize) -> Resu
     let mut fails_at: Vec<(&'static str, Vec<String>)> = Vec::new();
     let mut over_1px: Vec<String> = Vec::new();
     for axis in axes() {
-        let pts = sweep_axis(&axis, &contenders, jobs)?;
+        // The table's contenders, then any drawn on this axis's figure only.
+        let drawn: Vec<&Contender> = contenders
+            .iter()
+            .copied()
+            .chain(
+                crate::studies::contenders()
+                    .iter()
+                    .filter(|c| c.robustness.iter().any(|a| a == axis.id)),
+            )
+            .collect();
+        let pts = sweep_axis(&axis, &drawn, jobs)?;
         let (scale, unit) = axis.shown;
         for k in 0..axis.values.len() {
             let (a, b) = (pts[0][k].final_err(), pts[1][k].final_err());
@@ -467,7 +455,7 @@ pub fn robustness(fig_dir: &Path, best: &'static Contender, jobs: usize) -> Resu
             _ => 0.0,
         };
         let mut cells = Vec::new();
-        for p in &pts {
+        for p in &pts[..contenders.len()] {
             let (lo, hi, ok) = boundary(&axis.values, p, nominal);
             let first = axis.values.first().copied().unwrap_or(0.0);
             let last = axis.values.last().copied().unwrap_or(0.0);
@@ -532,14 +520,16 @@ pub fn robustness(fig_dir: &Path, best: &'static Contender, jobs: usize) -> Resu
             (colors::BLUE, 3),
             (colors::VERMILLION, 2),
             (colors::GREEN, 2),
+            (colors::PURPLE, 2),
+            (colors::ORANGE, 2),
         ];
         let lines_of = |f: &dyn Fn(&Point) -> f64| -> Vec<Line> {
-            contenders
+            drawn
                 .iter()
                 .zip(&pts)
                 .zip(palette)
                 .map(|((c, p), (color, width))| Line {
-                    label: c.name.into(),
+                    label: c.name.clone(),
                     points: mk(f, p),
                     color,
                     stroke: Stroke::Solid,
@@ -718,7 +708,7 @@ pub fn monte_carlo(
            The same 1 000 draws and noise seeds for both controllers (common random numbers; `amca sweep sweeps/monte-carlo.toml` reruns the AMCA half).\n\n";
     md += "| controller | runs | finished | final < 1 px | claims hold (also no saturation) | median final (px) | 90 % | 99 % | worst |\n|---|---|---|---|---|---|---|---|---|\n";
     let mut lines = Vec::new();
-    for (k, c) in [&CONTENDERS[0], best].iter().enumerate() {
+    for (k, c) in [contender("amca")?, best].iter().enumerate() {
         let t = format!(
             "set = [{}]\n{}",
             c.set
@@ -773,7 +763,7 @@ pub fn monte_carlo(
             })
             .collect();
         lines.push(Line {
-            label: c.name.into(),
+            label: c.name.clone(),
             points: pts,
             color: if k == 0 {
                 colors::BLUE

@@ -68,25 +68,80 @@ fn every_reproduced_figure_has_its_scenario_files() {
     assert_eq!(xtask::reproduce::FIGURES.len(), 9);
 }
 
+/// The workspace's packages and their normal (non-dev) dependencies, read from
+/// `cargo metadata` — structured data, never a spelling of a manifest line.
+fn normal_dependencies() -> Vec<(String, Vec<String>)> {
+    let out = std::process::Command::new(env!("CARGO"))
+        .args([
+            "metadata",
+            "--format-version",
+            "1",
+            "--no-deps",
+            "--offline",
+        ])
+        .current_dir(root())
+        .output()
+        .expect("cargo metadata runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("metadata is JSON");
+    v["packages"]
+        .as_array()
+        .expect("packages")
+        .iter()
+        .map(|p| {
+            let deps = p["dependencies"]
+                .as_array()
+                .expect("dependencies")
+                .iter()
+                .filter(|d| d["kind"].is_null()) // null = normal; "dev", "build" otherwise
+                .map(|d| d["name"].as_str().unwrap_or_default().to_string())
+                .collect();
+            (p["name"].as_str().unwrap_or_default().to_string(), deps)
+        })
+        .collect()
+}
+
 #[test]
 fn math_crates_do_no_io_and_stay_independent() {
-    // robot-model and camera-model never depend on each other; the math crates never
-    // touch files, TOML or the clock (only sim, cli and xtask do).
+    // robot-model and camera-model never depend on each other; the math crates depend on
+    // no I/O, parsing or Python crate; they never touch files, TOML or the clock (only
+    // sim, cli and xtask do).
+    let packages = normal_dependencies();
+    let deps_of = |krate: &str| -> &Vec<String> {
+        &packages
+            .iter()
+            .find(|(n, _)| n == krate)
+            .unwrap_or_else(|| panic!("{krate} is not a workspace package"))
+            .1
+    };
     for (krate, forbidden) in [
-        ("robot-model", &["camera-model", "camera_model"][..]),
-        (
-            "camera-model",
-            &["robot_model::", "robot-model = { workspace = true }"][..],
-        ),
+        ("robot-model", "camera-model"),
+        ("camera-model", "robot-model"),
     ] {
-        let manifest =
-            std::fs::read_to_string(root().join("crates").join(krate).join("Cargo.toml")).unwrap();
-        let deps = manifest.split("[dev-dependencies]").next().unwrap();
-        for f in forbidden {
-            assert!(!deps.contains(f), "{krate} depends on {f}");
-        }
+        assert!(
+            !deps_of(krate).iter().any(|d| d == forbidden),
+            "{krate} depends on {forbidden}"
+        );
     }
     for krate in ["robot-model", "camera-model", "trajectory", "amca"] {
+        for d in deps_of(krate) {
+            assert!(
+                [
+                    "nalgebra",
+                    "libm",
+                    "serde",
+                    "robot-model",
+                    "camera-model",
+                    "trajectory"
+                ]
+                .contains(&d.as_str()),
+                "math crate {krate} depends on {d}"
+            );
+        }
         let mut files = Vec::new();
         rust_files(&root().join("crates").join(krate).join("src"), &mut files);
         for f in files {
@@ -96,6 +151,9 @@ fn math_crates_do_no_io_and_stay_independent() {
             }
         }
     }
+    // The check can fail: a package that is not in the workspace is caught above, and
+    // sim does depend on amca.
+    assert!(deps_of("sim").iter().any(|d| d == "amca"));
 }
 
 #[test]

@@ -62,16 +62,17 @@ impl<A: ArmModel<P, Output = Torque>, const P: usize> PdGravity<A, P> {
         k_a_hat: [f64; 2],
         v_max: f64,
     ) -> Result<Self, Error> {
-        for (name, v) in [
-            ("pd_gains.k_p[0]", k_p[0]),
-            ("pd_gains.k_p[1]", k_p[1]),
-            ("pd_gains.k_v[0]", k_v[0]),
-            ("pd_gains.k_v[1]", k_v[1]),
-            ("k_a_hat[0]", k_a_hat[0]),
-            ("k_a_hat[1]", k_a_hat[1]),
+        for (section, name, v) in [
+            ("pd_gains", "k_p[0]", k_p[0]),
+            ("pd_gains", "k_p[1]", k_p[1]),
+            ("pd_gains", "k_v[0]", k_v[0]),
+            ("pd_gains", "k_v[1]", k_v[1]),
+            ("", "k_a_hat[0]", k_a_hat[0]),
+            ("", "k_a_hat[1]", k_a_hat[1]),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(Error::InvalidConfig {
+                    section,
                     name,
                     value: v,
                     reason: "must be positive and finite",
@@ -80,6 +81,7 @@ impl<A: ArmModel<P, Output = Torque>, const P: usize> PdGravity<A, P> {
         }
         if v_max.is_nan() || v_max <= 0.0 {
             return Err(Error::InvalidConfig {
+                section: "",
                 name: "v_max",
                 value: v_max,
                 reason: "must be positive (or +inf for no limit)",
@@ -87,6 +89,7 @@ impl<A: ArmModel<P, Output = Torque>, const P: usize> PdGravity<A, P> {
         }
         if theta_hat.iter().any(|v| !v.is_finite()) {
             return Err(Error::InvalidConfig {
+                section: "",
                 name: "theta_hat0",
                 value: f64::NAN,
                 reason: "must be finite",

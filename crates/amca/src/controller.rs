@@ -126,33 +126,23 @@ impl Default for Config {
 }
 
 impl Config {
-    /// Calls `report(field, value, reason)` for every invalid setting; returns the count.
-    /// Field names are relative to the config (`gains.k_p[0]`, `period`, …).
-    pub fn check(&self, mut report: impl FnMut(&'static str, f64, &'static str)) -> usize {
+    /// Calls `report(section, field, value, reason)` for every invalid setting; returns
+    /// the count. `section` is `"gains"` for a gain (named as in [`Gains::check`]) and `""`
+    /// for the config's own fields (`v_max`, `period`, `k_a_hat[0]`, …): paths compose by
+    /// nesting, with no table of names.
+    pub fn check(
+        &self,
+        mut report: impl FnMut(&'static str, &'static str, f64, &'static str),
+    ) -> usize {
         let mut n = 0;
-        let prefix = |name: &'static str| -> &'static str {
-            match name {
-                "k" => "gains.k",
-                "k_gamma[0]" => "gains.k_gamma[0]",
-                "k_gamma[1]" => "gains.k_gamma[1]",
-                "lambda_y[0]" => "gains.lambda_y[0]",
-                "lambda_y[1]" => "gains.lambda_y[1]",
-                "gamma" => "gains.gamma",
-                "k_p[0]" => "gains.k_p[0]",
-                "k_p[1]" => "gains.k_p[1]",
-                "k_beta[0]" => "gains.k_beta[0]",
-                "k_beta[1]" => "gains.k_beta[1]",
-                other => other,
-            }
-        };
         n += self
             .gains
             .check(!self.sliding_terms, !self.adaptive, |name, v, why| {
-                report(prefix(name), v, why)
+                report("gains", name, v, why)
             });
         let mut bad = |name, value, reason| {
             n += 1;
-            report(name, value, reason)
+            report("", name, value, reason)
         };
         if !(self.camera.alpha_lambda.is_finite() && self.camera.alpha_lambda > 0.0) {
             bad(
@@ -349,8 +339,9 @@ where
     /// validated here (first problem returned as [`Error::InvalidConfig`]).
     pub fn new(arm: A, config: Config, theta_hat0: SVector<f64, P>) -> Result<Self, Error> {
         let mut first = None;
-        config.check(|name, value, reason| {
+        config.check(|section, name, value, reason| {
             first.get_or_insert(Error::InvalidConfig {
+                section,
                 name,
                 value,
                 reason,
@@ -361,6 +352,7 @@ where
         }
         if theta_hat0.iter().any(|v| !v.is_finite()) {
             return Err(Error::InvalidConfig {
+                section: "",
                 name: "theta_hat0",
                 value: f64::NAN,
                 reason: "must be finite",

@@ -28,7 +28,10 @@ pub enum Error {
     },
     /// A configuration value is out of range.
     InvalidConfig {
-        /// The field (`gains.k_p[0]`, `v_max`, …).
+        /// The section of the field (`gains`, `pd_gains`), or `""` for a field of the
+        /// configuration itself.
+        section: &'static str,
+        /// The field within its section (`k_p[0]`, `v_max`, …).
         name: &'static str,
         /// The value given.
         value: f64,
@@ -49,10 +52,17 @@ impl fmt::Display for Error {
                 "at t = {t:.4} s: the desired path cannot start from a non-finite image feature"
             ),
             Error::InvalidConfig {
+                section,
                 name,
                 value,
                 reason,
-            } => write!(f, "invalid controller setting {name} = {value}: {reason}"),
+            } => {
+                let dot = if section.is_empty() { "" } else { "." };
+                write!(
+                    f,
+                    "invalid controller setting {section}{dot}{name} = {value}: {reason}"
+                )
+            }
         }
     }
 }

@@ -369,12 +369,13 @@ fn invalid_configuration_is_rejected() {
         ..Config::default()
     };
     let mut names = Vec::new();
-    assert_eq!(bad.check(|n, _, _| names.push(n)), 2);
-    assert_eq!(names, ["gains.k_p[0]", "period"]);
+    assert_eq!(bad.check(|s, n, _, _| names.push((s, n))), 2);
+    assert_eq!(names, [("gains", "k_p[0]"), ("", "period")]);
     assert!(matches!(
         Amca::new(TwoLinkArm::default(), bad, SVector::<f64, 8>::zeros()),
         Err(Error::InvalidConfig {
-            name: "gains.k_p[0]",
+            section: "gains",
+            name: "k_p[0]",
             ..
         })
     ));
@@ -387,13 +388,13 @@ fn invalid_configuration_is_rejected() {
         },
         ..Config::default()
     };
-    assert_eq!(no_sliding.check(|_, _, _| {}), 4);
+    assert_eq!(no_sliding.check(|_, _, _, _| {}), 4);
     assert_eq!(
         Config {
             sliding_terms: false,
             ..no_sliding
         }
-        .check(|_, _, _| {}),
+        .check(|_, _, _, _| {}),
         0
     );
 }

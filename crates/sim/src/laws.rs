@@ -292,6 +292,7 @@ impl LawSpec {
             }
             (ArmModelKind::TwoLink, Mode::Voltage, ControllerKind::PdGravity) => {
                 return Err(amca::Error::InvalidConfig {
+                    section: "controller",
                     name: "mode",
                     value: f64::NAN,
                     reason: "the pd-gravity baseline is torque mode only",
@@ -345,6 +346,7 @@ fn svector<const P: usize>(v: &[f64]) -> Result<SVector<f64, P>, amca::Error> {
         Ok(SVector::from_column_slice(v))
     } else {
         Err(amca::Error::InvalidConfig {
+            section: "task",
             name: "theta_hat0",
             value: v.len() as f64,
             reason: "has the wrong number of parameters for the arm model",
