@@ -5,6 +5,7 @@
 //! to an exit code (0 success, 1 the simulation failed, 2 bad input).
 
 mod model;
+mod rt;
 
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -61,6 +62,12 @@ enum Command {
         #[arg(long, default_value_t = 0)]
         jobs: usize,
     },
+    /// Serve a scenario's true plant and camera in real time over UDP (the robot side of
+    /// `amca drive`; protocol in docs/deploy.md), with optional fault injection.
+    VirtualRobot(rt::VirtualRobotArgs),
+    /// Drive a robot over UDP with the scenario's controller in real time; write run.csv and
+    /// summary.json (with timing) to --out. Exit code 5 on a safety stop.
+    Drive(rt::DriveArgs),
 }
 
 /// A failure and its exit code.
@@ -106,6 +113,8 @@ fn main() -> ExitCode {
         }
         Command::Model(args) => model::model(&args),
         Command::Sweep { sweep, out, jobs } => sweep_cmd(&sweep, &out, jobs),
+        Command::VirtualRobot(args) => rt::virtual_robot(&args),
+        Command::Drive(args) => rt::drive(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

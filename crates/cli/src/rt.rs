@@ -1,0 +1,273 @@
+//! `amca virtual-robot` and `amca drive`: the real-time runner against a robot over UDP
+//! (crate `rt`; protocol and safety limits in docs/deploy.md).
+
+use crate::Failure;
+use ::rt::virtual_robot::{FaultInjection, RobotConfig};
+use ::rt::{Loaded, RunReport, Runner, UdpRobot};
+use std::net::{SocketAddr, ToSocketAddrs, UdpSocket};
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// Exit code of a safety stop of the real-time runner.
+pub const EXIT_SAFETY_STOP: u8 = 5;
+
+/// `amca virtual-robot`.
+#[derive(clap::Args)]
+pub struct VirtualRobotArgs {
+    /// The scenario file (TOML; a `[runtime]` section is ignored here).
+    scenario: PathBuf,
+    /// UDP address to serve on, e.g. 127.0.0.1:49152.
+    #[arg(long)]
+    listen: String,
+    /// Override a scenario value by its TOML path.
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    set: Vec<String>,
+    /// Fault injection: fraction of state datagrams dropped (0–1).
+    #[arg(long, default_value_t = 0.0)]
+    drop: f64,
+    /// Fault injection: fraction of state datagrams delayed by --delay-ms.
+    #[arg(long, default_value_t = 0.0)]
+    delay_fraction: f64,
+    /// Fault injection: the delay, ms.
+    #[arg(long, default_value_t = 0.0)]
+    delay_ms: f64,
+    /// Fault injection: no new camera frame from this robot time on, s.
+    #[arg(long)]
+    freeze_camera_at: Option<f64>,
+    /// Fault injection: go silent and exit at this robot time, s (as if killed).
+    #[arg(long)]
+    stop_at: Option<f64>,
+    /// Fault injection: a garbage datagram every N periods (0 = never).
+    #[arg(long, default_value_t = 0)]
+    garbage_every: u64,
+    /// Seed of the fault draws.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Apply each command from the start of the period it arrives in (the offline
+    /// simulation's timing; for verification).
+    #[arg(long)]
+    zero_latency: bool,
+    /// Try SCHED_FIFO, mlockall and CPU pinning for the robot.
+    #[arg(long)]
+    realtime: bool,
+    /// End the session after this long without a command (also the wait for the first), s.
+    #[arg(long, default_value_t = 10.0)]
+    idle_timeout: f64,
+}
+
+/// `amca drive`.
+#[derive(clap::Args)]
+pub struct DriveArgs {
+    /// The scenario file (TOML, with an optional `[runtime]` section).
+    scenario: PathBuf,
+    /// The robot's UDP address.
+    #[arg(long)]
+    robot: String,
+    /// Robot time to run, s (default: the scenario's duration).
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Output folder.
+    #[arg(long, default_value = "out")]
+    out: PathBuf,
+    /// Override a scenario value by its TOML path.
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    set: Vec<String>,
+}
+
+/// Output could not be written (exit code 4).
+fn output(e: impl Into<Box<dyn std::error::Error>>) -> Failure {
+    Failure {
+        code: 4,
+        error: e.into(),
+    }
+}
+
+fn load(path: &Path, set: &[String]) -> Result<Loaded, Failure> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| Failure::input(format!("cannot read {}: {e}", path.display())))?;
+    Loaded::from_toml_with(&text, set)
+        .map_err(|e| Failure::input(format!("{}: {e}", path.display())))
+}
+
+fn address(s: &str, what: &str) -> Result<SocketAddr, Failure> {
+    s.to_socket_addrs()
+        .ok()
+        .and_then(|mut a| a.next())
+        .ok_or_else(|| Failure::input(format!("{what}: not a UDP address: {s:?}")))
+}
+
+fn fraction(v: f64, what: &str) -> Result<f64, Failure> {
+    if (0.0..=1.0).contains(&v) {
+        Ok(v)
+    } else {
+        Err(Failure::input(format!("{what} must be in [0, 1], got {v}")))
+    }
+}
+
+fn seconds(v: f64, what: &str) -> Result<f64, Failure> {
+    if v.is_finite() && (0.0..=86_400.0).contains(&v) {
+        Ok(v)
+    } else {
+        Err(Failure::input(format!(
+            "{what} must be in [0, 86400] s, got {v}"
+        )))
+    }
+}
+
+/// Serves one session of the scenario's true plant and camera; prints what it saw.
+pub fn virtual_robot(a: &VirtualRobotArgs) -> Result<(), Failure> {
+    let l = load(&a.scenario, &a.set)?;
+    let faults = FaultInjection {
+        drop: fraction(a.drop, "--drop")?,
+        delay_fraction: fraction(a.delay_fraction, "--delay-fraction")?,
+        delay: Duration::from_secs_f64(seconds(a.delay_ms, "--delay-ms")? / 1e3),
+        freeze_camera_at: a
+            .freeze_camera_at
+            .map(|t| seconds(t, "--freeze-camera-at"))
+            .transpose()?,
+        stop_at: a.stop_at.map(|t| seconds(t, "--stop-at")).transpose()?,
+        garbage_every: a.garbage_every,
+        seed: a.seed,
+    };
+    let idle = seconds(a.idle_timeout, "--idle-timeout")?;
+    if idle <= 0.0 {
+        return Err(Failure::input("--idle-timeout must be > 0"));
+    }
+    let config = RobotConfig {
+        faults,
+        idle_timeout: Duration::from_secs_f64(idle),
+        max_duration: 86_400.0,
+        zero_latency: a.zero_latency,
+        realtime: a.realtime,
+        cpu: None,
+    };
+    let addr = address(&a.listen, "--listen")?;
+    let socket = UdpSocket::bind(addr)
+        .map_err(|e| Failure::input(format!("cannot listen on {addr}: {e}")))?;
+    eprintln!(
+        "virtual robot on {addr}: h = {} ms, {} Hz camera; waiting for a controller",
+        l.scenario.period() * 1e3,
+        l.scenario.frame_rate()
+    );
+    let report = ::rt::virtual_robot::serve(&l.scenario, &socket, l.pipeline(), &config)
+        .map_err(Failure::simulation)?;
+    let json = serde_json::to_string_pretty(&report).map_err(Failure::simulation)?;
+    println!("{json}");
+    Ok(())
+}
+
+/// Figures of merit from what the controller saw (the truth columns are NaN).
+fn summary_json(l: &Loaded, r: &RunReport, wall: f64) -> serde_json::Value {
+    let rows = &r.records;
+    let mut max_e = [0.0f64; 2];
+    let mut max_u = [0.0f64; 2];
+    let mut sum_sq = 0.0;
+    let mut saturated = 0u64;
+    for s in rows {
+        for i in 0..2 {
+            max_e[i] = max_e[i].max(s.e[i].abs());
+            max_u[i] = max_u[i].max(s.u[i].abs());
+        }
+        sum_sq += s.e[0] * s.e[0] + s.e[1] * s.e[1];
+        saturated += u64::from(s.saturated[0] || s.saturated[1]);
+    }
+    let n = rows.len().max(1) as f64;
+    let last = rows.last();
+    serde_json::json!({
+        "status": if r.stop.is_some() { "safety-stop" } else { "ok" },
+        "safety_stop": r.stop,
+        "steps": rows.len(),
+        "robot_time": last.map_or(0.0, |s| s.t),
+        "max_abs_error": max_e,
+        "final_abs_error": last.map_or([f64::NAN; 2], |s| [s.e[0].abs(), s.e[1].abs()]),
+        "rms_error": (sum_sq / n).sqrt(),
+        "max_abs_volts": max_u,
+        "saturated_fraction": saturated as f64 / n,
+        "final_theta_hat": r.final_theta_hat,
+        "true_theta": l.scenario.true_parameters(),
+        "last_volts": r.last_volts,
+        "timing": r.timing,
+        "realtime": r.realtime,
+        "hardware": r.faults,
+        "runtime": l.runtime,
+        "wall_time": wall,
+    })
+}
+
+/// Runs the scenario's law against the robot at `--robot`; writes run.csv and
+/// summary.json; exit code 5 on a safety stop.
+pub fn drive(a: &DriveArgs) -> Result<(), Failure> {
+    let l = load(&a.scenario, &a.set)?;
+    let duration = match a.duration {
+        None => l.scenario.duration(),
+        Some(d) if d.is_finite() && d > 0.0 && d <= 3600.0 => d,
+        Some(d) => {
+            return Err(Failure::input(format!(
+                "--duration must be in (0, 3600] s, got {d}"
+            )));
+        }
+    };
+    let addr = address(&a.robot, "--robot")?;
+    std::fs::create_dir_all(&a.out)
+        .map_err(|e| output(format!("cannot create {}: {e}", a.out.display())))?;
+    let mut hw = UdpRobot::connect(addr)
+        .map_err(|e| Failure::input(format!("cannot open a UDP socket to {addr}: {e}")))?;
+    let mut servo = l
+        .scenario
+        .servo()
+        .map_err(|e| Failure::input(format!("cannot build the controller: {e}")))?;
+    let start = Instant::now();
+    let report = Runner::new(l.runtime.clone(), &l.scenario, duration).run(&mut hw, servo.as_mut());
+    let wall = start.elapsed().as_secs_f64();
+    // run.csv, the columns of `amca run` (yt and tau are NaN: the controller does not see them).
+    let mut rec = sim::CsvRecorder::new(Vec::new(), l.scenario.n_theta(), l.scenario.decimation());
+    for s in &report.records {
+        sim::Recorder::record(&mut rec, s).map_err(output)?;
+    }
+    let csv = rec.finish().map_err(output)?;
+    let write = |name: &str, bytes: &[u8]| {
+        let p = a.out.join(name);
+        sim::write_atomic(&p, bytes)
+            .map_err(|e| output(format!("cannot write {}: {e}", p.display())))
+    };
+    write("run.csv", &csv)?;
+    let summary = summary_json(&l, &report, wall);
+    let json = serde_json::to_string_pretty(&summary).map_err(output)?;
+    write("summary.json", format!("{json}\n").as_bytes())?;
+    println!(
+        "{} steps, robot time {:.3} s, final |e| = ({:.3}, {:.3}) px",
+        report.records.len(),
+        report.records.last().map_or(0.0, |s| s.t),
+        summary["final_abs_error"][0].as_f64().unwrap_or(f64::NAN),
+        summary["final_abs_error"][1].as_f64().unwrap_or(f64::NAN),
+    );
+    println!("{}", report.timing.table());
+    println!(
+        "real-time: SCHED_FIFO {}; mlockall {}; pinning {}; timer slack {}",
+        report.realtime.sched_fifo,
+        report.realtime.mlockall,
+        report.realtime.cpu_pinning,
+        report.realtime.timer_slack
+    );
+    let f = report.faults;
+    println!(
+        "datagrams: {} received, {} accepted, {} lost, {} stale, {} malformed, {} wrong version",
+        f.received, f.accepted, f.lost, f.stale, f.malformed, f.wrong_version
+    );
+    println!(
+        "wrote {} and {}",
+        a.out.join("run.csv").display(),
+        a.out.join("summary.json").display()
+    );
+    match report.stop {
+        None => Ok(()),
+        Some(s) => Err(Failure {
+            code: EXIT_SAFETY_STOP,
+            error: format!(
+                "safety stop at t = {:.4} s (step {}): {:?}: {}; zero volts commanded",
+                s.t, s.step, s.cause, s.detail
+            )
+            .into(),
+        }),
+    }
+}
