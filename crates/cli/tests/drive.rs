@@ -1,0 +1,127 @@
+//! End-to-end: `amca virtual-robot` and `amca drive` as two processes over loopback UDP.
+
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::sync::{Mutex, MutexGuard};
+use std::time::Duration;
+
+static SERIAL: Mutex<()> = Mutex::new(());
+
+fn serial() -> MutexGuard<'static, ()> {
+    SERIAL.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+fn paper() -> String {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios/paper.toml")
+        .display()
+        .to_string()
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("amca-drive-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A free loopback port (bound and released; the robot binds it right after).
+fn free_addr() -> String {
+    let s = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    s.local_addr().unwrap().to_string()
+}
+
+/// The robot process, killed when dropped.
+struct Robot(Child);
+impl Drop for Robot {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn robot(addr: &str, extra: &[&str]) -> Robot {
+    let child = Command::new(env!("CARGO_BIN_EXE_amca"))
+        .args(["virtual-robot", &paper(), "--listen", addr, "--realtime"])
+        .args(["--idle-timeout", "3"])
+        .args(extra)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(200));
+    Robot(child)
+}
+
+fn drive(addr: &str, out: &PathBuf, duration: &str) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_amca"))
+        .args(["drive", &paper(), "--robot", addr, "--duration", duration])
+        .args(["--out", out.to_str().unwrap()])
+        .output()
+        .unwrap()
+}
+
+fn summary(dir: &std::path::Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn drive_writes_run_csv_and_a_summary_with_timing() {
+    let _one = serial();
+    let addr = free_addr();
+    let _robot = robot(&addr, &[]);
+    let out = tmp("ok");
+    let o = drive(&addr, &out, "1.0");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = summary(&out);
+    assert_eq!(s["status"], "ok");
+    assert!(s["steps"].as_u64().unwrap() > 900);
+    for k in ["p50_us", "p99_us", "p999_us", "max_us"] {
+        assert!(s["timing"]["jitter"][k].as_f64().is_some(), "{k}");
+    }
+    assert!(s["realtime"]["sched_fifo"].as_str().is_some());
+    let csv = std::fs::read_to_string(out.join("run.csv")).unwrap();
+    assert!(csv.starts_with("t,q1,q2,qd1,qd2,y1,y2,yd1,yd2,e1,e2,u1,u2"));
+    assert!(csv.lines().count() > 900);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("wake-up jitter"));
+}
+
+#[test]
+fn killing_the_robot_process_is_a_safety_stop_with_exit_code_5() {
+    let _one = serial();
+    let addr = free_addr();
+    let mut robot = robot(&addr, &[]);
+    let out = tmp("killed");
+    let driver = {
+        let (addr, out) = (addr.clone(), out.clone());
+        std::thread::spawn(move || drive(&addr, &out, "5.0"))
+    };
+    std::thread::sleep(Duration::from_millis(1000));
+    robot.0.kill().unwrap();
+    let o = driver.join().unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(5),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let s = summary(&out);
+    assert_eq!(s["status"], "safety-stop");
+    assert_eq!(s["safety_stop"]["cause"], "hardware-watchdog");
+    assert_eq!(s["last_volts"], serde_json::json!([0.0, 0.0]));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("safety stop"));
+}
+
+#[test]
+fn a_bad_runtime_section_is_bad_input() {
+    let dir = tmp("bad");
+    let sc = dir.join("bad.toml");
+    std::fs::write(&sc, "[runtime]\nmax_joint_speed = -1.0\n").unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_amca"))
+        .args(["drive", sc.to_str().unwrap(), "--robot", "127.0.0.1:9"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("runtime.max_joint_speed"));
+}
