@@ -53,7 +53,7 @@ fn robot(addr: &str, extra: &[&str]) -> Robot {
     Robot(child)
 }
 
-fn drive(addr: &str, out: &PathBuf, duration: &str) -> std::process::Output {
+fn drive(addr: &str, out: &std::path::Path, duration: &str) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_amca"))
         .args(["drive", &paper(), "--robot", addr, "--duration", duration])
         .args(["--out", out.to_str().unwrap()])
