@@ -169,6 +169,7 @@ impl Runner {
         let mut stop: Option<SafetyStop> = None;
         let mut last_volts = [0.0; 2];
         let mut k_fresh = 0u64;
+        let mut fresh_at = Instant::now();
         let mut k = 0u64;
         // Connect: poll until the first reading; the deadlines start a quarter period
         // after it, so a robot ticking at the same rate is read a quarter period old.
@@ -218,7 +219,10 @@ impl Runner {
                     detail,
                 };
                 match polled {
-                    Ok(true) => k_fresh = k,
+                    Ok(true) => {
+                        k_fresh = k;
+                        fresh_at = after_poll;
+                    }
                     Ok(false) => {}
                     Err(e) => {
                         stop = Some(halt(StopCause::HardwareFault, f64::NAN, e.0));
@@ -233,16 +237,19 @@ impl Runner {
                     ));
                     break;
                 };
+                // Control periods since the last new reading, by the clock (not by deadline
+                // indices: a runner that woke late and skipped deadlines has drained what
+                // came meanwhile, and must not blame the robot for it).
+                let since = ((after_poll - fresh_at).as_secs_f64() / h).floor() as u64;
                 // Robot time of this step: the reading's, advanced by the periods since.
-                let t = j.t + (k - k_fresh) as f64 * h;
-                if k - k_fresh > c.hardware_timeout_periods {
+                let t = j.t + since as f64 * h;
+                if since > c.hardware_timeout_periods {
                     stop = Some(halt(
                         StopCause::HardwareWatchdog,
                         t,
                         format!(
                             "no new joint reading for {} control periods (limit {})",
-                            k - k_fresh,
-                            c.hardware_timeout_periods
+                            since, c.hardware_timeout_periods
                         ),
                     ));
                     break;
