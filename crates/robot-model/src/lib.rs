@@ -31,7 +31,8 @@
 //! - [`ArmModel`] is what the controller (crate `amca`) is generic over: kinematics and a
 //!   regressor, never the true parameters, and the unit of its output
 //!   ([`Torque`] or [`Voltage`]). [`TwoLinkArm`] is its torque-mode implementation (P = 8),
-//!   [`TwoLinkVoltageArm`] the voltage-mode one (P = 11).
+//!   [`TwoLinkVoltageArm`] the voltage-mode one (P = 11), [`TwoLinkCoulombArm`] the
+//!   torque-mode arm with learnable Coulomb friction (P = 10).
 //! - [`Plant`] is the true dynamics a simulator integrates, q̈ from (q, q̇, τ);
 //!   [`TwoLinkPlant`] holds the true θ.
 //!
@@ -60,6 +61,7 @@
 #![cfg_attr(not(feature = "std"), no_std)]
 
 mod arm;
+mod coulomb;
 mod dynamics;
 mod error;
 mod kinematics;
@@ -69,6 +71,10 @@ mod regressor;
 
 pub use arm::{
     ArmModel, KinematicState, Torque, TwoLinkArm, TwoLinkVoltageArm, Voltage, two_link_kinematics,
+};
+pub use coulomb::{
+    COULOMB_SIGN_WIDTH, N_THETA_COULOMB, TwoLinkCoulombArm, coulomb_parameters,
+    coulomb_regressor_trig, smooth_sign,
 };
 pub use dynamics::{
     coriolis_matrix, coriolis_matrix_trig, forward_dynamics, forward_dynamics_trig,

@@ -385,3 +385,35 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(256))]
+
+    /// The Coulomb model: Y_c(q, q̇, q̇, q̈) θ_c with the exact sign (ε = 0) is the inverse
+    /// dynamics of an arm with friction F_c sign(q̇) — against the independent H, C, D, g —
+    /// and the smooth sign tends to it away from v = 0.
+    #[test]
+    fn coulomb_regressor_is_the_dynamics_with_coulomb_friction(
+        p in params_strategy(), q in vec2(3.0), qd in vec2(2.0), qdd in vec2(5.0),
+        fc in (0.0..3.0f64, 0.0..3.0f64),
+    ) {
+        prop_assume!(qd.iter().all(|v| v.abs() > 0.05));
+        let theta = p.base_parameters();
+        let f_c = Vector2::new(fc.0, fc.1);
+        let th_c = coulomb_parameters(&theta, &f_c);
+        let tau = mass_matrix(&theta, &q) * qdd
+            + coriolis_matrix(&theta, &q, &qd) * qd
+            + friction_matrix(&theta) * qd
+            + gravity_torque(&theta, &q)
+            + Vector2::new(f_c[0] * qd[0].signum(), f_c[1] * qd[1].signum());
+        let exact = coulomb_regressor_trig(&Trig::new(&q), &qd, &qd, &qdd, 0.0) * th_c;
+        prop_assert!((exact - tau).norm() <= 1e-9 * (1.0 + tau.norm()), "{exact} vs {tau}");
+        // tanh(v/ε) is within 2 e^{−2|v|/ε} of sign(v): at |v| ≥ 0.05 and ε = 0.01, 1e-4.
+        let smooth = TwoLinkCoulombArm::new(p.geometry());
+        let y = smooth.regressor(&Trig::new(&q), &qd, &qd, &qdd) * th_c;
+        prop_assert!((y - tau).norm() <= 1e-4 * (1.0 + f_c.norm()), "{y} vs {tau}");
+        // Its first eight columns are (19)'s.
+        let y8 = regressor(&q, &qd, &qd, &qdd);
+        prop_assert_eq!(smooth.regressor(&Trig::new(&q), &qd, &qd, &qdd).fixed_columns::<8>(0).into_owned(), y8);
+    }
+}

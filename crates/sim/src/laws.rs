@@ -20,7 +20,9 @@ use amca::{
 };
 use camera_model::ImageScaling;
 use nalgebra::{SVector, Vector2};
-use robot_model::{Geometry, PhysicalParams, Theta, TwoLinkArm, TwoLinkVoltageArm};
+use robot_model::{
+    Geometry, PhysicalParams, Theta, TwoLinkArm, TwoLinkCoulombArm, TwoLinkVoltageArm,
+};
 use serde::{Deserialize, Serialize};
 use trajectory::Quintic;
 
@@ -49,6 +51,9 @@ pub enum ArmModelKind {
     /// The two-link rigid arm with viscous friction (θ ∈ R⁸; R¹¹ in voltage mode).
     #[default]
     TwoLink,
+    /// The two-link arm with learnable Coulomb friction F_c tanh(v/ε) at each joint
+    /// (θ ∈ R¹⁰, torque mode; ε = `robot_model::COULOMB_SIGN_WIDTH`).
+    TwoLinkCoulomb,
 }
 
 /// Torque or voltage output (spec 2.1).
@@ -158,6 +163,12 @@ impl LawSpec {
             if c.kind == ControllerKind::PdGravity && c.mode == Mode::Voltage {
                 rc.bad("mode", "the pd-gravity baseline is torque mode only");
             }
+            if c.model == ArmModelKind::TwoLinkCoulomb && c.mode == Mode::Voltage {
+                rc.bad(
+                    "model",
+                    "the two-link-coulomb model has no voltage form (use mode = \"torque\")",
+                );
+            }
         }
         let sliding_terms = c.kind != ControllerKind::SlotineLi;
         let adaptive = !matches!(c.kind, ControllerKind::Fixed | ControllerKind::PdGravity);
@@ -266,7 +277,14 @@ impl LawSpec {
 
     /// The true parameters in the law's parameterisation, for comparison with θ̂.
     pub(crate) fn true_parameters(&self, plant: &TruePlant) -> Vec<f64> {
-        nominal_parameters(self.model, self.mode, plant.theta(), &plant.k_a())
+        match self.model {
+            ArmModelKind::TwoLinkCoulomb => {
+                robot_model::coulomb_parameters(plant.theta(), &plant.coulomb())
+                    .as_slice()
+                    .to_vec()
+            }
+            _ => nominal_parameters(self.model, self.mode, plant.theta(), &plant.k_a()),
+        }
     }
 
     /// Builds the law of this spec and hands it to `w`: the one place that maps
@@ -301,6 +319,28 @@ impl LawSpec {
             (ArmModelKind::TwoLink, Mode::Voltage, _) => {
                 w.with(Amca::new(TwoLinkVoltageArm::new(geo), cfg, svector(th)?)?)
             }
+            (ArmModelKind::TwoLinkCoulomb, Mode::Torque, ControllerKind::PdGravity) => {
+                w.with(PdGravity::new(
+                    TwoLinkCoulombArm::new(geo),
+                    cfg.camera,
+                    self.pd.k_p,
+                    self.pd.k_v,
+                    svector(th)?,
+                    cfg.k_a_hat,
+                    cfg.v_max,
+                )?)
+            }
+            (ArmModelKind::TwoLinkCoulomb, Mode::Torque, _) => {
+                w.with(Amca::new(TwoLinkCoulombArm::new(geo), cfg, svector(th)?)?)
+            }
+            (ArmModelKind::TwoLinkCoulomb, Mode::Voltage, _) => {
+                return Err(amca::Error::InvalidConfig {
+                    section: "controller",
+                    name: "model",
+                    value: f64::NAN,
+                    reason: "the two-link-coulomb model has no voltage form",
+                });
+            }
         })
     }
 }
@@ -308,6 +348,7 @@ impl LawSpec {
 fn model_name(m: ArmModelKind) -> &'static str {
     match m {
         ArmModelKind::TwoLink => "two-link",
+        ArmModelKind::TwoLinkCoulomb => "two-link-coulomb",
     }
 }
 
@@ -323,6 +364,7 @@ fn n_theta(model: ArmModelKind, mode: Mode) -> usize {
     match (model, mode) {
         (ArmModelKind::TwoLink, Mode::Torque) => robot_model::N_THETA,
         (ArmModelKind::TwoLink, Mode::Voltage) => robot_model::N_THETA_VOLTAGE,
+        (ArmModelKind::TwoLinkCoulomb, _) => robot_model::N_THETA_COULOMB,
     }
 }
 
@@ -338,6 +380,12 @@ fn nominal_parameters(
         (ArmModelKind::TwoLink, Mode::Voltage) => robot_model::voltage_parameters(theta, k_a)
             .as_slice()
             .to_vec(),
+        // The nominal arm knows no Coulomb friction: F_c = 0.
+        (ArmModelKind::TwoLinkCoulomb, _) => {
+            robot_model::coulomb_parameters(theta, &Vector2::zeros())
+                .as_slice()
+                .to_vec()
+        }
     }
 }
 

@@ -132,6 +132,11 @@ impl TruePlant {
         self.k_a
     }
 
+    /// The Coulomb friction levels F_c of the disturbance, N·m.
+    pub fn coulomb(&self) -> Vector2<f64> {
+        Vector2::from(self.disturbance.coulomb)
+    }
+
     /// The torque reaching the joints: K_a sat(V) (V already saturated) plus the
     /// disturbances at time t and velocity q̇ (constant, sinusoidal, Coulomb −F_c sign q̇).
     #[inline]

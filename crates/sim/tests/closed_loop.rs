@@ -336,3 +336,40 @@ fn coupled_rk4_is_an_option_not_the_default() {
         assert!(run(&sc, &mut ()).is_ok(), "{option}");
     }
 }
+
+/// The two-link-coulomb arm model learns the plant's Coulomb friction: with F_c = 1 N·m
+/// at both joints (unmodelled for the two-link model), the model that can represent it
+/// ends closer to the target on axis 2 (measured: 0.09 against 0.49 px), without
+/// saturating, and its F_c estimates are positive.
+#[test]
+fn coulomb_model_learns_the_plants_coulomb_friction() {
+    let run_with = |model: &str| {
+        let sc = scenario(&[
+            "disturbance.coulomb=[1.0, 1.0]",
+            &format!("controller.model={model}"),
+        ]);
+        run(&sc, &mut ()).summary
+    };
+    let (plain, coulomb) = (run_with("two-link"), run_with("two-link-coulomb"));
+    assert!(plain.is_ok() && coulomb.is_ok());
+    assert_eq!(coulomb.final_theta_hat.len(), 10);
+    assert_eq!(coulomb.true_theta[8..], [1.0, 1.0]);
+    assert!(coulomb.final_theta_hat[8] > 0.0 && coulomb.final_theta_hat[9] > 0.0);
+    assert!(coulomb.saturated_fraction == 0.0);
+    assert!(
+        coulomb.final_abs_error[1] < 0.5 * plain.final_abs_error[1],
+        "coulomb {:?} vs two-link {:?}",
+        coulomb.final_abs_error,
+        plain.final_abs_error
+    );
+    // No voltage form: refused with its path.
+    let err = Scenario::from_toml_with(
+        "",
+        &[
+            "controller.model=two-link-coulomb".into(),
+            "controller.mode=voltage".into(),
+        ],
+    )
+    .unwrap_err();
+    assert!(err.to_string().contains("controller.model"), "{err}");
+}
