@@ -25,7 +25,8 @@
 //! [`Servo`] adds the desired path ([`Task`]); the simulator owns the state itself (and,
 //! for laws that are [`ContinuousLaw`]s, may integrate it with the plant).
 //!
-//! [`Amca`] is the paper's law; [`baselines::PdGravity`] a classical alternative. Both are
+//! [`Amca`] is the paper's law; [`baselines::PdGravity`] and [`ibvs::Ibvs`] (the
+//! classical kinematic image-based visual servo) are classical alternatives. Both are
 //! generic over [`robot_model::ArmModel`], so they see only kinematics and the regressor's
 //! structure — never the true parameters — and take the camera belief
 //! ([`camera_model::ImageScaling`]), never the true camera.
@@ -67,6 +68,7 @@ pub mod baselines;
 mod controller;
 mod error;
 mod gains;
+pub mod ibvs;
 mod law;
 
 pub use controller::{

@@ -466,3 +466,29 @@ fn closed_loop_reaches_the_target() {
     assert!(e.amax() < 1.0, "final error {e} px");
     assert!(max_v < 10.0, "saturated: max |V| = {max_v}");
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(256))]
+
+    /// IBVS: the commanded joint velocity produces exactly the commanded image velocity,
+    /// α̂_λ R_φ̂ J q̇_d = ẏ_d − λ Δy (the kinematic law), and at q̇ = q̇_d the torque is ĝ.
+    #[test]
+    fn ibvs_joint_velocity_realises_the_image_velocity(c in case(), lam in 0.5..10.0f64) {
+        let cam = camera_with_phi(c.phi);
+        let geo = c.p.geometry();
+        let law = amca::ibvs::Ibvs::new(
+            TwoLinkArm::new(geo), cam.scaling, [lam, 2.0 * lam], [20.0, 10.0],
+            c.p.base_parameters(), [4.0, 2.5], f64::INFINITY,
+        ).unwrap();
+        let m = Measurement { t: c.t, q: c.q, qd: c.qd, y: c.r.y_d + c.dy, frame_time: c.t };
+        let out = law.evaluate(&(), &m, &c.r).unwrap();
+        let s = out.signals;
+        let realised = cam.scaling.image_velocity(&(geo.jacobian(&c.q) * s.q_dot_d));
+        let wanted = c.r.y_dot_d - Vector2::new(lam, 2.0 * lam).component_mul(&s.delta_y);
+        prop_assert!((realised - wanted).norm() <= 1e-9 * (1.0 + wanted.norm()), "{realised} vs {wanted}");
+        let at_rest = Measurement { qd: s.q_dot_d, ..m };
+        let g = robot_model::gravity_torque(&c.p.base_parameters(), &c.q);
+        let tau = law.evaluate(&(), &at_rest, &c.r).unwrap().signals.tau;
+        prop_assert!((tau - g).norm() <= 1e-9 * (1.0 + g.norm()));
+    }
+}

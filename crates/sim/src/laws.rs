@@ -14,6 +14,7 @@ use crate::plant::{JointState, Scheme, TruePlant, rk4};
 use crate::report::Report;
 use crate::scenario::ScenarioFile;
 use amca::baselines::PdGravity;
+use amca::ibvs::Ibvs;
 use amca::{
     Amca, ContinuousLaw, Gains, Integrable, Law, Measurement, Reference, Servo, SignFunction,
     SignalSet, Task, VelocitySource,
@@ -42,6 +43,9 @@ pub enum ControllerKind {
     /// Image-based transpose-Jacobian PD with gravity compensation,
     /// τ = −Jᵀ R_φ K_p Δy − K_v q̇ + ĝ(q), with ĝ from the nominal θ (1 + `theta_error`).
     PdGravity,
+    /// The classical kinematic image-based visual servo through a joint-velocity loop,
+    /// q̇_d = (α̂_λ R_φ̂ J)⁻¹ (ẏ_d − λ Δy), τ = K_v (q̇_d − q̇) + ĝ(q), ĝ nominal.
+    Ibvs,
 }
 
 /// What the controller knows of the arm: the structure of its regressor.
@@ -127,6 +131,25 @@ impl Default for PdGains {
     }
 }
 
+/// `[ibvs_gains]`: gains of the kinematic IBVS baseline.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct IbvsGains {
+    /// λ per image axis, 1/s: Δẏ = −λ Δy.
+    pub lambda: [f64; 2],
+    /// diag K_v of the joint-velocity loop, N·m·s/rad.
+    pub k_v: [f64; 2],
+}
+
+impl Default for IbvsGains {
+    fn default() -> Self {
+        Self {
+            lambda: [5.0, 5.0],
+            k_v: [20.0, 10.0],
+        }
+    }
+}
+
 /// The controller of a validated scenario: everything needed to build its law.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct LawSpec {
@@ -136,6 +159,7 @@ pub(crate) struct LawSpec {
     geometry: Geometry,
     config: amca::Config,
     pd: PdGains,
+    ibvs: IbvsGains,
     theta_hat0: Vec<f64>,
 }
 
@@ -160,8 +184,13 @@ impl LawSpec {
                 rc.positive("sign_epsilon", c.sign_epsilon);
             }
             rc.finite("theta_error", c.theta_error);
-            if c.kind == ControllerKind::PdGravity && c.mode == Mode::Voltage {
-                rc.bad("mode", "the pd-gravity baseline is torque mode only");
+            if matches!(c.kind, ControllerKind::PdGravity | ControllerKind::Ibvs)
+                && c.mode == Mode::Voltage
+            {
+                rc.bad(
+                    "mode",
+                    "the pd-gravity and ibvs baselines are torque mode only",
+                );
             }
             if c.model == ArmModelKind::TwoLinkCoulomb && c.mode == Mode::Voltage {
                 rc.bad(
@@ -171,8 +200,16 @@ impl LawSpec {
             }
         }
         let sliding_terms = c.kind != ControllerKind::SlotineLi;
-        let adaptive = !matches!(c.kind, ControllerKind::Fixed | ControllerKind::PdGravity);
+        let adaptive = !matches!(
+            c.kind,
+            ControllerKind::Fixed | ControllerKind::PdGravity | ControllerKind::Ibvs
+        );
         match c.kind {
+            ControllerKind::Ibvs => {
+                let mut ri = r.section("ibvs_gains");
+                ri.positive_each("lambda", &f.ibvs_gains.lambda);
+                ri.positive_each("k_v", &f.ibvs_gains.k_v);
+            }
             ControllerKind::PdGravity => {
                 let mut rp = r.section("pd_gains");
                 rp.positive_each("k_p", &f.pd_gains.k_p);
@@ -214,12 +251,14 @@ impl LawSpec {
         let theta_hat0 = if given.is_empty() {
             match c.kind {
                 // The nominal arm's θ: a payload is what the fixed law does not know.
-                ControllerKind::Fixed | ControllerKind::PdGravity => nominal_parameters(
-                    c.model,
-                    c.mode,
-                    &(cx.nominal.base_parameters() * (1.0 + c.theta_error)),
-                    &Vector2::from(cx.k_a_hat),
-                ),
+                ControllerKind::Fixed | ControllerKind::PdGravity | ControllerKind::Ibvs => {
+                    nominal_parameters(
+                        c.model,
+                        c.mode,
+                        &(cx.nominal.base_parameters() * (1.0 + c.theta_error)),
+                        &Vector2::from(cx.k_a_hat),
+                    )
+                }
                 _ => vec![0.0; n_theta],
             }
         } else {
@@ -251,6 +290,7 @@ impl LawSpec {
             geometry: cx.nominal.geometry(),
             config,
             pd: f.pd_gains,
+            ibvs: f.ibvs_gains,
             theta_hat0,
         })
     }
@@ -305,15 +345,28 @@ impl LawSpec {
                     cfg.v_max,
                 )?)
             }
+            (ArmModelKind::TwoLink, Mode::Torque, ControllerKind::Ibvs) => w.with(Ibvs::new(
+                TwoLinkArm::new(geo),
+                cfg.camera,
+                self.ibvs.lambda,
+                self.ibvs.k_v,
+                svector(th)?,
+                cfg.k_a_hat,
+                cfg.v_max,
+            )?),
             (ArmModelKind::TwoLink, Mode::Torque, _) => {
                 w.with(Amca::new(TwoLinkArm::new(geo), cfg, svector(th)?)?)
             }
-            (ArmModelKind::TwoLink, Mode::Voltage, ControllerKind::PdGravity) => {
+            (
+                ArmModelKind::TwoLink | ArmModelKind::TwoLinkCoulomb,
+                Mode::Voltage,
+                ControllerKind::PdGravity | ControllerKind::Ibvs,
+            ) => {
                 return Err(amca::Error::InvalidConfig {
                     section: "controller",
                     name: "mode",
                     value: f64::NAN,
-                    reason: "the pd-gravity baseline is torque mode only",
+                    reason: "the pd-gravity and ibvs baselines are torque mode only",
                 });
             }
             (ArmModelKind::TwoLink, Mode::Voltage, _) => {
@@ -325,6 +378,17 @@ impl LawSpec {
                     cfg.camera,
                     self.pd.k_p,
                     self.pd.k_v,
+                    svector(th)?,
+                    cfg.k_a_hat,
+                    cfg.v_max,
+                )?)
+            }
+            (ArmModelKind::TwoLinkCoulomb, Mode::Torque, ControllerKind::Ibvs) => {
+                w.with(Ibvs::new(
+                    TwoLinkCoulombArm::new(geo),
+                    cfg.camera,
+                    self.ibvs.lambda,
+                    self.ibvs.k_v,
                     svector(th)?,
                     cfg.k_a_hat,
                     cfg.v_max,
@@ -426,6 +490,15 @@ where
     fn coupled(self) -> Option<Box<dyn LawInLoop>> {
         let state = self.initial_state();
         Some(Box::new(Coupled { law: self, state }))
+    }
+}
+
+impl<A, const P: usize> LoopLaw for Ibvs<A, P>
+where
+    A: robot_model::ArmModel<P, Output = robot_model::Torque> + Send + std::fmt::Debug + 'static,
+{
+    fn coupled(self) -> Option<Box<dyn LawInLoop>> {
+        None
     }
 }
 

@@ -241,6 +241,7 @@ pub struct ScenarioFile {
     pub controller: ControllerSection,
     pub gains: Gains,
     pub pd_gains: PdGains,
+    pub ibvs_gains: crate::laws::IbvsGains,
     pub robot: RobotSection,
     pub camera: CameraParams,
     pub calibration: Calibration,

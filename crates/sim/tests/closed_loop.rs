@@ -373,3 +373,44 @@ fn coulomb_model_learns_the_plants_coulomb_friction() {
     .unwrap_err();
     assert!(err.to_string().contains("controller.model"), "{err}");
 }
+
+/// The kinematic IBVS baseline: with the nominal gravity model it reaches the target
+/// (the velocity loop settles where q̇_d = 0, i.e. Δy = 0), an unmodelled payload leaves an
+/// offset (ĝ is wrong and nothing adapts), and having no continuous state it cannot be
+/// integrated with the plant.
+#[test]
+fn ibvs_baseline_reaches_the_target_and_lacks_adaptation() {
+    let nominal = run(&scenario(&["controller.kind=ibvs"]), &mut ()).summary;
+    assert!(nominal.claims_hold(), "{nominal:?}");
+    let payload = run(
+        &scenario(&["controller.kind=ibvs", "robot.payload=1.0"]),
+        &mut (),
+    )
+    .summary;
+    let amca = run(&scenario(&["robot.payload=1.0"]), &mut ()).summary;
+    assert!(payload.is_ok());
+    assert!(
+        payload.final_abs_error[1] > 2.0 * amca.final_abs_error[1],
+        "ibvs {:?} vs amca {:?}",
+        payload.final_abs_error,
+        amca.final_abs_error
+    );
+    let coupled = Scenario::from_toml_with(
+        "",
+        &[
+            "controller.kind=ibvs".into(),
+            "rates.integrator=coupled-rk4".into(),
+        ],
+    );
+    assert!(
+        coupled
+            .unwrap_err()
+            .to_string()
+            .contains("rates.integrator")
+    );
+    let bad = Scenario::from_toml_with(
+        "",
+        &["controller.kind=ibvs".into(), "ibvs_gains.k_v[1]=-1".into()],
+    );
+    assert!(bad.unwrap_err().to_string().contains("ibvs_gains.k_v[1]"));
+}
