@@ -53,9 +53,23 @@ fn robot(addr: &str, extra: &[&str]) -> Robot {
     Robot(child)
 }
 
+/// The paper scenario with a lenient hardware watchdog (50 periods: the shared test
+/// machine can starve even a real-time process for a few ms), written next to `out`.
+fn lenient(out: &std::path::Path) -> String {
+    let text = std::fs::read_to_string(paper()).unwrap();
+    let p = out.join("scenario.toml");
+    std::fs::write(
+        &p,
+        format!("{text}\n[runtime]\nhardware_timeout_periods = 50\n"),
+    )
+    .unwrap();
+    p.display().to_string()
+}
+
 fn drive(addr: &str, out: &std::path::Path, duration: &str) -> std::process::Output {
+    let scenario = lenient(out);
     Command::new(env!("CARGO_BIN_EXE_amca"))
-        .args(["drive", &paper(), "--robot", addr, "--duration", duration])
+        .args(["drive", &scenario, "--robot", addr, "--duration", duration])
         .args(["--out", out.to_str().unwrap()])
         .output()
         .unwrap()
@@ -109,6 +123,14 @@ fn killing_the_robot_process_is_a_safety_stop_with_exit_code_5() {
     let s = summary(&out);
     assert_eq!(s["status"], "safety-stop");
     assert_eq!(s["safety_stop"]["cause"], "hardware-watchdog");
+    // Killed after ~1 s of wall time: robot time well past the start.
+    assert!(s["safety_stop"]["t"].as_f64().unwrap() > 0.5, "{s}");
+    assert!(
+        s["safety_stop"]["detail"]
+            .as_str()
+            .unwrap()
+            .contains("limit 50")
+    );
     assert_eq!(s["last_volts"], serde_json::json!([0.0, 0.0]));
     assert!(String::from_utf8_lossy(&o.stderr).contains("safety stop"));
 }
