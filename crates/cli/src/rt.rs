@@ -207,6 +207,13 @@ pub fn drive(a: &DriveArgs) -> Result<(), Failure> {
             )));
         }
     };
+    let steps = duration / l.scenario.period();
+    if steps > ::rt::MAX_RECORDED_STEPS as f64 {
+        return Err(Failure::input(format!(
+            "--duration {duration} s is {steps:.0} control periods; the runner records at most {}",
+            ::rt::MAX_RECORDED_STEPS
+        )));
+    }
     let addr = address(&a.robot, "--robot")?;
     std::fs::create_dir_all(&a.out)
         .map_err(|e| output(format!("cannot create {}: {e}", a.out.display())))?;

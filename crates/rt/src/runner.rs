@@ -9,9 +9,9 @@ use serde::{Deserialize, Serialize};
 use sim::{DynServo, MAX_THETA, StepRecord};
 use std::time::{Duration, Instant};
 
-/// Longest run the runner records, s of robot time at 1 kHz (the record buffer is
-/// allocated before the loop).
-pub const MAX_RECORDED_STEPS: u64 = 3_600_000;
+/// Most control steps a run records (10 min at 1 kHz, ~150 MB; the record buffer is
+/// allocated, and locked with mlockall, before the loop). A longer run ends there.
+pub const MAX_RECORDED_STEPS: u64 = 600_000;
 
 /// Why the runner stopped early (summary.json `safety_stop.cause`, kebab-case).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
