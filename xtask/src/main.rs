@@ -17,6 +17,12 @@ tasks:
   studies [--out DIR] [--jobs N]
       Baselines against AMCA, robustness sweeps and a 2 x 1000-run Monte Carlo; writes
       baselines.md, robustness.md and figures into DIR (default docs).
+  test [--install] [SUITE...]
+      Every test suite: the Rust tests (cargo test --workspace), then tests/python,
+      tests/slurm and tests/browser (their run.sh). A suite whose system components are
+      missing is skipped and named; --install installs them (Debian packages need root;
+      npm and pip go into project-local folders). SUITE: rust, python, slurm, browser.
+      Under CI=true a skipped suite fails the run.
   bench
       Run the criterion benches briefly (robot-model, amca, sim) and callgrind on one
       controller step (if valgrind is installed); print the table of docs/performance.md.
@@ -27,6 +33,7 @@ fn main() -> ExitCode {
     match args.first().map(String::as_str) {
         Some("reproduce") => reproduce_task(&args[1..]),
         Some("studies") => studies_task(&args[1..]),
+        Some("test") => test_task(&args[1..]),
         Some("bench") => match xtask::bench::run(&reproduce::workspace_root()) {
             Ok(table) => {
                 println!("\n{table}");
@@ -98,6 +105,33 @@ fn reproduce_task(args: &[String]) -> ExitCode {
             ExitCode::from(1)
         }
     }
+}
+
+fn test_task(args: &[String]) -> ExitCode {
+    use xtask::suites::{self, Outcome};
+    let mut install = false;
+    let mut only = Vec::new();
+    for a in args {
+        match a.as_str() {
+            "--install" => install = true,
+            "--help" | "-h" => {
+                print!("{TASKS}");
+                return ExitCode::SUCCESS;
+            }
+            s if s == "rust" || suites::SUITES.contains(&s) => only.push(s.to_string()),
+            other => {
+                eprintln!("error: unknown option or suite `{other}`\n\n{TASKS}");
+                return ExitCode::from(2);
+            }
+        }
+    }
+    let results = suites::run(&reproduce::workspace_root(), install, &only);
+    print!("{}", suites::summary(&results));
+    let ci = std::env::var_os("CI").is_some_and(|v| !v.is_empty() && v != "false");
+    let bad = results
+        .iter()
+        .any(|(_, o, _)| *o == Outcome::Failed || (ci && *o == Outcome::Skipped));
+    if bad { ExitCode::from(1) } else { ExitCode::SUCCESS }
 }
 
 fn studies_task(args: &[String]) -> ExitCode {
