@@ -162,8 +162,13 @@ impl Runner {
         let spin = Duration::from_micros(c.spin_us);
         let steps = ((self.duration / h).ceil() as u64).min(MAX_RECORDED_STEPS);
         let mut records = Vec::with_capacity(usize::try_from(steps).unwrap_or(0) + 2);
-        let (mut jitter, mut law_time, mut io_time) =
-            (Histogram::new(), Histogram::new(), Histogram::new());
+        let (mut jitter, mut period_jitter, mut law_time, mut io_time) = (
+            Histogram::new(),
+            Histogram::new(),
+            Histogram::new(),
+            Histogram::new(),
+        );
+        let mut last_wake: Option<(u64, Instant)> = None;
         let mut misses = 0u64;
         let realtime = make_realtime(c.realtime, c.priority, c.cpu);
         let mut stop: Option<SafetyStop> = None;
@@ -209,6 +214,13 @@ impl Runner {
                 sleep_until(deadline, spin);
                 let woke = Instant::now();
                 jitter.add(woke - deadline);
+                if let Some((k_prev, w)) = last_wake
+                    && k_prev + 1 == k
+                {
+                    let dt = woke - w;
+                    period_jitter.add(dt.abs_diff(period));
+                }
+                last_wake = Some((k, woke));
                 let polled = hw.poll();
                 let after_poll = Instant::now();
                 let mut io = after_poll - woke;
@@ -372,6 +384,7 @@ impl Runner {
             timing: Timing {
                 period_us: h * 1e6,
                 jitter: jitter.stats(),
+                period_jitter: period_jitter.stats(),
                 deadline_misses: misses,
                 law: law_time.stats(),
                 io: io_time.stats(),

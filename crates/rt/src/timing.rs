@@ -109,6 +109,9 @@ pub struct Timing {
     /// Wake-up jitter: how late each step started after its absolute deadline
     /// start + k h, µs.
     pub jitter: Stats,
+    /// Period jitter: |(wake_k − wake_{k−1}) − h| between consecutive steps that kept
+    /// their deadline (skipped deadlines are counted as misses instead), µs.
+    pub period_jitter: Stats,
     /// Steps whose work (read, law, write) ended after the next deadline, plus deadlines
     /// skipped because of them.
     pub deadline_misses: u64,
@@ -132,6 +135,7 @@ impl Timing {
             "timing (µs)", "p50", "p99", "p99.9", "max", "mean"
         );
         t += &row("wake-up jitter", &self.jitter);
+        t += &row("period jitter", &self.period_jitter);
         t += &row("law", &self.law);
         t += &row("I/O", &self.io);
         t += &format!(
