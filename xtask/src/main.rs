@@ -131,7 +131,11 @@ fn test_task(args: &[String]) -> ExitCode {
     let bad = results
         .iter()
         .any(|(_, o, _)| *o == Outcome::Failed || (ci && *o == Outcome::Skipped));
-    if bad { ExitCode::from(1) } else { ExitCode::SUCCESS }
+    if bad {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    }
 }
 
 fn studies_task(args: &[String]) -> ExitCode {

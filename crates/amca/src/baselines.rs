@@ -10,6 +10,51 @@ use camera_model::ImageScaling;
 use nalgebra::{SVector, Vector2};
 use robot_model::{ArmModel, Torque};
 
+/// Checks that every `(name, value)` of `section` is positive and finite.
+pub(crate) fn positive(section: &'static str, items: &[(&'static str, f64)]) -> Result<(), Error> {
+    for &(name, value) in items {
+        if !(value.is_finite() && value > 0.0) {
+            return Err(Error::InvalidConfig {
+                section,
+                name,
+                value,
+                reason: "must be positive and finite",
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The output stage of a torque-mode law with a fixed estimate: checks K̂_a, V_max and θ̂,
+/// returns K̂_a⁻¹.
+pub(crate) fn torque_output(
+    k_a_hat: &[f64; 2],
+    v_max: f64,
+    theta_hat: &[f64],
+) -> Result<Vector2<f64>, Error> {
+    positive(
+        "",
+        &[("k_a_hat[0]", k_a_hat[0]), ("k_a_hat[1]", k_a_hat[1])],
+    )?;
+    if v_max.is_nan() || v_max <= 0.0 {
+        return Err(Error::InvalidConfig {
+            section: "",
+            name: "v_max",
+            value: v_max,
+            reason: "must be positive (or +inf for no limit)",
+        });
+    }
+    if theta_hat.iter().any(|v| !v.is_finite()) {
+        return Err(Error::InvalidConfig {
+            section: "",
+            name: "theta_hat0",
+            value: f64::NAN,
+            reason: "must be finite",
+        });
+    }
+    Ok(Vector2::new(1.0 / k_a_hat[0], 1.0 / k_a_hat[1]))
+}
+
 /// The signals of [`PdGravity`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PdSignals {
@@ -62,46 +107,22 @@ impl<A: ArmModel<P, Output = Torque>, const P: usize> PdGravity<A, P> {
         k_a_hat: [f64; 2],
         v_max: f64,
     ) -> Result<Self, Error> {
-        for (section, name, v) in [
-            ("pd_gains", "k_p[0]", k_p[0]),
-            ("pd_gains", "k_p[1]", k_p[1]),
-            ("pd_gains", "k_v[0]", k_v[0]),
-            ("pd_gains", "k_v[1]", k_v[1]),
-            ("", "k_a_hat[0]", k_a_hat[0]),
-            ("", "k_a_hat[1]", k_a_hat[1]),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(Error::InvalidConfig {
-                    section,
-                    name,
-                    value: v,
-                    reason: "must be positive and finite",
-                });
-            }
-        }
-        if v_max.is_nan() || v_max <= 0.0 {
-            return Err(Error::InvalidConfig {
-                section: "",
-                name: "v_max",
-                value: v_max,
-                reason: "must be positive (or +inf for no limit)",
-            });
-        }
-        if theta_hat.iter().any(|v| !v.is_finite()) {
-            return Err(Error::InvalidConfig {
-                section: "",
-                name: "theta_hat0",
-                value: f64::NAN,
-                reason: "must be finite",
-            });
-        }
+        positive(
+            "pd_gains",
+            &[
+                ("k_p[0]", k_p[0]),
+                ("k_p[1]", k_p[1]),
+                ("k_v[0]", k_v[0]),
+                ("k_v[1]", k_v[1]),
+            ],
+        )?;
         Ok(Self {
             arm,
             camera,
             k_p: Vector2::from(k_p),
             k_v: Vector2::from(k_v),
             theta_hat,
-            inv_k_a_hat: Vector2::new(1.0 / k_a_hat[0], 1.0 / k_a_hat[1]),
+            inv_k_a_hat: torque_output(&k_a_hat, v_max, theta_hat.as_slice())?,
             v_max,
         })
     }

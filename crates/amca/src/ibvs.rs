@@ -10,6 +10,7 @@
 //! The image error then obeys Δẏ = −λ Δy wherever the velocity loop keeps up; unlike
 //! AMCA it has no dynamic model beyond gravity and learns nothing.
 
+use crate::baselines::{positive, torque_output};
 use crate::{Error, Law, Measurement, Output, Reference, SignalSet};
 use camera_model::ImageScaling;
 use nalgebra::{SVector, Vector2};
@@ -62,47 +63,24 @@ impl<A: ArmModel<P, Output = Torque>, const P: usize> Ibvs<A, P> {
         k_a_hat: [f64; 2],
         v_max: f64,
     ) -> Result<Self, Error> {
-        for (section, name, v) in [
-            ("ibvs_gains", "lambda[0]", lambda[0]),
-            ("ibvs_gains", "lambda[1]", lambda[1]),
-            ("ibvs_gains", "k_v[0]", k_v[0]),
-            ("ibvs_gains", "k_v[1]", k_v[1]),
-            ("", "k_a_hat[0]", k_a_hat[0]),
-            ("", "k_a_hat[1]", k_a_hat[1]),
-            ("", "camera.alpha_lambda", camera.alpha_lambda),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(Error::InvalidConfig {
-                    section,
-                    name,
-                    value: v,
-                    reason: "must be positive and finite",
-                });
-            }
-        }
-        if v_max.is_nan() || v_max <= 0.0 {
-            return Err(Error::InvalidConfig {
-                section: "",
-                name: "v_max",
-                value: v_max,
-                reason: "must be positive (or +inf for no limit)",
-            });
-        }
-        if theta_hat.iter().any(|v| !v.is_finite()) {
-            return Err(Error::InvalidConfig {
-                section: "",
-                name: "theta_hat0",
-                value: f64::NAN,
-                reason: "must be finite",
-            });
-        }
+        positive(
+            "ibvs_gains",
+            &[
+                ("lambda[0]", lambda[0]),
+                ("lambda[1]", lambda[1]),
+                ("k_v[0]", k_v[0]),
+                ("k_v[1]", k_v[1]),
+            ],
+        )?;
+        positive("", &[("camera.alpha_lambda", camera.alpha_lambda)])?;
+        let inv_k_a_hat = torque_output(&k_a_hat, v_max, theta_hat.as_slice())?;
         Ok(Self {
             arm,
             camera,
             lambda: Vector2::from(lambda),
             k_v: Vector2::from(k_v),
             theta_hat,
-            inv_k_a_hat: Vector2::new(1.0 / k_a_hat[0], 1.0 / k_a_hat[1]),
+            inv_k_a_hat,
             v_max,
         })
     }

@@ -22,7 +22,7 @@ use amca::{
 use camera_model::ImageScaling;
 use nalgebra::{SVector, Vector2};
 use robot_model::{
-    Geometry, PhysicalParams, Theta, TwoLinkArm, TwoLinkCoulombArm, TwoLinkVoltageArm,
+    ArmModel, Geometry, PhysicalParams, Theta, TwoLinkArm, TwoLinkCoulombArm, TwoLinkVoltageArm,
 };
 use serde::{Deserialize, Serialize};
 use trajectory::Quintic;
@@ -328,84 +328,79 @@ impl LawSpec {
     }
 
     /// Builds the law of this spec and hands it to `w`: the one place that maps
-    /// (arm model × law kind) to a law.
+    /// (arm model × law kind) to a law — by the arm model here, by the law kind in
+    /// [`torque_law`](Self::torque_law) and [`voltage_law`](Self::voltage_law).
     pub(crate) fn dispatch<W: WithLaw>(&self, w: W) -> Result<W::Out, amca::Error> {
-        let cfg = self.config;
         let geo = self.geometry;
-        let th = &self.theta_hat0;
-        Ok(match (self.model, self.mode, self.kind) {
-            (ArmModelKind::TwoLink, Mode::Torque, ControllerKind::PdGravity) => {
-                w.with(PdGravity::new(
-                    TwoLinkArm::new(geo),
-                    cfg.camera,
-                    self.pd.k_p,
-                    self.pd.k_v,
-                    svector(th)?,
-                    cfg.k_a_hat,
-                    cfg.v_max,
-                )?)
+        match (self.model, self.mode) {
+            (ArmModelKind::TwoLink, Mode::Torque) => self.torque_law(TwoLinkArm::new(geo), w),
+            (ArmModelKind::TwoLink, Mode::Voltage) => {
+                self.voltage_law(TwoLinkVoltageArm::new(geo), w)
             }
-            (ArmModelKind::TwoLink, Mode::Torque, ControllerKind::Ibvs) => w.with(Ibvs::new(
-                TwoLinkArm::new(geo),
+            (ArmModelKind::TwoLinkCoulomb, Mode::Torque) => {
+                self.torque_law(TwoLinkCoulombArm::new(geo), w)
+            }
+            (ArmModelKind::TwoLinkCoulomb, Mode::Voltage) => Err(amca::Error::InvalidConfig {
+                section: "controller",
+                name: "model",
+                value: f64::NAN,
+                reason: "the two-link-coulomb model has no voltage form",
+            }),
+        }
+    }
+
+    /// The law of this spec's kind on a torque-mode arm model.
+    fn torque_law<A, const P: usize, W: WithLaw>(&self, arm: A, w: W) -> Result<W::Out, amca::Error>
+    where
+        A: ArmModel<P, Output = robot_model::Torque> + Send + std::fmt::Debug + 'static,
+    {
+        let cfg = self.config;
+        let th = svector(&self.theta_hat0)?;
+        Ok(match self.kind {
+            ControllerKind::PdGravity => w.with(PdGravity::new(
+                arm,
                 cfg.camera,
-                self.ibvs.lambda,
-                self.ibvs.k_v,
-                svector(th)?,
+                self.pd.k_p,
+                self.pd.k_v,
+                th,
                 cfg.k_a_hat,
                 cfg.v_max,
             )?),
-            (ArmModelKind::TwoLink, Mode::Torque, _) => {
-                w.with(Amca::new(TwoLinkArm::new(geo), cfg, svector(th)?)?)
-            }
-            (
-                ArmModelKind::TwoLink | ArmModelKind::TwoLinkCoulomb,
-                Mode::Voltage,
-                ControllerKind::PdGravity | ControllerKind::Ibvs,
-            ) => {
-                return Err(amca::Error::InvalidConfig {
-                    section: "controller",
-                    name: "mode",
-                    value: f64::NAN,
-                    reason: "the pd-gravity and ibvs baselines are torque mode only",
-                });
-            }
-            (ArmModelKind::TwoLink, Mode::Voltage, _) => {
-                w.with(Amca::new(TwoLinkVoltageArm::new(geo), cfg, svector(th)?)?)
-            }
-            (ArmModelKind::TwoLinkCoulomb, Mode::Torque, ControllerKind::PdGravity) => {
-                w.with(PdGravity::new(
-                    TwoLinkCoulombArm::new(geo),
-                    cfg.camera,
-                    self.pd.k_p,
-                    self.pd.k_v,
-                    svector(th)?,
-                    cfg.k_a_hat,
-                    cfg.v_max,
-                )?)
-            }
-            (ArmModelKind::TwoLinkCoulomb, Mode::Torque, ControllerKind::Ibvs) => {
-                w.with(Ibvs::new(
-                    TwoLinkCoulombArm::new(geo),
-                    cfg.camera,
-                    self.ibvs.lambda,
-                    self.ibvs.k_v,
-                    svector(th)?,
-                    cfg.k_a_hat,
-                    cfg.v_max,
-                )?)
-            }
-            (ArmModelKind::TwoLinkCoulomb, Mode::Torque, _) => {
-                w.with(Amca::new(TwoLinkCoulombArm::new(geo), cfg, svector(th)?)?)
-            }
-            (ArmModelKind::TwoLinkCoulomb, Mode::Voltage, _) => {
-                return Err(amca::Error::InvalidConfig {
-                    section: "controller",
-                    name: "model",
-                    value: f64::NAN,
-                    reason: "the two-link-coulomb model has no voltage form",
-                });
+            ControllerKind::Ibvs => w.with(Ibvs::new(
+                arm,
+                cfg.camera,
+                self.ibvs.lambda,
+                self.ibvs.k_v,
+                th,
+                cfg.k_a_hat,
+                cfg.v_max,
+            )?),
+            ControllerKind::Amca | ControllerKind::SlotineLi | ControllerKind::Fixed => {
+                w.with(Amca::new(arm, cfg, th)?)
             }
         })
+    }
+
+    /// The law of this spec's kind on a voltage-mode arm model (the AMCA family only).
+    fn voltage_law<A, const P: usize, W: WithLaw>(
+        &self,
+        arm: A,
+        w: W,
+    ) -> Result<W::Out, amca::Error>
+    where
+        A: ArmModel<P, Output = robot_model::Voltage> + Send + std::fmt::Debug + 'static,
+    {
+        match self.kind {
+            ControllerKind::PdGravity | ControllerKind::Ibvs => Err(amca::Error::InvalidConfig {
+                section: "controller",
+                name: "mode",
+                value: f64::NAN,
+                reason: "the pd-gravity and ibvs baselines are torque mode only",
+            }),
+            ControllerKind::Amca | ControllerKind::SlotineLi | ControllerKind::Fixed => {
+                Ok(w.with(Amca::new(arm, self.config, svector(&self.theta_hat0)?)?))
+            }
+        }
     }
 }
 
