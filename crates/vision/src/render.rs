@@ -1,0 +1,399 @@
+//! Image formation of spec 5.1: the target disc, exposure averaging (motion blur),
+//! defocus, shot and read noise, clipping and rounding.
+
+use crate::coverage::pixel_coverage;
+use crate::image::{Image, Roi, max_level};
+use crate::Error;
+use rand_chacha::ChaCha8Rng;
+use rand_chacha::rand_core::SeedableRng;
+use rand_distr::{Distribution, StandardNormal};
+
+/// The most sub-exposure samples a frame is averaged over (bounds the work of a frame).
+pub const MAX_EXPOSURE_SAMPLES: u32 = 4096;
+
+/// What the sensor sees and how it records it (spec 5.1). Defaults are the spec's.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RenderConfig {
+    /// Sensor width, px (default 1024).
+    pub width: u32,
+    /// Sensor height, px (default 1024).
+    pub height: u32,
+    /// Bits per pixel, 1 ..= 16 (default 8).
+    pub bits: u8,
+    /// ρ = α_λ r_t: the disc's radius in the image, px (default 5.695: r_t = 1 cm seen by
+    /// the default camera, α_λ = 569.5 px/m).
+    pub radius: f64,
+    /// I_t: the target's grey level (default 220).
+    pub target_level: f64,
+    /// I_b: the background's grey level (default 30).
+    pub background_level: f64,
+    /// T_e: exposure time, s (default 0: instantaneous). Frame n integrates [t_n − T_e, t_n].
+    pub exposure: f64,
+    /// σ_b: Gaussian defocus blur, px (default 0: none).
+    pub defocus: f64,
+    /// g_e: electrons per grey level; shot noise has variance I / g_e (default 0: no shot noise).
+    pub gain: f64,
+    /// σ_r: read noise, grey levels (default 0).
+    pub read_noise: f64,
+    /// Seed of the noise; frame n draws from ChaCha8 stream n of this seed.
+    pub seed: u64,
+    /// Largest travel of the disc between two sub-exposure samples, px (default 1/16).
+    pub exposure_step: f64,
+}
+
+impl Default for RenderConfig {
+    fn default() -> Self {
+        Self {
+            width: 1024,
+            height: 1024,
+            bits: 8,
+            radius: 5.695,
+            target_level: 220.0,
+            background_level: 30.0,
+            exposure: 0.0,
+            defocus: 0.0,
+            gain: 0.0,
+            read_noise: 0.0,
+            seed: 0,
+            exposure_step: 1.0 / 16.0,
+        }
+    }
+}
+
+impl RenderConfig {
+    /// Checks every field; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), Error> {
+        let bad = |field: &'static str, reason: String| Err(Error::Invalid { field, reason });
+        // sizes, bits
+        Image::new(1, 1, self.bits)?;
+        if self.width == 0
+            || self.height == 0
+            || u64::from(self.width) * u64::from(self.height) > crate::image::MAX_PIXELS
+        {
+            return bad(
+                "width/height",
+                format!("{} × {} is empty or too large", self.width, self.height),
+            );
+        }
+        let finite_nonneg = |v: f64| v.is_finite() && v >= 0.0;
+        if !(self.radius.is_finite() && self.radius > 0.0) {
+            return bad("radius", format!("{} is not a positive number", self.radius));
+        }
+        for (field, v) in [
+            ("target_level", self.target_level),
+            ("background_level", self.background_level),
+        ] {
+            if !v.is_finite() {
+                return bad(field, format!("{v} is not finite"));
+            }
+        }
+        for (field, v) in [
+            ("exposure", self.exposure),
+            ("gain", self.gain),
+            ("read_noise", self.read_noise),
+        ] {
+            if !finite_nonneg(v) {
+                return bad(field, format!("{v} is not a finite number ≥ 0"));
+            }
+        }
+        if !(finite_nonneg(self.defocus) && self.defocus <= 64.0) {
+            return bad("defocus", format!("{} is not in [0, 64] px", self.defocus));
+        }
+        if !(self.exposure_step.is_finite() && self.exposure_step > 0.0) {
+            return bad(
+                "exposure_step",
+                format!("{} is not a positive number", self.exposure_step),
+            );
+        }
+        Ok(())
+    }
+
+    /// Radius of the defocus kernel, px: ⌈4 σ_b⌉.
+    pub fn kernel_radius(&self) -> usize {
+        (4.0 * self.defocus).ceil() as usize
+    }
+
+    /// The number of sub-exposure samples for an image velocity (px/s):
+    /// ⌈|ẏ| T_e / step⌉, at least 1, at most [`MAX_EXPOSURE_SAMPLES`].
+    pub fn exposure_samples(&self, y_dot: [f64; 2]) -> u32 {
+        let travel = y_dot[0].hypot(y_dot[1]) * self.exposure;
+        let n = (travel / self.exposure_step).ceil();
+        if n.is_finite() {
+            n.clamp(1.0, f64::from(MAX_EXPOSURE_SAMPLES)) as u32
+        } else {
+            1
+        }
+    }
+}
+
+/// Renders frames (spec 5.1) into an [`Image`], reusing its buffers: no allocation per frame.
+///
+/// Frame n of a disc centred at `y` at t_n moving at the constant image velocity `y_dot`:
+///
+/// ```text
+/// I(i, j) = I_b + (I_t − I_b) · Ā(i, j),   Ā = (1/N) Σ_k A(i, j; y − ẏ T_e (1 − (k + ½)/N))
+/// ```
+///
+/// (the midpoint rule over [t_n − T_e, t_n], N from [`RenderConfig::exposure_samples`]), then
+/// the defocus kernel (a sampled Gaussian normalised to sum 1), then Gaussian noise of
+/// variance I/g_e + σ_r², clipping to [0, 2^bits − 1] and rounding to the nearest level.
+#[derive(Debug, Clone)]
+pub struct Renderer {
+    config: RenderConfig,
+    kernel: Vec<f64>,
+    coverage: Vec<f64>,
+    scratch: Vec<f64>,
+    rng: ChaCha8Rng,
+}
+
+/// The pixels whose coverage a frame computed: columns `i0 .. i0 + width`, rows
+/// `j0 .. j0 + height` (may extend beyond the sensor by the defocus kernel's radius).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+struct Window {
+    i0: i64,
+    j0: i64,
+    width: usize,
+    height: usize,
+}
+
+impl Renderer {
+    /// Validates the configuration and allocates every buffer a frame needs.
+    pub fn new(config: RenderConfig) -> Result<Self, Error> {
+        config.validate()?;
+        let k = config.kernel_radius();
+        let mut kernel: Vec<f64> = (0..=2 * k)
+            .map(|d| {
+                let x = d as f64 - k as f64;
+                if config.defocus > 0.0 {
+                    (-0.5 * x * x / (config.defocus * config.defocus)).exp()
+                } else {
+                    1.0
+                }
+            })
+            .collect();
+        let sum: f64 = kernel.iter().sum();
+        kernel.iter_mut().for_each(|w| *w /= sum);
+        let n = (config.width as usize + 2 * k) * (config.height as usize + 2 * k);
+        Ok(Self {
+            config,
+            kernel,
+            coverage: vec![0.0; n],
+            scratch: if k > 0 { vec![0.0; n] } else { Vec::new() },
+            rng: ChaCha8Rng::seed_from_u64(config.seed),
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &RenderConfig {
+        &self.config
+    }
+
+    /// A black image of the sensor's size and depth, to render into.
+    pub fn new_image(&self) -> Image {
+        // validated sizes: cannot fail
+        Image::new(self.config.width, self.config.height, self.config.bits)
+            .unwrap_or_else(|_| unreachable!("validated in Renderer::new"))
+    }
+
+    /// Renders frame `frame` over `region` of `out` (pixels outside it are left as they
+    /// are): the disc centred at `y` = (u, v) px at the end of the exposure, moving at
+    /// `y_dot` px/s.
+    pub fn render(
+        &mut self,
+        frame: u64,
+        y: [f64; 2],
+        y_dot: [f64; 2],
+        region: Roi,
+        out: &mut Image,
+    ) -> Result<(), Error> {
+        let c = &self.config;
+        if out.width() != c.width || out.height() != c.height || out.bits() != c.bits {
+            return Err(Error::Invalid {
+                field: "image",
+                reason: format!(
+                    "{} × {} at {} bits, the sensor is {} × {} at {} bits",
+                    out.width(),
+                    out.height(),
+                    out.bits(),
+                    c.width,
+                    c.height,
+                    c.bits
+                ),
+            });
+        }
+        if region.is_empty() || region.u1() > c.width || region.v1() > c.height {
+            return Err(Error::Invalid {
+                field: "region",
+                reason: format!("{region:?} is empty or leaves the sensor"),
+            });
+        }
+        if !(y.iter().chain(&y_dot).all(|v| v.is_finite())) {
+            return Err(Error::Invalid {
+                field: "y",
+                reason: format!("position {y:?} or velocity {y_dot:?} is not finite"),
+            });
+        }
+        let window = self.accumulate(y, y_dot, region);
+        if self.config.defocus > 0.0 {
+            self.blur(window);
+        }
+        self.write(frame, window, region, out);
+        Ok(())
+    }
+
+    /// Ā over the window that can hold coverage inside `region` (plus the kernel's reach).
+    fn accumulate(&mut self, y: [f64; 2], y_dot: [f64; 2], region: Roi) -> Window {
+        let c = self.config;
+        let r = c.radius;
+        let k = c.kernel_radius() as i64;
+        let n = c.exposure_samples(y_dot);
+        let centre = |s: u32| {
+            let back = c.exposure * (1.0 - (f64::from(s) + 0.5) / f64::from(n));
+            [y[0] - y_dot[0] * back, y[1] - y_dot[1] * back]
+        };
+        let (a, b) = (centre(0), centre(n - 1));
+        let span = |lo: f64, hi: f64, r0: i64, r1: i64| -> (i64, i64) {
+            // pixels touching [lo − ρ, hi + ρ], grown by k, within [r0 − k, r1 + k)
+            let p0 = ((lo - r - 0.5).floor().max(-1e15) as i64 - k).max(r0 - k);
+            let p1 = ((hi + r + 0.5).ceil().min(1e15) as i64 + 1 + k).min(r1 + k);
+            (p0, p1)
+        };
+        let (i0, i1) = span(
+            a[0].min(b[0]),
+            a[0].max(b[0]),
+            i64::from(region.u0),
+            i64::from(region.u1()),
+        );
+        let (j0, j1) = span(
+            a[1].min(b[1]),
+            a[1].max(b[1]),
+            i64::from(region.v0),
+            i64::from(region.v1()),
+        );
+        if i1 <= i0 || j1 <= j0 {
+            return Window::default();
+        }
+        let w = Window {
+            i0,
+            j0,
+            width: (i1 - i0) as usize,
+            height: (j1 - j0) as usize,
+        };
+        let cov = &mut self.coverage[..w.width * w.height];
+        cov.fill(0.0);
+        let weight = 1.0 / f64::from(n);
+        for s in 0..n {
+            let [cx, cy] = centre(s);
+            // this sample's pixels, inside the window
+            let q0 = ((cx - r - 0.5).floor() as i64).max(i0);
+            let q1 = ((cx + r + 0.5).ceil() as i64 + 1).min(i1);
+            let p0 = ((cy - r - 0.5).floor() as i64).max(j0);
+            let p1 = ((cy + r + 0.5).ceil() as i64 + 1).min(j1);
+            for j in p0..p1 {
+                let row = (j - j0) as usize * w.width;
+                for i in q0..q1 {
+                    let a = pixel_coverage(cx, cy, r, i as f64, j as f64);
+                    cov[row + (i - i0) as usize] += weight * a;
+                }
+            }
+        }
+        w
+    }
+
+    /// Separable convolution of the window with the defocus kernel (zero outside it).
+    fn blur(&mut self, w: Window) {
+        let k = self.config.kernel_radius();
+        let (ww, wh) = (w.width, w.height);
+        let cov = &mut self.coverage[..ww * wh];
+        let tmp = &mut self.scratch[..ww * wh];
+        for j in 0..wh {
+            let row = &cov[j * ww..(j + 1) * ww];
+            for i in 0..ww {
+                let lo = i.saturating_sub(k);
+                let hi = (i + k + 1).min(ww);
+                let mut s = 0.0;
+                for (x, v) in row[lo..hi].iter().enumerate() {
+                    s += self.kernel[lo + x + k - i] * v;
+                }
+                tmp[j * ww + i] = s;
+            }
+        }
+        for i in 0..ww {
+            for j in 0..wh {
+                let lo = j.saturating_sub(k);
+                let hi = (j + k + 1).min(wh);
+                let mut s = 0.0;
+                for y in lo..hi {
+                    s += self.kernel[y + k - j] * tmp[y * ww + i];
+                }
+                cov[j * ww + i] = s;
+            }
+        }
+    }
+
+    /// Noise, clipping and rounding of `region`.
+    fn write(&mut self, frame: u64, w: Window, region: Roi, out: &mut Image) {
+        let c = self.config;
+        let max = f64::from(max_level(c.bits));
+        let (i_t, i_b) = (c.target_level, c.background_level);
+        let shot = if c.gain > 0.0 { 1.0 / c.gain } else { 0.0 };
+        let noisy = shot > 0.0 || c.read_noise > 0.0;
+        let var_r = c.read_noise * c.read_noise;
+        let std_b = (i_b.max(0.0) * shot + var_r).sqrt();
+        let quantise = |v: f64| v.clamp(0.0, max).round() as u16;
+        let bg = quantise(i_b);
+        self.rng.set_stream(frame);
+        let width = out.width() as usize;
+        let data = out.data_mut();
+        for j in region.v0..region.v1() {
+            let row = &mut data[j as usize * width..(j as usize + 1) * width];
+            // each row draws from its own stretch of the frame's stream
+            self.rng.set_word_pos(u128::from(j) << 36);
+            let jj = i64::from(j) - w.j0;
+            let in_rows = jj >= 0 && (jj as usize) < w.height;
+            // the window's columns clipped to the region
+            let (a0, a1) = if in_rows {
+                let a0 = w.i0.clamp(i64::from(region.u0), i64::from(region.u1())) as u32;
+                let a1 = (w.i0 + w.width as i64).clamp(i64::from(a0), i64::from(region.u1()))
+                    as u32;
+                (a0, a1)
+            } else {
+                (region.u1(), region.u1())
+            };
+            let rng = &mut self.rng;
+            let mut background = |px: &mut [u16]| {
+                if noisy {
+                    for p in px {
+                        let n: f64 = StandardNormal.sample(rng);
+                        *p = quantise(i_b + std_b * n);
+                    }
+                } else {
+                    px.fill(bg);
+                }
+            };
+            background(&mut row[region.u0 as usize..a0 as usize]);
+            if a1 > a0 {
+                let cov_row = &self.coverage[jj as usize * w.width..(jj as usize + 1) * w.width];
+                let off = (i64::from(a0) - w.i0) as usize;
+                for (x, p) in row[a0 as usize..a1 as usize].iter_mut().enumerate() {
+                    let ideal = i_b + (i_t - i_b) * cov_row[off + x];
+                    *p = if noisy {
+                        let n: f64 = StandardNormal.sample(&mut self.rng);
+                        quantise(ideal + (ideal.max(0.0) * shot + var_r).sqrt() * n)
+                    } else {
+                        quantise(ideal)
+                    };
+                }
+            }
+            let rng = &mut self.rng;
+            if noisy {
+                for p in &mut row[a1 as usize..region.u1() as usize] {
+                    let n: f64 = StandardNormal.sample(rng);
+                    *p = quantise(i_b + std_b * n);
+                }
+            } else {
+                row[a1 as usize..region.u1() as usize].fill(bg);
+            }
+        }
+    }
+}
