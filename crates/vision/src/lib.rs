@@ -64,7 +64,9 @@ mod track;
 pub use image::{Image, MAX_PIXELS, Roi};
 pub use pipeline::Pipeline;
 pub use render::{MAX_EXPOSURE_SAMPLES, RenderConfig, Renderer};
-pub use track::{Background, Blob, Polarity, Threshold, TrackError, Tracker, TrackerConfig, Weights};
+pub use track::{
+    Background, Blob, Polarity, Threshold, TrackError, Tracker, TrackerConfig, Weights,
+};
 
 use core::fmt;
 

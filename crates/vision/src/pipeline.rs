@@ -29,7 +29,12 @@ impl Pipeline {
 
     /// Frame `frame` of the disc at `y` (px) moving at `y_dot` (px/s) at the end of the
     /// exposure: rendered and tracked.
-    pub fn measure(&mut self, frame: u64, y: [f64; 2], y_dot: [f64; 2]) -> Result<Blob, TrackError> {
+    pub fn measure(
+        &mut self,
+        frame: u64,
+        y: [f64; 2],
+        y_dot: [f64; 2],
+    ) -> Result<Blob, TrackError> {
         let full = self.image.full();
         let invalid = |_| TrackError::LeftImage { centroid: y };
         if self.tracker.last().is_none() {

@@ -1,9 +1,9 @@
 //! Image formation of spec 5.1: the target disc, exposure averaging (motion blur),
 //! defocus, shot and read noise, clipping and rounding.
 
+use crate::Error;
 use crate::coverage::pixel_coverage;
 use crate::image::{Image, Roi, max_level};
-use crate::Error;
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
@@ -77,7 +77,10 @@ impl RenderConfig {
         }
         let finite_nonneg = |v: f64| v.is_finite() && v >= 0.0;
         if !(self.radius.is_finite() && self.radius > 0.0) {
-            return bad("radius", format!("{} is not a positive number", self.radius));
+            return bad(
+                "radius",
+                format!("{} is not a positive number", self.radius),
+            );
         }
         for (field, v) in [
             ("target_level", self.target_level),
@@ -354,8 +357,8 @@ impl Renderer {
             // the window's columns clipped to the region
             let (a0, a1) = if in_rows {
                 let a0 = w.i0.clamp(i64::from(region.u0), i64::from(region.u1())) as u32;
-                let a1 = (w.i0 + w.width as i64).clamp(i64::from(a0), i64::from(region.u1()))
-                    as u32;
+                let a1 =
+                    (w.i0 + w.width as i64).clamp(i64::from(a0), i64::from(region.u1())) as u32;
                 (a0, a1)
             } else {
                 (region.u1(), region.u1())

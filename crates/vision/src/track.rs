@@ -132,7 +132,11 @@ impl Blob {
     /// √(λ_min / λ_max) ∈ [0, 1] of the second moments (1 for a disc).
     pub fn axis_ratio(&self) -> f64 {
         let (l1, l2) = eigen(self.second_moments);
-        if l1 <= 0.0 { 1.0 } else { (l2.max(0.0) / l1).sqrt() }
+        if l1 <= 0.0 {
+            1.0
+        } else {
+            (l2.max(0.0) / l1).sqrt()
+        }
     }
 }
 
@@ -330,9 +334,8 @@ impl Tracker {
     /// A tracker for `width` × `height` images. Errors on an empty or oversized image or a
     /// bad setting.
     pub fn new(config: TrackerConfig, width: u32, height: u32) -> Result<Self, crate::Error> {
-        let bad = |field: &'static str, reason: String| {
-            Err(crate::Error::Invalid { field, reason })
-        };
+        let bad =
+            |field: &'static str, reason: String| Err(crate::Error::Invalid { field, reason });
         let n = u64::from(width) * u64::from(height);
         if n == 0 || n > crate::image::MAX_PIXELS {
             return bad("size", format!("{width} × {height} is empty or too large"));
@@ -396,10 +399,11 @@ impl Tracker {
     pub fn next_search_region(&self) -> Roi {
         let full = Roi::new(0, 0, self.width, self.height);
         match (self.last, self.config.search_margin) {
-            (Some(b), Some(s)) => {
-                b.bbox
-                    .grow_within(self.config.margin.saturating_add(s), self.width, self.height)
-            }
+            (Some(b), Some(s)) => b.bbox.grow_within(
+                self.config.margin.saturating_add(s),
+                self.width,
+                self.height,
+            ),
             _ => full,
         }
     }
@@ -487,8 +491,10 @@ impl Tracker {
     fn band(&mut self, image: &Image, region: Roi) -> Option<Band> {
         match self.config.threshold {
             Threshold::Fixed(t) => Some(Band::new(t, self.config.polarity)),
-            Threshold::Otsu { min_contrast } => otsu(image, region, &mut self.histogram, min_contrast)
-                .map(|t| Band::new(t, self.config.polarity)),
+            Threshold::Otsu { min_contrast } => {
+                otsu(image, region, &mut self.histogram, min_contrast)
+                    .map(|t| Band::new(t, self.config.polarity))
+            }
         }
     }
 
@@ -636,7 +642,10 @@ impl Tracker {
                 let ni = i as isize + di;
                 let nj = j as isize + dj;
                 if !inner
-                    && (ni < u0 as isize || nj < v0 as isize || ni >= u1 as isize || nj >= v1 as isize)
+                    && (ni < u0 as isize
+                        || nj < v0 as isize
+                        || ni >= u1 as isize
+                        || nj >= v1 as isize)
                 {
                     continue;
                 }
@@ -743,7 +752,11 @@ impl Tracker {
         Some((
             [si as f64 + cx, sj as f64 + cy],
             s[0],
-            [s[3] / s[0] - cx * cx, s[4] / s[0] - cx * cy, s[5] / s[0] - cy * cy],
+            [
+                s[3] / s[0] - cx * cx,
+                s[4] / s[0] - cx * cy,
+                s[5] / s[0] - cy * cy,
+            ],
         ))
     }
 }
