@@ -5,6 +5,7 @@
 //! to an exit code (0 success, 1 the simulation failed, 2 bad input).
 
 mod model;
+mod track;
 
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -61,6 +62,9 @@ enum Command {
         #[arg(long, default_value_t = 0)]
         jobs: usize,
     },
+    /// Track the target's centroid (spec 5.2) through image files; write CSV
+    /// frame,file,u,v,area,status.
+    Track(track::TrackArgs),
 }
 
 /// A failure and its exit code.
@@ -106,6 +110,7 @@ fn main() -> ExitCode {
         }
         Command::Model(args) => model::model(&args),
         Command::Sweep { sweep, out, jobs } => sweep_cmd(&sweep, &out, jobs),
+        Command::Track(args) => track::track(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

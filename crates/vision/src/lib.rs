@@ -66,6 +66,7 @@ pub use pipeline::Pipeline;
 pub use render::{MAX_EXPOSURE_SAMPLES, RenderConfig, Renderer};
 pub use track::{
     Background, Blob, Polarity, Threshold, TrackError, Tracker, TrackerConfig, Weights,
+    otsu_threshold,
 };
 
 use core::fmt;

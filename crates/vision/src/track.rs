@@ -852,8 +852,20 @@ fn perimeter_mean(image: &Image, window: Roi) -> f64 {
     if n == 0 { 0.0 } else { s / n as f64 }
 }
 
-/// Otsu's threshold over `region` (256 bins of the image's levels): the lower edge of the
-/// upper class's first bin, or `None` if the class means differ by less than `min_contrast`.
+/// Otsu's threshold of `region` of `image` (256 bins of its levels), grey levels: half a
+/// level below the upper class's first level, or `None` if the region holds one level only.
+/// For set-up (it allocates a histogram); the tracker's per-frame Otsu reuses its own.
+pub fn otsu_threshold(image: &Image, region: Roi) -> Option<f64> {
+    otsu(
+        image,
+        region.clip(image.width(), image.height()),
+        &mut [0; 256],
+        0.0,
+    )
+}
+
+/// Otsu's threshold over `region` (256 bins of the image's levels): half a level below the
+/// upper class's first level, or `None` if the class means differ by less than `min_contrast`.
 pub(crate) fn otsu(
     image: &Image,
     region: Roi,
