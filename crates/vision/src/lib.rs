@@ -63,7 +63,9 @@ mod track;
 
 pub use image::{Image, MAX_PIXELS, Roi};
 pub use pipeline::Pipeline;
-pub use render::{MAX_EXPOSURE_SAMPLES, RenderConfig, Renderer};
+pub use render::{
+    MAX_EXPOSURE_SAMPLES, RenderConfig, Renderer, inverse_normal_cdf, normal_quantiles,
+};
 pub use track::{
     Background, Blob, Polarity, Threshold, TrackError, Tracker, TrackerConfig, Weights,
     otsu_threshold,

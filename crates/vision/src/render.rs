@@ -5,8 +5,8 @@ use crate::Error;
 use crate::coverage::pixel_coverage;
 use crate::image::{Image, Roi, max_level};
 use rand_chacha::ChaCha8Rng;
-use rand_chacha::rand_core::SeedableRng;
-use rand_distr::{Distribution, StandardNormal};
+use rand_chacha::rand_core::{RngCore, SeedableRng};
+use std::sync::OnceLock;
 
 /// The most sub-exposure samples a frame is averaged over (bounds the work of a frame).
 pub const MAX_EXPOSURE_SAMPLES: u32 = 4096;
@@ -35,7 +35,7 @@ pub struct RenderConfig {
     pub gain: f64,
     /// σ_r: read noise, grey levels (default 0).
     pub read_noise: f64,
-    /// Seed of the noise; frame n draws from ChaCha8 stream n of this seed.
+    /// Seed of the noise; frame n draws from ChaCha8 stream n of this seed (see [`Renderer`]).
     pub seed: u64,
     /// Largest travel of the disc between two sub-exposure samples, px (default 1/16).
     pub exposure_step: f64,
@@ -140,6 +140,12 @@ impl RenderConfig {
 /// (the midpoint rule over [t_n − T_e, t_n], N from [`RenderConfig::exposure_samples`]), then
 /// the defocus kernel (a sampled Gaussian normalised to sum 1), then Gaussian noise of
 /// variance I/g_e + σ_r², clipping to [0, 2^bits − 1] and rounding to the nearest level.
+///
+/// Noise: pixel (i, j) of frame n draws the 16 bits at position j·width + i of ChaCha8
+/// stream n of the seed, and maps them through the standard normal's quantile function
+/// (the quantiles of 65 536 equiprobable bins, tails cut at 4.3 σ, rescaled to unit
+/// variance; see [`normal_quantiles`]). Each pixel's noise is therefore fixed by
+/// (seed, frame, pixel): a region rendered alone has the same bits as in the full frame.
 #[derive(Debug, Clone)]
 pub struct Renderer {
     config: RenderConfig,
@@ -147,6 +153,106 @@ pub struct Renderer {
     coverage: Vec<f64>,
     scratch: Vec<f64>,
     rng: ChaCha8Rng,
+}
+
+/// Φ⁻¹((k + ½)/65 536) for k = 0 … 65 535, rescaled so the table has unit variance: the
+/// renderer's Gaussian variates (computed once per process).
+pub fn normal_quantiles() -> &'static [f32] {
+    static TABLE: OnceLock<Vec<f32>> = OnceLock::new();
+    TABLE.get_or_init(|| {
+        let n = 1usize << 16;
+        let z: Vec<f64> = (0..n)
+            .map(|k| inverse_normal_cdf((k as f64 + 0.5) / n as f64))
+            .collect();
+        let var = z.iter().map(|v| v * v).sum::<f64>() / n as f64;
+        let s = 1.0 / var.sqrt();
+        z.iter().map(|v| (v * s) as f32).collect()
+    })
+}
+
+/// Φ⁻¹(p) for 0 < p < 1: Acklam's rational approximation refined by one Halley step on
+/// erfc (error ≈ 1e-15).
+pub fn inverse_normal_cdf(p: f64) -> f64 {
+    const A: [f64; 6] = [
+        -3.969683028665376e1,
+        2.209460984245205e2,
+        -2.759285104469687e2,
+        1.38357751867269e2,
+        -3.066479806614716e1,
+        2.506628277459239,
+    ];
+    const B: [f64; 5] = [
+        -5.447609879822406e1,
+        1.615858368580409e2,
+        -1.556989798598866e2,
+        6.680131188771972e1,
+        -1.328068155288572e1,
+    ];
+    const C: [f64; 6] = [
+        -7.784894002430293e-3,
+        -3.223964580411365e-1,
+        -2.400758277161838,
+        -2.549732539343734,
+        4.374664141464968,
+        2.938163982698783,
+    ];
+    const D: [f64; 4] = [
+        7.784695709041462e-3,
+        3.224671290700398e-1,
+        2.445134137142996,
+        3.754408661907416,
+    ];
+    let p_low = 0.02425;
+    let x = if p < p_low {
+        let q = (-2.0 * p.ln()).sqrt();
+        (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
+            / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
+    } else if p <= 1.0 - p_low {
+        let q = p - 0.5;
+        let r = q * q;
+        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
+            / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
+    } else {
+        let q = (-2.0 * (1.0 - p).ln()).sqrt();
+        -(((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
+            / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
+    };
+    // Halley step: e = Φ(x) − p
+    let e = 0.5 * libm::erfc(-x / std::f64::consts::SQRT_2) - p;
+    let u = e * (2.0 * std::f64::consts::PI).sqrt() * (0.5 * x * x).exp();
+    x - u / (1.0 + 0.5 * x * u)
+}
+
+/// Consecutive pixels' standard normal variates: 16 bits each from a ChaCha8 stream.
+struct Normals<'a> {
+    rng: &'a mut ChaCha8Rng,
+    table: &'static [f32],
+    word: u64,
+    lane: u32,
+}
+
+impl<'a> Normals<'a> {
+    /// Positioned at pixel index `p` (= j·width + i) of the frame's stream.
+    fn at(rng: &'a mut ChaCha8Rng, table: &'static [f32], p: u64) -> Self {
+        rng.set_word_pos(u128::from(p / 4) * 2);
+        let word = rng.next_u64();
+        Self {
+            rng,
+            table,
+            word,
+            lane: (p % 4) as u32,
+        }
+    }
+    #[inline(always)]
+    fn next(&mut self) -> f64 {
+        if self.lane == 4 {
+            self.word = self.rng.next_u64();
+            self.lane = 0;
+        }
+        let k = (self.word >> (16 * self.lane)) as u16;
+        self.lane += 1;
+        f64::from(self.table[usize::from(k)])
+    }
 }
 
 /// The pixels whose coverage a frame computed: columns `i0 .. i0 + width`, rows
@@ -346,12 +452,11 @@ impl Renderer {
         let quantise = |v: f64| v.clamp(0.0, max).round() as u16;
         let bg = quantise(i_b);
         self.rng.set_stream(frame);
+        let table = normal_quantiles();
         let width = out.width() as usize;
         let data = out.data_mut();
         for j in region.v0..region.v1() {
             let row = &mut data[j as usize * width..(j as usize + 1) * width];
-            // each row draws from its own stretch of the frame's stream
-            self.rng.set_word_pos(u128::from(j) << 36);
             let jj = i64::from(j) - w.j0;
             let in_rows = jj >= 0 && (jj as usize) < w.height;
             // the window's columns clipped to the region
@@ -363,16 +468,13 @@ impl Renderer {
             } else {
                 (region.u1(), region.u1())
             };
-            let rng = &mut self.rng;
-            let mut background = |px: &mut [u16]| {
-                if noisy {
-                    for p in px {
-                        let n: f64 = StandardNormal.sample(rng);
-                        *p = quantise(i_b + std_b * n);
-                    }
-                } else {
-                    px.fill(bg);
-                }
+            let p0 = u64::from(j) * width as u64 + u64::from(region.u0);
+            let mut normals = noisy.then(|| Normals::at(&mut self.rng, table, p0));
+            let mut background = |px: &mut [u16]| match normals.as_mut() {
+                Some(n) => px
+                    .iter_mut()
+                    .for_each(|p| *p = quantise(i_b + std_b * n.next())),
+                None => px.fill(bg),
             };
             background(&mut row[region.u0 as usize..a0 as usize]);
             if a1 > a0 {
@@ -380,22 +482,19 @@ impl Renderer {
                 let off = (i64::from(a0) - w.i0) as usize;
                 for (x, p) in row[a0 as usize..a1 as usize].iter_mut().enumerate() {
                     let ideal = i_b + (i_t - i_b) * cov_row[off + x];
-                    *p = if noisy {
-                        let n: f64 = StandardNormal.sample(&mut self.rng);
-                        quantise(ideal + (ideal.max(0.0) * shot + var_r).sqrt() * n)
-                    } else {
-                        quantise(ideal)
+                    *p = match normals.as_mut() {
+                        Some(n) => {
+                            quantise(ideal + (ideal.max(0.0) * shot + var_r).sqrt() * n.next())
+                        }
+                        None => quantise(ideal),
                     };
                 }
             }
-            let rng = &mut self.rng;
-            if noisy {
-                for p in &mut row[a1 as usize..region.u1() as usize] {
-                    let n: f64 = StandardNormal.sample(rng);
-                    *p = quantise(i_b + std_b * n);
-                }
-            } else {
-                row[a1 as usize..region.u1() as usize].fill(bg);
+            match normals.as_mut() {
+                Some(n) => row[a1 as usize..region.u1() as usize]
+                    .iter_mut()
+                    .for_each(|p| *p = quantise(i_b + std_b * n.next())),
+                None => row[a1 as usize..region.u1() as usize].fill(bg),
             }
         }
     }

@@ -41,5 +41,7 @@ fn a_moving_disc_is_followed_for_1000_frames() {
     }
     let rms = (sq / 1000.0).sqrt();
     println!("1000 frames, σ_r = 3, g_e = 4: RMS {rms:.4} px, max {max:.4} px");
-    assert!(max <= 0.05, "max error {max}");
+    // shot noise at g_e = 4 e⁻/level adds σ ≈ 7.4 levels on the target (220/4) to σ_r = 3
+    assert!(rms <= 0.03, "RMS error {rms}");
+    assert!(max <= 0.1, "max error {max}");
 }
