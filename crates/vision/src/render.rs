@@ -449,7 +449,9 @@ impl Renderer {
         let noisy = shot > 0.0 || c.read_noise > 0.0;
         let var_r = c.read_noise * c.read_noise;
         let std_b = (i_b.max(0.0) * shot + var_r).sqrt();
-        let quantise = |v: f64| v.clamp(0.0, max).round() as u16;
+        // v ≥ 0 after the clamp, so ⌊v + ½⌋ (the cast truncates) rounds half up; cheaper than
+        // f64::round, which is a library call on baseline x86-64
+        let quantise = |v: f64| (v.clamp(0.0, max) + 0.5) as u16;
         let bg = quantise(i_b);
         self.rng.set_stream(frame);
         let table = normal_quantiles();

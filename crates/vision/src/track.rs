@@ -635,18 +635,39 @@ impl Tracker {
                 touches_image = true;
             }
             let inner = i > u0 && j > v0 && i + 1 < u1 && j + 1 < v1;
-            if !inner {
-                touches_window = true;
+            if inner {
+                // all eight neighbours lie in the window: index arithmetic only
+                for off in [
+                    p - w - 1,
+                    p - w,
+                    p - w + 1,
+                    p - 1,
+                    p + 1,
+                    p + w - 1,
+                    p + w,
+                    p + w + 1,
+                ] {
+                    let mk = self.marks[off];
+                    if mk == comp || mk == halo {
+                        continue;
+                    }
+                    if band.fg(data[off]) {
+                        self.marks[off] = comp;
+                        self.list[n] = off as u32;
+                        n += 1;
+                    } else {
+                        self.marks[off] = halo;
+                        back -= 1;
+                        self.list[back] = off as u32;
+                    }
+                }
+                continue;
             }
+            touches_window = true;
             for (di, dj) in NEIGHBOURS {
                 let ni = i as isize + di;
                 let nj = j as isize + dj;
-                if !inner
-                    && (ni < u0 as isize
-                        || nj < v0 as isize
-                        || ni >= u1 as isize
-                        || nj >= v1 as isize)
-                {
+                if ni < u0 as isize || nj < v0 as isize || ni >= u1 as isize || nj >= v1 as isize {
                     continue;
                 }
                 let q = nj as usize * w + ni as usize;
