@@ -7,3 +7,4 @@ pub mod bench;
 pub mod plot;
 pub mod reproduce;
 pub mod studies;
+pub mod vision;

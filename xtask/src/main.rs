@@ -17,6 +17,9 @@ tasks:
   studies [--out DIR] [--jobs N]
       Baselines against AMCA, robustness sweeps and a 2 x 1000-run Monte Carlo; writes
       baselines.md, robustness.md and figures into DIR (default docs).
+  vision [--out DIR]
+      Centroid error of the vision crate's tracker against radius, read noise, bit depth and
+      exposure (binary and intensity weights); writes vision.md and figures into DIR (default docs).
   bench
       Run the criterion benches briefly (robot-model, amca, sim) and callgrind on one
       controller step (if valgrind is installed); print the table of docs/performance.md.
@@ -27,6 +30,7 @@ fn main() -> ExitCode {
     match args.first().map(String::as_str) {
         Some("reproduce") => reproduce_task(&args[1..]),
         Some("studies") => studies_task(&args[1..]),
+        Some("vision") => vision_task(&args[1..]),
         Some("bench") => match xtask::bench::run(&reproduce::workspace_root()) {
             Ok(table) => {
                 println!("\n{table}");
@@ -127,6 +131,29 @@ fn studies_task(args: &[String]) -> ExitCode {
                 println!("wrote {}", f.display());
             }
             println!("({:.1} s)", start.elapsed().as_secs_f64());
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+fn vision_task(args: &[String]) -> ExitCode {
+    let out = match args {
+        [] => reproduce::workspace_root().join("docs"),
+        [flag, dir] if flag == "--out" => PathBuf::from(dir),
+        _ => {
+            eprintln!("error: usage: cargo xtask vision [--out DIR]\n\n{TASKS}");
+            return ExitCode::from(2);
+        }
+    };
+    match xtask::vision::run(&out) {
+        Ok(files) => {
+            for f in files {
+                println!("wrote {}", f.display());
+            }
             ExitCode::SUCCESS
         }
         Err(e) => {
