@@ -152,6 +152,8 @@ pub struct Renderer {
     kernel: Vec<f64>,
     coverage: Vec<f64>,
     scratch: Vec<f64>,
+    /// A noisy background pixel's level for each 16-bit draw (empty without noise).
+    background: Vec<u16>,
     rng: ChaCha8Rng,
 }
 
@@ -223,6 +225,28 @@ pub fn inverse_normal_cdf(p: f64) -> f64 {
     x - u / (1.0 + 0.5 * x * u)
 }
 
+/// The background level a noisy pixel takes for each of the 65 536 draws: the same
+/// arithmetic as a pixel of the disc with coverage 0, tabulated once.
+fn background_levels(c: &RenderConfig) -> Vec<u16> {
+    let shot = if c.gain > 0.0 { 1.0 / c.gain } else { 0.0 };
+    if shot == 0.0 && c.read_noise == 0.0 {
+        return Vec::new();
+    }
+    let max = f64::from(max_level(c.bits));
+    let std_b = (c.background_level.max(0.0) * shot + c.read_noise * c.read_noise).sqrt();
+    normal_quantiles()
+        .iter()
+        .map(|&z| quantise(c.background_level + std_b * f64::from(z), max))
+        .collect()
+}
+
+/// Clipping to [0, max] and rounding: v ≥ 0 after the clamp, so ⌊v + ½⌋ (the cast
+/// truncates) rounds half up; cheaper than f64::round, a library call on baseline x86-64.
+#[inline(always)]
+fn quantise(v: f64, max: f64) -> u16 {
+    (v.clamp(0.0, max) + 0.5) as u16
+}
+
 /// Consecutive pixels' standard normal variates: 16 bits each from a ChaCha8 stream.
 struct Normals<'a> {
     rng: &'a mut ChaCha8Rng,
@@ -243,15 +267,41 @@ impl<'a> Normals<'a> {
             lane: (p % 4) as u32,
         }
     }
+    /// The next pixel's 16 random bits.
     #[inline(always)]
-    fn next(&mut self) -> f64 {
+    fn next_bits(&mut self) -> usize {
         if self.lane == 4 {
             self.word = self.rng.next_u64();
             self.lane = 0;
         }
         let k = (self.word >> (16 * self.lane)) as u16;
         self.lane += 1;
-        f64::from(self.table[usize::from(k)])
+        usize::from(k)
+    }
+    /// Fills consecutive pixels with `lut[bits]`, four pixels per 64-bit draw.
+    fn fill(&mut self, px: &mut [u16], lut: &[u16; 1 << 16]) {
+        let mut k = 0;
+        while self.lane < 4 && k < px.len() {
+            px[k] = lut[self.next_bits()];
+            k += 1;
+        }
+        let mut chunks = px[k..].chunks_exact_mut(4);
+        for c in &mut chunks {
+            let w = self.rng.next_u64();
+            c[0] = lut[usize::from(w as u16)];
+            c[1] = lut[usize::from((w >> 16) as u16)];
+            c[2] = lut[usize::from((w >> 32) as u16)];
+            c[3] = lut[usize::from((w >> 48) as u16)];
+        }
+        for p in chunks.into_remainder() {
+            *p = lut[self.next_bits()];
+        }
+    }
+    /// The next pixel's standard normal variate.
+    #[inline(always)]
+    fn next(&mut self) -> f64 {
+        let k = self.next_bits();
+        f64::from(self.table[k])
     }
 }
 
@@ -288,6 +338,7 @@ impl Renderer {
             kernel,
             coverage: vec![0.0; n],
             scratch: if k > 0 { vec![0.0; n] } else { Vec::new() },
+            background: background_levels(&config),
             rng: ChaCha8Rng::seed_from_u64(config.seed),
         })
     }
@@ -448,10 +499,7 @@ impl Renderer {
         let shot = if c.gain > 0.0 { 1.0 / c.gain } else { 0.0 };
         let noisy = shot > 0.0 || c.read_noise > 0.0;
         let var_r = c.read_noise * c.read_noise;
-        let std_b = (i_b.max(0.0) * shot + var_r).sqrt();
-        // v ≥ 0 after the clamp, so ⌊v + ½⌋ (the cast truncates) rounds half up; cheaper than
-        // f64::round, which is a library call on baseline x86-64
-        let quantise = |v: f64| (v.clamp(0.0, max) + 0.5) as u16;
+        let quantise = |v: f64| quantise(v, max);
         let bg = quantise(i_b);
         self.rng.set_stream(frame);
         let table = normal_quantiles();
@@ -472,13 +520,12 @@ impl Renderer {
             };
             let p0 = u64::from(j) * width as u64 + u64::from(region.u0);
             let mut normals = noisy.then(|| Normals::at(&mut self.rng, table, p0));
-            let mut background = |px: &mut [u16]| match normals.as_mut() {
-                Some(n) => px
-                    .iter_mut()
-                    .for_each(|p| *p = quantise(i_b + std_b * n.next())),
-                None => px.fill(bg),
+            let lut: Option<&[u16; 1 << 16]> = self.background.as_slice().try_into().ok();
+            let background = |px: &mut [u16], normals: &mut Option<Normals>| match (normals, lut) {
+                (Some(n), Some(lut)) => n.fill(px, lut),
+                _ => px.fill(bg),
             };
-            background(&mut row[region.u0 as usize..a0 as usize]);
+            background(&mut row[region.u0 as usize..a0 as usize], &mut normals);
             if a1 > a0 {
                 let cov_row = &self.coverage[jj as usize * w.width..(jj as usize + 1) * w.width];
                 let off = (i64::from(a0) - w.i0) as usize;
@@ -492,12 +539,7 @@ impl Renderer {
                     };
                 }
             }
-            match normals.as_mut() {
-                Some(n) => row[a1 as usize..region.u1() as usize]
-                    .iter_mut()
-                    .for_each(|p| *p = quantise(i_b + std_b * n.next())),
-                None => row[a1 as usize..region.u1() as usize].fill(bg),
-            }
+            background(&mut row[a1 as usize..region.u1() as usize], &mut normals);
         }
     }
 }
