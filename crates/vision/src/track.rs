@@ -306,6 +306,7 @@ fn clamp_level(v: f64) -> u16 {
 #[derive(Debug, Clone, Copy)]
 struct Fill {
     n: usize,
+    runs: usize,
     halo_start: usize,
     touches_image: bool,
     touches_window: bool,
@@ -325,6 +326,7 @@ pub struct Tracker {
     height: u32,
     marks: Vec<u32>,
     list: Vec<u32>,
+    runs: Vec<[u32; 3]>,
     histogram: Vec<u32>,
     epoch: u32,
     last: Option<Blob>,
@@ -372,6 +374,8 @@ impl Tracker {
             height,
             marks: vec![0; n],
             list: vec![0; n],
+            // a row holds at most ⌈width/2⌉ maximal runs
+            runs: vec![[0; 3]; (width as usize).div_ceil(2) * height as usize],
             histogram: vec![0; 256],
             epoch: 0,
             last: None,
@@ -597,9 +601,10 @@ impl Tracker {
         Ok(blob)
     }
 
-    /// Breadth-first fill (8-connected) of the foreground component holding `seed`, within
-    /// `window`. Component pixels go to the front of the list, the first halo ring (the
-    /// background neighbours) to its back.
+    /// Scan-line fill (8-connected) of the foreground component holding `seed`, within
+    /// `window`: the component as maximal runs of a row (in `runs`), its binary moments in
+    /// closed form per run, and the first halo ring (the background neighbours) at the back
+    /// of `list`.
     fn fill(&mut self, image: &Image, window: Roi, band: Band, seed: u32, epoch: u32) -> Fill {
         let comp = 2 * epoch;
         let halo = comp + 1;
@@ -607,87 +612,85 @@ impl Tracker {
         let data = image.data();
         let (u0, v0) = (window.u0 as usize, window.v0 as usize);
         let (u1, v1) = (window.u1() as usize, window.v1() as usize);
-        let cap = self.list.len();
-        let (mut head, mut n, mut back) = (0usize, 1usize, cap);
-        self.list[0] = seed;
-        self.marks[seed as usize] = comp;
-        let (si, sj) = ((seed as usize % w) as i64, (seed as usize / w) as i64);
+        let (iw, ih) = (self.width as usize, self.height as usize);
+        let (si, sj) = (seed as usize % w, seed as usize / w);
+        let marks = &mut self.marks[..];
+        let runs = &mut self.runs[..];
+        let list = &mut self.list[..];
+        let mut back = list.len();
+        let (a, b) = extend(marks, data, band, comp, sj * w, si, u0, u1);
+        runs[0] = [sj as u32, a as u32, b as u32];
+        let (mut head, mut n_runs, mut n) = (0usize, 1usize, 0usize);
         let mut m = [0i64; 6];
         let (mut bi0, mut bi1, mut bj0, mut bj1) = (usize::MAX, 0, usize::MAX, 0);
         let (mut touches_image, mut touches_window) = (false, false);
-        let (iw, ih) = (self.width as usize, self.height as usize);
-        while head < n {
-            let p = self.list[head] as usize;
+        while head < n_runs {
+            let [j, a, b] = runs[head].map(|v| v as usize);
             head += 1;
-            let (i, j) = (p % w, p / w);
-            let (x, y) = (i as i64 - si, j as i64 - sj);
-            m[0] += 1;
-            m[1] += x;
-            m[2] += y;
-            m[3] += x * x;
-            m[4] += x * y;
-            m[5] += y * y;
-            bi0 = bi0.min(i);
-            bi1 = bi1.max(i);
+            // moments of the run x = a − si ..= b − si on row y = j − sj, exactly
+            let len = (b - a + 1) as i64;
+            let (xa, y) = (a as i64 - si as i64, j as i64 - sj as i64);
+            let sx = len * xa + len * (len - 1) / 2;
+            let sxx = len * xa * xa + xa * len * (len - 1) + (len - 1) * len * (2 * len - 1) / 6;
+            m[0] += len;
+            m[1] += sx;
+            m[2] += len * y;
+            m[3] += sxx;
+            m[4] += y * sx;
+            m[5] += len * y * y;
+            n += len as usize;
+            bi0 = bi0.min(a);
+            bi1 = bi1.max(b);
             bj0 = bj0.min(j);
             bj1 = bj1.max(j);
-            if i == 0 || j == 0 || i + 1 == iw || j + 1 == ih {
-                touches_image = true;
-            }
-            let inner = i > u0 && j > v0 && i + 1 < u1 && j + 1 < v1;
-            if inner {
-                // all eight neighbours lie in the window: index arithmetic only
-                for off in [
-                    p - w - 1,
-                    p - w,
-                    p - w + 1,
-                    p - 1,
-                    p + 1,
-                    p + w - 1,
-                    p + w,
-                    p + w + 1,
-                ] {
-                    let mk = self.marks[off];
-                    if mk == comp || mk == halo {
-                        continue;
-                    }
-                    if band.fg(data[off]) {
-                        self.marks[off] = comp;
-                        self.list[n] = off as u32;
-                        n += 1;
-                    } else {
-                        self.marks[off] = halo;
-                        back -= 1;
-                        self.list[back] = off as u32;
-                    }
-                }
-                continue;
-            }
-            touches_window = true;
-            for (di, dj) in NEIGHBOURS {
-                let ni = i as isize + di;
-                let nj = j as isize + dj;
-                if ni < u0 as isize || nj < v0 as isize || ni >= u1 as isize || nj >= v1 as isize {
-                    continue;
-                }
-                let q = nj as usize * w + ni as usize;
-                let mk = self.marks[q];
-                if mk == comp || mk == halo {
-                    continue;
-                }
-                if band.fg(data[q]) {
-                    self.marks[q] = comp;
-                    self.list[n] = q as u32;
-                    n += 1;
-                } else {
-                    self.marks[q] = halo;
+            touches_image |= a == 0 || j == 0 || b + 1 == iw || j + 1 == ih;
+            touches_window |= a == u0 || j == v0 || b + 1 == u1 || j + 1 == v1;
+            // the run's ends are background (runs are maximal)
+            let row = j * w;
+            for q in [
+                (a > u0).then(|| row + a - 1),
+                (b + 1 < u1).then(|| row + b + 1),
+            ]
+            .into_iter()
+            .flatten()
+            {
+                if marks[q] != halo && marks[q] != comp {
+                    marks[q] = halo;
                     back -= 1;
-                    self.list[back] = q as u32;
+                    list[back] = q as u32;
+                }
+            }
+            // the rows above and below, over a − 1 ..= b + 1
+            let lo = a.saturating_sub(1).max(u0);
+            let hi = (b + 1).min(u1 - 1);
+            for nj in [j.checked_sub(1), Some(j + 1)].into_iter().flatten() {
+                if nj < v0 || nj >= v1 {
+                    continue;
+                }
+                let row = nj * w;
+                let mut i = lo;
+                while i <= hi {
+                    let q = row + i;
+                    let mk = marks[q];
+                    if mk == comp || mk == halo {
+                        i += 1;
+                    } else if band.fg(data[q]) {
+                        let (na, nb) = extend(marks, data, band, comp, row, i, u0, u1);
+                        runs[n_runs] = [nj as u32, na as u32, nb as u32];
+                        n_runs += 1;
+                        i = nb + 1;
+                    } else {
+                        marks[q] = halo;
+                        back -= 1;
+                        list[back] = q as u32;
+                        i += 1;
+                    }
                 }
             }
         }
         Fill {
             n,
+            runs: n_runs,
             halo_start: back,
             touches_image,
             touches_window,
@@ -698,7 +701,7 @@ impl Tracker {
                 (bj1 + 1 - bj0) as u32,
             ),
             m,
-            origin: (si, sj),
+            origin: (si as i64, sj as i64),
         }
     }
 
@@ -746,25 +749,37 @@ impl Tracker {
         let polarity = self.config.polarity;
         let (si, sj) = fill.origin;
         let mut s = [0f64; 6];
-        let pixels = self.list[..fill.n].iter().chain(&self.list[back..]);
-        for &p in pixels {
-            let p = p as usize;
-            let v = f64::from(data[p]);
-            let wt = match polarity {
+        let weight = |v: u16| {
+            let v = f64::from(v);
+            match polarity {
                 Polarity::Bright => v - i_b,
                 Polarity::Dark => i_b - v,
-            };
-            if wt <= 0.0 {
-                continue;
             }
-            let x = (p % w) as f64 - si as f64;
-            let y = (p / w) as f64 - sj as f64;
-            s[0] += wt;
-            s[1] += wt * x;
-            s[2] += wt * y;
-            s[3] += wt * x * x;
-            s[4] += wt * x * y;
-            s[5] += wt * y * y;
+        };
+        let mut add = |wt: f64, x: f64, y: f64| {
+            if wt > 0.0 {
+                s[0] += wt;
+                s[1] += wt * x;
+                s[2] += wt * y;
+                s[3] += wt * x * x;
+                s[4] += wt * x * y;
+                s[5] += wt * y * y;
+            }
+        };
+        for &[j, a, b] in &self.runs[..fill.runs] {
+            let row = j as usize * w;
+            let y = f64::from(j) - sj as f64;
+            for i in a..=b {
+                add(weight(data[row + i as usize]), f64::from(i) - si as f64, y);
+            }
+        }
+        for &p in &self.list[back..] {
+            let p = p as usize;
+            add(
+                weight(data[p]),
+                (p % w) as f64 - si as f64,
+                (p / w) as f64 - sj as f64,
+            );
         }
         if s[0] <= 0.0 {
             return None;
@@ -780,6 +795,32 @@ impl Tracker {
             ],
         ))
     }
+}
+
+/// Marks and returns the maximal run of unmarked foreground pixels through column `i` of the
+/// row starting at index `row`, within columns `u0 .. u1`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn extend(
+    marks: &mut [u32],
+    data: &[u16],
+    band: Band,
+    comp: u32,
+    row: usize,
+    i: usize,
+    u0: usize,
+    u1: usize,
+) -> (usize, usize) {
+    let mut a = i;
+    while a > u0 && band.fg(data[row + a - 1]) && marks[row + a - 1] != comp {
+        a -= 1;
+    }
+    let mut b = i;
+    while b + 1 < u1 && band.fg(data[row + b + 1]) && marks[row + b + 1] != comp {
+        b += 1;
+    }
+    marks[row + a..=row + b].fill(comp);
+    (a, b)
 }
 
 const NEIGHBOURS: [(isize, isize); 8] = [
