@@ -107,6 +107,17 @@ pub enum SimError {
         /// The pixel where it would be.
         y: [f64; 2],
     },
+    /// The image pipeline lost the target (spec 5.2).
+    #[error("at t = {t:.4} s frame {frame}: {source}")]
+    TargetLost {
+        /// Time of the frame, s.
+        t: f64,
+        /// The frame index.
+        frame: u64,
+        /// Why the tracker lost it.
+        #[source]
+        source: vision::TrackError,
+    },
     /// The controller refused to produce a command (e.g. a singular Jacobian).
     #[error("controller: {0}")]
     Controller(#[from] amca::Error),
@@ -129,6 +140,7 @@ impl SimError {
             | SimError::NonFinite { t, .. }
             | SimError::JointSpeed { t, .. }
             | SimError::LeftFieldOfView { t, .. }
+            | SimError::TargetLost { t, .. }
             | SimError::Plant { t, .. } => *t,
             SimError::Controller(e) => match e {
                 amca::Error::Arm { t, .. }
@@ -151,6 +163,7 @@ impl SimError {
             SimError::Controller(amca::Error::Arm { .. }) => FailureCause::Singularity,
             SimError::Controller(_) | SimError::Unsupported { .. } => FailureCause::Controller,
             SimError::Plant { .. } => FailureCause::Plant,
+            SimError::TargetLost { .. } => FailureCause::TargetLost,
         }
     }
 }

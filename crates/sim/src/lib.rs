@@ -31,6 +31,7 @@
 
 mod camera;
 mod error;
+mod image_pipeline;
 mod laws;
 pub mod overrides;
 mod plant;
@@ -42,6 +43,7 @@ pub mod sweep;
 
 pub use camera::{FramePipeline, GeometricPipeline, TrueImage};
 pub use error::{FailureCause, ScenarioError, SimError};
+pub use image_pipeline::ImagePipeline;
 pub use laws::{
     ArmModelKind, ControllerKind, ControllerSection, DynServo, Mode, PdGains, ServoCommand,
     SignKind,
