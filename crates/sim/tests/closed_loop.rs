@@ -336,3 +336,81 @@ fn coupled_rk4_is_an_option_not_the_default() {
         assert!(run(&sc, &mut ()).is_ok(), "{option}");
     }
 }
+
+/// The two-link-coulomb arm model learns the plant's Coulomb friction: with F_c = 1 N·m
+/// at both joints (unmodelled for the two-link model), the model that can represent it
+/// ends closer to the target on axis 2 (measured: 0.09 against 0.49 px), without
+/// saturating, and its F_c estimates are positive.
+#[test]
+fn coulomb_model_learns_the_plants_coulomb_friction() {
+    let run_with = |model: &str| {
+        let sc = scenario(&[
+            "disturbance.coulomb=[1.0, 1.0]",
+            &format!("controller.model={model}"),
+        ]);
+        run(&sc, &mut ()).summary
+    };
+    let (plain, coulomb) = (run_with("two-link"), run_with("two-link-coulomb"));
+    assert!(plain.is_ok() && coulomb.is_ok());
+    assert_eq!(coulomb.final_theta_hat.len(), 10);
+    assert_eq!(coulomb.true_theta[8..], [1.0, 1.0]);
+    assert!(coulomb.final_theta_hat[8] > 0.0 && coulomb.final_theta_hat[9] > 0.0);
+    assert!(coulomb.saturated_fraction == 0.0);
+    assert!(
+        coulomb.final_abs_error[1] < 0.5 * plain.final_abs_error[1],
+        "coulomb {:?} vs two-link {:?}",
+        coulomb.final_abs_error,
+        plain.final_abs_error
+    );
+    // No voltage form: refused with its path.
+    let err = Scenario::from_toml_with(
+        "",
+        &[
+            "controller.model=two-link-coulomb".into(),
+            "controller.mode=voltage".into(),
+        ],
+    )
+    .unwrap_err();
+    assert!(err.to_string().contains("controller.model"), "{err}");
+}
+
+/// The kinematic IBVS baseline: with the nominal gravity model it reaches the target
+/// (the velocity loop settles where q̇_d = 0, i.e. Δy = 0), an unmodelled payload leaves an
+/// offset (ĝ is wrong and nothing adapts), and having no continuous state it cannot be
+/// integrated with the plant.
+#[test]
+fn ibvs_baseline_reaches_the_target_and_lacks_adaptation() {
+    let nominal = run(&scenario(&["controller.kind=ibvs"]), &mut ()).summary;
+    assert!(nominal.claims_hold(), "{nominal:?}");
+    let payload = run(
+        &scenario(&["controller.kind=ibvs", "robot.payload=1.0"]),
+        &mut (),
+    )
+    .summary;
+    let amca = run(&scenario(&["robot.payload=1.0"]), &mut ()).summary;
+    assert!(payload.is_ok());
+    assert!(
+        payload.final_abs_error[1] > 2.0 * amca.final_abs_error[1],
+        "ibvs {:?} vs amca {:?}",
+        payload.final_abs_error,
+        amca.final_abs_error
+    );
+    let coupled = Scenario::from_toml_with(
+        "",
+        &[
+            "controller.kind=ibvs".into(),
+            "rates.integrator=coupled-rk4".into(),
+        ],
+    );
+    assert!(
+        coupled
+            .unwrap_err()
+            .to_string()
+            .contains("rates.integrator")
+    );
+    let bad = Scenario::from_toml_with(
+        "",
+        &["controller.kind=ibvs".into(), "ibvs_gains.k_v[1]=-1".into()],
+    );
+    assert!(bad.unwrap_err().to_string().contains("ibvs_gains.k_v[1]"));
+}
