@@ -405,7 +405,8 @@ pub fn run(out: &Path) -> Result<Vec<PathBuf>, String> {
     md += "## Using it\n\n\
         - In code: `vision::Renderer` and `vision::Tracker`, or `vision::Pipeline` (render the region \
         the tracker reads, then track; a loss is a `vision::TrackError`: left-image, left-region, \
-        area-changed, shape-changed, nothing-above-threshold).\n\
+        area-changed, shape-changed, nothing-above-threshold); in the simulator, `sim::ImagePipeline` \
+        is that pipeline as a `FramePipeline` (a loss stops the run as `target-lost`).\n\
         - On files: `amca track FRAME... [--seed U,V] [--weights binary|intensity] [--threshold T] [--out FILE]` \
         writes `frame,file,u,v,area,status`.\n\
         - Halo: with intensity weights and motion blur or defocus, use `halo` ≈ 2 + |ẏ| T_e/2 + 3σ_b px \
