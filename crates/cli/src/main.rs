@@ -6,6 +6,7 @@
 
 mod model;
 mod rt;
+mod track;
 
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -68,6 +69,9 @@ enum Command {
     /// Drive a robot over UDP with the scenario's controller in real time; write run.csv and
     /// summary.json (with timing) to --out. Exit code 5 on a safety stop.
     Drive(rt::DriveArgs),
+    /// Track the target's centroid (spec 5.2) through image files; write CSV
+    /// frame,file,u,v,area,status.
+    Track(track::TrackArgs),
 }
 
 /// A failure and its exit code.
@@ -115,6 +119,7 @@ fn main() -> ExitCode {
         Command::Sweep { sweep, out, jobs } => sweep_cmd(&sweep, &out, jobs),
         Command::VirtualRobot(args) => rt::virtual_robot(&args),
         Command::Drive(args) => rt::drive(&args),
+        Command::Track(args) => track::track(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
