@@ -5,6 +5,7 @@
 //! to an exit code (0 success, 1 the simulation failed, 2 bad input).
 
 mod model;
+mod sweep;
 
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -49,18 +50,11 @@ enum Command {
     Scenario,
     /// Print H, C, g, D, Ḣ, J, θ and Y(q, q̇, v, a) of the arm at one state.
     Model(model::ModelArgs),
-    /// Run a sweep (many runs of one scenario, values varied by TOML path) in parallel;
-    /// write runs.csv (one row per run) and summary.md.
-    Sweep {
-        /// The sweep file (TOML).
-        sweep: PathBuf,
-        /// Output folder.
-        #[arg(long, default_value = "sweep-out")]
-        out: PathBuf,
-        /// Worker threads (0 = all cores). Results do not depend on it.
-        #[arg(long, default_value_t = 0)]
-        jobs: usize,
-    },
+    /// Run a sweep (many runs of one scenario, values varied by TOML path) in parallel, or
+    /// one shard of it; write runs.csv (one row per run), summary.md and manifest.json.
+    Sweep(sweep::SweepArgs),
+    /// Merge the shard folders of one sweep into what the unsharded sweep writes.
+    Merge(sweep::MergeArgs),
 }
 
 /// A failure and its exit code.
@@ -105,7 +99,8 @@ fn main() -> ExitCode {
             Ok(())
         }
         Command::Model(args) => model::model(&args),
-        Command::Sweep { sweep, out, jobs } => sweep_cmd(&sweep, &out, jobs),
+        Command::Sweep(args) => sweep::sweep(&args),
+        Command::Merge(args) => sweep::merge(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -215,34 +210,6 @@ fn check(path: &Path, set: &[String]) -> Result<(), Failure> {
         scenario.target[1],
         scenario.steps,
         scenario.theta.as_slice()
-    );
-    Ok(())
-}
-
-fn sweep_cmd(path: &Path, out: &Path, jobs: usize) -> Result<(), Failure> {
-    let sweep = sim::sweep::Sweep::load(path).map_err(Failure::input)?;
-    let total = sweep.len();
-    let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::hidden());
-    if std::io::stderr().is_terminal() {
-        bar.set_draw_target(ProgressDrawTarget::stderr());
-    }
-    bar.set_style(
-        ProgressStyle::with_template("{bar:40} {pos}/{len} runs, {elapsed} elapsed, ETA {eta}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    let start = Instant::now();
-    let title = path.display().to_string();
-    let stats =
-        sim::sweep::run_sweep_to_dir(&sweep, &title, jobs, out, |done, _| bar.set_position(done))
-            .map_err(|e| Failure::input(format!("cannot write to {}: {e}", out.display())))?;
-    bar.finish_and_clear();
-    print!("{}", stats.markdown(&title));
-    println!(
-        "\n{} runs in {:.2} s; wrote {} and {}",
-        stats.runs,
-        start.elapsed().as_secs_f64(),
-        out.join("runs.csv").display(),
-        out.join("summary.md").display()
     );
     Ok(())
 }

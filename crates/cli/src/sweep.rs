@@ -1,0 +1,178 @@
+//! `amca sweep` and `amca merge`: sweeps on one machine, or split into shards run anywhere
+//! (a Slurm job array, GNU parallel, Dask, Ray) and merged back.
+
+use crate::Failure;
+use clap::Args;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use sim::sweep::{self, RunOptions, Shard, Sweep, SweepError, SweepOptions};
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// The sweep file format, for `amca sweep --help`.
+const SWEEP_FORMAT: &str = r#"SWEEP FILE (TOML):
+  base = "../scenarios/paper.toml"   # base scenario, relative to the sweep file (default: the defaults)
+  seed = 1                           # random axes of run j draw from stream j of this seed
+  samples = 1                        # random draws per grid point
+  set = ["task.duration=2"]          # overrides applied to every run (not `seed`)
+  max_runs = 1000000000              # refuse larger sweeps (default 10^9; or --max-runs)
+
+  [[variant]]                        # optional: named override sets, one axis
+  name = "amca"
+  set = []
+  [[variant]]
+  name = "pd"
+  set = ["controller.kind=pd-gravity"]
+
+  [[vary]]                           # one axis per entry, by the value's TOML path
+  path = "calibration.phi_error"
+  values = [-0.1, 0.0, 0.1]          # a list, or
+  # range = [start, stop, count]     # count evenly spaced values, both ends included
+  # uniform = [low, high]            # a fresh draw per run, or
+  # normal = [mean, std]
+
+RUNS: the Cartesian product of variants × grid axes (values, range) × samples; the last
+axis varies fastest, variants slowest. Run j of each variant draws the random axes from
+stream j of `seed` and gets scenario seed `seed + j` (unless `seed` is varied): variants
+see common random numbers, and run i is the same whichever process or machine runs it.
+
+ARRAY PATHS: a path naming an array (gains.k_p) takes whole arrays,
+values = [[3, 3], [5, 8]], or scalars applied to every element: values = [3, 5] means
+[3, 3] and [5, 5] (likewise range, uniform, normal). Its runs.csv columns are
+gains.k_p[0], gains.k_p[1]. An indexed path (gains.k_p[0]) varies one element.
+
+OUTPUT (--out DIR): runs.csv (one row per run: run, variant, the varied values, status,
+failure_cause, failure_time, max_e1, max_e2, final_e1, final_e2, rms_e, settling_1px,
+max_u1, max_u2, saturated_fraction, final_position_e1, final_position_e2, claims_hold),
+summary.md (counts, quantiles, a table per varied value) and manifest.json (the sweep's
+content hash, shard K/N, the runs covered, the count done, the software version).
+
+SHARDS: --shard K/N runs the K-th of N contiguous blocks of run indices
+(runs floor((K-1)n/N) .. floor(Kn/N)); `amca merge DIR... --out DIR` checks the manifests
+and writes what the unsharded sweep writes. --resume keeps the complete rows an
+interrupted run left in DIR/runs.csv.partial. DIR is locked while a process writes it.
+
+EXIT CODES: 0 done (failed runs are rows, not errors), 2 bad input, 4 output not written."#;
+
+/// Arguments of `amca sweep`.
+#[derive(Args)]
+#[command(after_long_help = SWEEP_FORMAT)]
+pub struct SweepArgs {
+    /// The sweep file (TOML; format in --help).
+    sweep: PathBuf,
+    /// Output folder.
+    #[arg(long, default_value = "sweep-out")]
+    out: PathBuf,
+    /// Worker threads (0 = every core this process may use; more are clamped to that).
+    /// Results do not depend on it.
+    #[arg(long, default_value_t = 0)]
+    jobs: usize,
+    /// Override a base scenario value by its TOML path, after the sweep's `set`
+    /// (as `amca run --set`), e.g. --set task.duration=2.
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    set: Vec<String>,
+    /// Run only shard K of N (contiguous blocks of run indices), e.g. --shard 3/8.
+    #[arg(long, value_name = "K/N", value_parser = Shard::parse)]
+    shard: Option<Shard>,
+    /// Keep the runs an interrupted sweep of the same shard already wrote to --out.
+    #[arg(long)]
+    resume: bool,
+    /// Refuse sweeps of more runs than this (default: the file's max_runs, else 10⁹).
+    #[arg(long, value_name = "N")]
+    max_runs: Option<u64>,
+}
+
+/// Arguments of `amca merge`.
+#[derive(Args)]
+pub struct MergeArgs {
+    /// The shard folders (`amca sweep --shard K/N --out DIR`), in any order.
+    #[arg(required = true)]
+    dirs: Vec<PathBuf>,
+    /// Output folder: runs.csv, summary.md and manifest.json as the unsharded sweep's.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+fn failure(e: SweepError) -> Failure {
+    match e {
+        SweepError::Input(_) => Failure::input(e),
+        _ => Failure {
+            code: 4,
+            error: e.into(),
+        },
+    }
+}
+
+/// `amca sweep`.
+pub fn sweep(args: &SweepArgs) -> Result<(), Failure> {
+    let options = SweepOptions {
+        set: args.set.clone(),
+        max_runs: args.max_runs,
+    };
+    let sweep = Sweep::load_with(&args.sweep, &options).map_err(Failure::input)?;
+    let threads = sweep::threads(args.jobs);
+    if args.jobs > threads {
+        eprintln!(
+            "note: --jobs {} is more than the {threads} cores this process may use; using {threads}",
+            args.jobs
+        );
+    }
+    let shard = args.shard.unwrap_or(Shard::ALL);
+    let range = shard.range(sweep.len());
+    let bar =
+        ProgressBar::with_draw_target(Some(range.end - range.start), ProgressDrawTarget::hidden());
+    if std::io::stderr().is_terminal() {
+        bar.set_draw_target(ProgressDrawTarget::stderr());
+    }
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} runs, {elapsed} elapsed, ETA {eta}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let start = Instant::now();
+    let title = args.sweep.display().to_string();
+    let options = RunOptions {
+        jobs: args.jobs,
+        shard,
+        resume: args.resume,
+        title: title.clone(),
+    };
+    let mut outcome = sweep::run_to_dir(&sweep, &args.out, &options, |done, _| {
+        bar.set_position(done)
+    })
+    .map_err(failure)?;
+    bar.finish_and_clear();
+    if shard == Shard::ALL {
+        print!("{}", outcome.stats.markdown(&title));
+    }
+    let resumed = if outcome.resumed > 0 {
+        format!(" ({} kept from before)", outcome.resumed)
+    } else {
+        String::new()
+    };
+    println!(
+        "\nshard {shard}: runs {}..{} of {}{resumed}, {} run in {:.2} s on {threads} threads; wrote {}",
+        range.start,
+        range.end,
+        sweep.len(),
+        outcome.ran,
+        start.elapsed().as_secs_f64(),
+        args.out.display()
+    );
+    Ok(())
+}
+
+/// `amca merge`.
+pub fn merge(args: &MergeArgs) -> Result<(), Failure> {
+    let start = Instant::now();
+    let outcome = sweep::merge_dirs(&args.dirs, &args.out).map_err(failure)?;
+    let mut stats = outcome.stats;
+    print!("{}", stats.markdown(&outcome.manifest.title));
+    println!(
+        "\nmerged {} shards, {} runs, in {:.2} s; wrote {}",
+        args.dirs.len(),
+        stats.runs,
+        start.elapsed().as_secs_f64(),
+        args.out.display()
+    );
+    Ok(())
+}
