@@ -72,6 +72,10 @@ pub const DEFAULT_MAX_RUNS: u64 = 1_000_000_000;
 /// final errors, 8 MB at most); beyond, estimates from a log histogram.
 pub const EXACT_QUANTILES_UP_TO: u64 = 1_000_000;
 
+/// The per-value tables keep exact figures while they hold at most this many values in all
+/// (2 MB); beyond, their medians come from log histograms.
+const TABLE_EXACT_BUDGET: u64 = 250_000;
+
 /// Most values a `[[vary]]` entry may list (the file is read whole).
 pub const MAX_LISTED_VALUES: usize = 1_000_000;
 
@@ -1067,12 +1071,16 @@ struct Quantiles {
 
 impl Quantiles {
     fn new(exact: bool) -> Self {
+        Self::with_capacity(exact, 0)
+    }
+
+    fn with_capacity(exact: bool, capacity: u64) -> Self {
         Self {
             n: 0,
             sum: 0.0,
             min: f64::INFINITY,
             max: f64::NEG_INFINITY,
-            exact: exact.then(Vec::new),
+            exact: exact.then(|| Vec::with_capacity(capacity as usize)),
             histogram: if exact { Vec::new() } else { vec![0; BINS] },
         }
     }
@@ -1225,6 +1233,12 @@ pub struct SweepStats {
 impl SweepStats {
     /// Empty statistics for `sweep` (its size decides exact or estimated quantiles).
     pub fn new(sweep: &Sweep) -> Self {
+        Self::for_runs(sweep, sweep.len())
+    }
+
+    /// [`SweepStats::new`] for a part of `expected` runs of the sweep (room reserved for
+    /// them; the choice of exact or estimated quantiles still follows the whole sweep).
+    pub fn for_runs(sweep: &Sweep, expected: u64) -> Self {
         let exact = sweep.len() <= EXACT_QUANTILES_UP_TO;
         let mut tables = Vec::new();
         if sweep.named_variants() {
@@ -1287,7 +1301,7 @@ impl SweepStats {
         }
         // Exact per-value figures only when all of them fit in the budget too.
         let per_run = 4 * tables.len() as u64;
-        let exact_tables = sweep.len().saturating_mul(per_run) <= EXACT_QUANTILES_UP_TO;
+        let exact_tables = sweep.len().saturating_mul(per_run) <= TABLE_EXACT_BUDGET;
         for t in &mut tables {
             for g in &mut t.groups {
                 *g = Group::new(std::mem::take(&mut g.label), exact_tables);
@@ -1300,7 +1314,7 @@ impl SweepStats {
             causes: Vec::new(),
             worst: 0.0,
             first_figure: column,
-            final_error: Quantiles::new(exact),
+            final_error: Quantiles::with_capacity(exact, expected.min(EXACT_QUANTILES_UP_TO)),
             tables,
             finished: false,
         }
@@ -1763,13 +1777,29 @@ impl SweepError {
 /// then rename.
 fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SweepError> {
     let dir = path.parent().unwrap_or(Path::new("."));
-    let mut f = tempfile::NamedTempFile::new_in(dir).map_err(|e| SweepError::io(path.into(), e))?;
+    let mut f = temp_in(dir).map_err(|e| SweepError::io(path.into(), e))?;
     f.write_all(bytes)
         .and_then(|()| f.flush())
         .map_err(|e| SweepError::io(path.into(), e))?;
     f.persist(path)
         .map_err(|e| SweepError::io(path.into(), e.error))?;
     Ok(())
+}
+
+/// A uniquely named temporary file in `dir`, readable by all as an ordinary output file
+/// (tempfile's default is 0600).
+fn temp_in(dir: &Path) -> io::Result<tempfile::NamedTempFile> {
+    let f = tempfile::Builder::new()
+        .prefix(".amca-")
+        .suffix(".tmp")
+        .tempfile_in(dir)?;
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        f.as_file()
+            .set_permissions(std::fs::Permissions::from_mode(0o644))?;
+    }
+    Ok(f)
 }
 
 /// An exclusive lock on an output folder, held while it lives.
@@ -1838,7 +1868,7 @@ pub fn run_to_dir(
     let _lock = DirLock::acquire(dir)?;
     let mut manifest = Manifest::new(sweep, &options.title, options.shard);
     let range = manifest.first_run..manifest.end_run;
-    let mut stats = SweepStats::new(sweep);
+    let mut stats = SweepStats::for_runs(sweep, range.end - range.start);
     let partial = dir.join(PARTIAL);
     let io_err = |e| SweepError::io(partial.clone(), e);
     let mut resumed = 0;
@@ -1858,7 +1888,7 @@ pub fn run_to_dir(
                     manifest: old,
                 });
             }
-            stats = SweepStats::new(sweep);
+            stats = SweepStats::for_runs(sweep, range.end - range.start);
         } else if partial.exists() {
             resumed = read_rows(sweep, &partial, range.clone(), &mut stats, true)?;
         }
@@ -2180,7 +2210,7 @@ pub fn merge_dirs(inputs: &[PathBuf], out: &Path) -> Result<MergeOutcome, SweepE
     let _lock = DirLock::acquire(out)?;
     let runs_path = out.join(RUNS);
     let io_out = |e| SweepError::io(runs_path.clone(), e);
-    let tmp = tempfile::NamedTempFile::new_in(out).map_err(io_out)?;
+    let tmp = temp_in(out).map_err(io_out)?;
     let mut w = csv_writer(io::BufWriter::with_capacity(1 << 16, tmp));
     w.write_record(sweep.columns())
         .map_err(|e| io_out(e.into()))?;
