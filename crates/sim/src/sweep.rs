@@ -79,6 +79,9 @@ const TABLE_EXACT_BUDGET: u64 = 250_000;
 /// Most values a `[[vary]]` entry may list (the file is read whole).
 pub const MAX_LISTED_VALUES: usize = 1_000_000;
 
+/// Most values of one `values` list built into a scenario when the sweep is loaded.
+const CHECKED_VALUES: u64 = 256;
+
 /// Runs processed per parallel batch per thread; memory is bounded by this, not by the
 /// sweep's size.
 const BATCH_PER_THREAD: usize = 64;
@@ -238,7 +241,7 @@ impl VariedAxis {
                 let x = if *count == 1 {
                     *start
                 } else {
-                    start + (stop - start) * (k as f64 / (*count - 1) as f64)
+                    start + (stop - start) * k as f64 / (*count - 1) as f64
                 };
                 self.widen(number(x, *integer))
             }
@@ -595,7 +598,16 @@ impl Sweep {
             let (_, first) = self.point(0);
             for (a, axis) in self.axes.iter().enumerate() {
                 let ks: Vec<u64> = match &axis.axis {
-                    Axis::Values(v) => (1..v.len() as u64).collect(),
+                    // Every listed value, up to CHECKED_VALUES evenly spread ones.
+                    Axis::Values(v) if v.len() as u64 <= CHECKED_VALUES => {
+                        (1..v.len() as u64).collect()
+                    }
+                    Axis::Values(v) => {
+                        let n = v.len() as u64;
+                        (1..=CHECKED_VALUES)
+                            .map(|k| k * (n - 1) / CHECKED_VALUES)
+                            .collect()
+                    }
                     Axis::Range { count, .. } if *count > 1 => vec![count - 1],
                     _ => Vec::new(),
                 };
@@ -1114,7 +1126,7 @@ impl Quantiles {
     /// Sorts the exact values (once, before the quantiles are read).
     fn finish(&mut self) {
         if let Some(v) = &mut self.exact {
-            v.sort_by(f64::total_cmp);
+            v.sort_unstable_by(f64::total_cmp);
         }
     }
 
@@ -2021,6 +2033,9 @@ fn read_rows(
         if keep < len {
             f.set_len(keep).map_err(io_err)?;
         }
+        if keep == 0 {
+            return Ok(0); // killed before the header was complete: start afresh
+        }
     }
     let file = File::open(path).map_err(io_err)?;
     let mut lines = BufReader::with_capacity(1 << 16, file);
@@ -2151,6 +2166,8 @@ pub fn merge_dirs(inputs: &[PathBuf], out: &Path) -> Result<MergeOutcome, SweepE
         }
     }
     shards.sort_by_key(|(m, _)| m.shard);
+    // The title of the summary is shard 1's, whatever the order of the arguments.
+    let title = shards[0].0.title.clone();
     for w in shards.windows(2) {
         if w[0].0.shard == w[1].0.shard {
             return Err(bad(format!(
@@ -2266,8 +2283,9 @@ pub fn merge_dirs(inputs: &[PathBuf], out: &Path) -> Result<MergeOutcome, SweepE
         .into_inner()
         .map_err(|e| io_out(e.into_error()))?;
     tmp.persist(&runs_path).map_err(|e| io_out(e.error))?;
-    write_atomic(&out.join(SUMMARY), stats.markdown(&first.title).as_bytes())?;
+    write_atomic(&out.join(SUMMARY), stats.markdown(&title).as_bytes())?;
     let mut manifest = first.clone();
+    manifest.title = title;
     manifest.shard = 1;
     manifest.shards = 1;
     manifest.first_run = 0;

@@ -558,6 +558,16 @@ fn a_killed_shard_resumes_to_the_same_output() {
         let again = run_to_dir(&s, &dir, &o, |_, _| {}).unwrap();
         assert_eq!(again.ran, 0);
     }
+    // Killed before the header was complete: starts afresh.
+    let dir = tmp("resume-header");
+    run_to_dir(&s, &dir, &opts(shard, 1), |_, _| {}).unwrap();
+    std::fs::remove_file(dir.join(RUNS)).unwrap();
+    std::fs::write(dir.join(PARTIAL), "run,vari").unwrap();
+    let mut o = opts(shard, 1);
+    o.resume = true;
+    let outcome = run_to_dir(&s, &dir, &o, |_, _| {}).unwrap();
+    assert_eq!((outcome.resumed, outcome.ran), (0, 12));
+    assert_eq!(std::fs::read_to_string(dir.join(RUNS)).unwrap(), runs);
     // A partial output of another sweep is not resumed.
     let dir = tmp("resume-foreign");
     run_to_dir(&s, &dir, &opts(shard, 1), |_, _| {}).unwrap();
