@@ -752,6 +752,12 @@ impl Sweep {
         variant: usize,
         values: &[Value],
     ) -> Result<Scenario, ScenarioError> {
+        Scenario::from_toml_with(&self.base_text, &self.overrides(i, variant, values))
+    }
+
+    /// The overrides of run `i`: the sweep's `set`, the command line's, the variant's, the
+    /// varied values, the scenario seed.
+    fn overrides(&self, i: u64, variant: usize, values: &[Value]) -> Vec<String> {
         let mut overrides = self.set.clone();
         overrides.extend(self.variants[variant].set.iter().cloned());
         for (a, v) in self.axes.iter().zip(values) {
@@ -764,7 +770,14 @@ impl Sweep {
                 self.seed.wrapping_add(j) & (i64::MAX as u64)
             ));
         }
-        Scenario::from_toml_with(&self.base_text, &overrides)
+        overrides
+    }
+
+    /// The resolved scenario file of run `i` (every default filled in, the run's overrides
+    /// applied), as `amca check` prints it.
+    pub fn scenario_file(&self, i: u64) -> Result<crate::ScenarioFile, ScenarioError> {
+        let (variant, values) = self.point(i);
+        crate::ScenarioFile::from_toml_with(&self.base_text, &self.overrides(i, variant, &values))
     }
 
     /// Runs `i` and returns its row.
@@ -801,8 +814,8 @@ impl Sweep {
         let opt = |v: Option<f64>| v.map_or(String::new(), |x| x.to_string());
         match &row.result {
             Ok(s) => r.extend([
-                s.status.to_string(),
-                one_line(&s.failure_cause.clone().unwrap_or_default()),
+                s.status.as_str().to_string(),
+                s.failure_cause.map_or("", |c| c.as_str()).to_string(),
                 opt(s.failure_time),
                 s.max_abs_error[0].to_string(),
                 s.max_abs_error[1].to_string(),
@@ -971,11 +984,7 @@ impl RunRow {
     /// Whether the paper's claims hold in this run: it finished, final max |Δy| < 1 px and
     /// the amplifiers never saturated.
     pub fn claims_hold(&self) -> bool {
-        self.result.as_ref().is_ok_and(|s| {
-            s.status == "ok"
-                && s.final_abs_error.iter().all(|e| *e < 1.0)
-                && s.saturated_fraction == 0.0
-        })
+        self.result.as_ref().is_ok_and(Summary::claims_hold)
     }
 }
 

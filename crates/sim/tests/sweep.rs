@@ -61,13 +61,13 @@ fn a_blow_up_is_recorded_and_the_sweep_goes_on() {
     })
     .unwrap();
     assert_eq!(results.len(), 3);
-    let status: Vec<String> = results
+    let status: Vec<&str> = results
         .iter()
-        .map(|r| r.result.as_ref().unwrap().status.clone())
+        .map(|r| r.result.as_ref().unwrap().status.as_str())
         .collect();
     assert_eq!(status, ["ok", "failed", "ok"]);
     let failed = results[1].result.as_ref().unwrap();
-    assert_eq!(failed.failure_cause.as_deref(), Some("joint-speed"));
+    assert_eq!(failed.failure_cause, Some(sim::FailureCause::JointSpeed));
     assert!(csv_row(&s, &results[1]).contains(",failed,joint-speed,"));
     let mut stats = SweepStats::new(&s);
     for r in &results {
@@ -130,9 +130,9 @@ fn ranges_keep_integer_fields_integer_and_variants_multiply() {
     );
     assert_eq!(s.len(), 8);
     assert_eq!(s.varied_columns(), ["variant", "rates.latency_frames"]);
-    assert_eq!(s.scenario(7).unwrap().file.rates.latency_frames, 3);
+    assert_eq!(s.scenario(7).unwrap().latency_frames(), 3);
     assert_eq!(
-        s.scenario(7).unwrap().file.controller.kind,
+        s.scenario(7).unwrap().controller_kind(),
         sim::ControllerKind::PdGravity
     );
     let r = rows(&s, 2);
@@ -174,8 +174,8 @@ fn variants_see_common_random_numbers() {
         assert_eq!((va, vb), (0, 1));
         assert_eq!(a, b, "variants must draw the same values at the same point");
         assert_eq!(
-            s.scenario(j).unwrap().file.seed,
-            s.scenario(4 + j).unwrap().file.seed
+            s.scenario(j).unwrap().seed(),
+            s.scenario(4 + j).unwrap().seed()
         );
     }
     assert_ne!(s.point(0).1, s.point(1).1);
@@ -267,7 +267,7 @@ fn set_entries_that_cannot_apply_are_errors() {
     let e = Sweep::from_toml_with(text, Path::new("."), &opts(&["seed=1"])).unwrap_err();
     assert!(e.to_string().contains("--set[0]"), "{e}");
     let s = Sweep::from_toml_with(text, Path::new("."), &opts(&["gains.k=3"])).unwrap();
-    assert_eq!(s.scenario(0).unwrap().file.gains.k, 3.0);
+    assert_eq!(s.scenario_file(0).unwrap().gains.k, 3.0);
     assert_ne!(
         s.hash(),
         sweep(text).hash(),
@@ -309,10 +309,10 @@ fn a_scalar_for_an_array_path_applies_to_every_element() {
         uniform = [1.0, 2.0]
         "#,
     );
-    assert_eq!(s.scenario(0).unwrap().file.gains.k_p, [3.0, 3.0]);
-    assert_eq!(s.scenario(1).unwrap().file.gains.k_p, [5.0, 5.0]);
-    assert_eq!(s.scenario(1).unwrap().file.gains.lambda_y, [4.0, 6.0]);
-    let kg = s.scenario(1).unwrap().file.gains.k_gamma;
+    assert_eq!(s.scenario_file(0).unwrap().gains.k_p, [3.0, 3.0]);
+    assert_eq!(s.scenario_file(1).unwrap().gains.k_p, [5.0, 5.0]);
+    assert_eq!(s.scenario_file(1).unwrap().gains.lambda_y, [4.0, 6.0]);
+    let kg = s.scenario_file(1).unwrap().gains.k_gamma;
     assert_eq!(kg[0], kg[1]);
     assert_eq!(
         s.varied_columns(),
