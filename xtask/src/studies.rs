@@ -729,10 +729,10 @@ pub fn monte_carlo(
             text
         );
         let sweep = Sweep::from_toml(&t, &root.join("sweeps")).map_err(|e| e.to_string())?;
-        let mut stats = SweepStats::default();
+        let mut stats = SweepStats::new(&sweep);
         let mut under_1px = 0u64;
         run_sweep(&sweep, jobs, |r| {
-            stats.add(r);
+            stats.add(&sweep, r);
             if r.result.as_ref().is_ok_and(|s| {
                 s.is_ok()
                     && s.final_abs_error
@@ -758,18 +758,13 @@ pub fn monte_carlo(
             stats.percentile(0.99),
             stats.worst
         );
-        // Cumulative distribution from the histogram.
-        let mut cum = 0u64;
-        let pts: Vec<(f64, f64)> = stats
-            .histogram
-            .iter()
-            .enumerate()
-            .filter_map(|(b, n)| {
-                cum += n;
-                let x = 10f64.powf((b as f64 + 1.0) / 20.0 - 4.0);
-                (1e-3..=30.0)
-                    .contains(&x)
-                    .then_some((x.log10(), 100.0 * cum as f64 / stats.runs.max(1) as f64))
+        // Cumulative distribution of the final errors.
+        let pts: Vec<(f64, f64)> = (0..160)
+            .map(|b| 10f64.powf((b as f64 + 1.0) / 20.0 - 4.0))
+            .filter(|x| (1e-3..=30.0).contains(x))
+            .map(|x| {
+                let below = stats.finished_below(x) as f64;
+                (x.log10(), 100.0 * below / stats.runs.max(1) as f64)
             })
             .collect();
         lines.push(Line {
@@ -801,7 +796,7 @@ pub fn monte_carlo(
         fig_dir,
     )?;
     md += "\n![Monte Carlo distribution](figures/monte-carlo-cdf.svg)\n\n*Cumulative distribution of the final error (log scale; 0 = 1 px) over the 1 000 draws.* \
-           Percentiles come from a fixed log histogram (bins 12 % wide), so the study's memory does not grow with the number of runs.\n";
+           Percentiles are exact (the final errors are kept, 8 bytes a run, up to 10⁶ runs; estimated from a log histogram beyond).\n";
     Ok(md)
 }
 

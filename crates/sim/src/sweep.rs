@@ -1139,6 +1139,20 @@ impl Quantiles {
         }
     }
 
+    /// How many values are below `x` (bins whose upper edge is ≤ x, for a histogram).
+    fn count_below(&self, x: f64) -> u64 {
+        if let Some(v) = &self.exact {
+            return v.partition_point(|e| *e < x) as u64;
+        }
+        let edge = |k: usize| 10f64.powf(LOG_MIN + k as f64 / BINS_PER_DECADE);
+        self.histogram
+            .iter()
+            .enumerate()
+            .take_while(|(k, _)| *k + 1 < BINS && edge(*k) <= x)
+            .map(|(_, n)| n)
+            .sum()
+    }
+
     /// The p-quantile: exact by linear interpolation between order statistics (numpy's
     /// default), or the geometric middle of the histogram bin holding it.
     fn quantile(&self, p: f64) -> Option<f64> {
@@ -1343,6 +1357,9 @@ impl SweepStats {
 
     /// Adds one run from its `runs.csv` record; an error names what does not parse.
     pub fn add_record(&mut self, sweep: &Sweep, record: &[String]) -> Result<(), String> {
+        if self.finished {
+            return Err("the statistics are finished; no run can be added".into());
+        }
         let fig = self.first_figure;
         if record.len() != fig + FIGURE_COLUMNS.len() {
             return Err(format!(
@@ -1448,13 +1465,32 @@ impl SweepStats {
     }
 
     /// The final error below which a fraction `p` of the finished runs lie (exact, or
-    /// within ±3 % beyond [`EXACT_QUANTILES_UP_TO`] runs).
-    pub fn percentile(&mut self, p: f64) -> f64 {
-        self.finish();
-        self.final_error.quantile(p).unwrap_or(0.0)
+    /// within ±3 % beyond [`EXACT_QUANTILES_UP_TO`] runs). Cheap after
+    /// [`SweepStats::finish`]; before, it sorts a copy.
+    pub fn percentile(&self, p: f64) -> f64 {
+        self.sorted_final_error(|q| q.quantile(p)).unwrap_or(0.0)
     }
 
-    fn finish(&mut self) {
+    /// The number of finished runs whose final max |Δy| is below `x` px (exact, or to
+    /// the histogram's bin edges beyond [`EXACT_QUANTILES_UP_TO`] runs): a CDF. Cheap
+    /// after [`SweepStats::finish`]; before, it sorts a copy.
+    pub fn finished_below(&self, x: f64) -> u64 {
+        self.sorted_final_error(|q| q.count_below(x))
+    }
+
+    fn sorted_final_error<T>(&self, f: impl FnOnce(&Quantiles) -> T) -> T {
+        if self.finished || self.final_error.exact.is_none() {
+            f(&self.final_error)
+        } else {
+            let mut q = self.final_error.clone();
+            q.finish();
+            f(&q)
+        }
+    }
+
+    /// Sorts the exact stores once every run is in (the quantiles read them sorted); adding
+    /// a run afterwards is an error.
+    pub fn finish(&mut self) {
         if self.finished {
             return;
         }

@@ -419,6 +419,13 @@ fn summary_quantiles_are_exact() {
     })
     .unwrap();
     finals.sort_by(f64::total_cmp);
+    // Before `finish` (on a sorted copy) and after, the same numbers.
+    let early = stats.percentile(0.5);
+    assert_eq!(stats.finished_below(finals[10]), 10);
+    stats.finish();
+    assert_eq!(stats.percentile(0.5), early);
+    assert_eq!(stats.finished_below(finals[10]), 10);
+    assert_eq!(stats.finished_below(f64::INFINITY), 140);
     // 140 values: the median is the mean of the 70th and 71st, the 90 % quantile
     // interpolates between order statistics 125 and 126 (0-based, h = 139·0.9 = 125.1).
     let median = 0.5 * (finals[69] + finals[70]);
