@@ -110,10 +110,16 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(f) => {
-            eprintln!("error: {}", f.error);
+            eprintln!(
+                "error: {}",
+                sim::input::clip_lines(&f.error.to_string(), 1024)
+            );
             let mut source = f.error.source();
             while let Some(cause) = source {
-                eprintln!("  caused by: {cause}");
+                eprintln!(
+                    "  caused by: {}",
+                    sim::input::clip_lines(&cause.to_string(), 1024)
+                );
                 source = cause.source();
             }
             ExitCode::from(f.code)

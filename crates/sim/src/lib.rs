@@ -30,6 +30,7 @@
 //! ```
 
 mod error;
+pub mod input;
 pub mod overrides;
 mod record;
 mod scenario;

@@ -4,6 +4,9 @@
 //! `controller.mode=voltage`, `task.target=[480, 450]`. The value is read as a TOML value
 //! and, if that fails, as a string. Overrides apply on top of the file merged over the
 //! defaults, so any default value can be indexed.
+//!
+//! Paths and values are bounded ([`crate::input`]): at most 64 segments and 1024 bytes
+//! of path, 64 KiB of value, 32 levels of nesting.
 
 use crate::ScenarioError;
 use crate::scenario::ScenarioFile;
@@ -12,12 +15,14 @@ use toml::{Table, Value};
 /// Splits `path=value` and applies it to `table` (a scenario in TOML form).
 pub fn apply(table: &mut Table, spec: &str) -> Result<(), ScenarioError> {
     let err = |reason: String| ScenarioError::Override {
-        spec: spec.to_string(),
+        spec: crate::input::excerpt(spec, crate::input::MESSAGE_EXCERPT_BYTES).into_owned(),
         reason,
     };
     let (path, raw) = spec
         .split_once('=')
         .ok_or_else(|| err("expected path=value".into()))?;
+    crate::input::check_path(path.trim()).map_err(err)?;
+    crate::input::check_value(raw.trim()).map_err(err)?;
     let value = parse_value(raw.trim());
     set_path(table, path.trim(), value).map_err(err)
 }
@@ -62,6 +67,7 @@ pub fn set_path(table: &mut Table, path: &str, value: Value) -> Result<(), Strin
     if path.is_empty() {
         return Err("empty path".into());
     }
+    crate::input::check_path(path)?;
     let segments: Vec<&str> = path.split('.').collect();
     let mut current = table;
     for (i, seg) in segments.iter().enumerate() {

@@ -391,10 +391,7 @@ impl Scenario {
     /// Reads, parses and validates a scenario file, with `overrides` (`path=value`, as
     /// `amca run --set`) applied before validation.
     pub fn load(path: &Path, overrides: &[String]) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = crate::input::read_file(path)?;
         Self::from_toml_with(&text, overrides)
     }
 
@@ -405,18 +402,10 @@ impl Scenario {
 
     /// Parses scenario text, applies `path=value` overrides, validates.
     pub fn from_toml_with(text: &str, overrides: &[String]) -> Result<Self, ScenarioError> {
-        let user: toml::Table =
-            text.parse()
-                .map_err(|e: toml::de::Error| ScenarioError::Parse {
-                    message: e.to_string(),
-                })?;
+        crate::input::check_text(text)?;
+        let user: toml::Table = text.parse().map_err(crate::input::parse_error)?;
         // Check the file as written first, so unknown keys are reported against it.
-        let _: ScenarioFile =
-            user.clone()
-                .try_into()
-                .map_err(|e: toml::de::Error| ScenarioError::Parse {
-                    message: e.to_string(),
-                })?;
+        let _: ScenarioFile = user.clone().try_into().map_err(crate::input::parse_error)?;
         let mut table = crate::overrides::default_table();
         // A file that names an absolute target drops the default offset.
         if user
@@ -431,12 +420,7 @@ impl Scenario {
         for o in overrides {
             crate::overrides::apply(&mut table, o)?;
         }
-        let file: ScenarioFile =
-            table
-                .try_into()
-                .map_err(|e: toml::de::Error| ScenarioError::Parse {
-                    message: e.to_string(),
-                })?;
+        let file: ScenarioFile = table.try_into().map_err(crate::input::parse_error)?;
         Self::try_from(file)
     }
 
