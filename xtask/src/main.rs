@@ -56,6 +56,10 @@ fn reproduce_task(args: &[String]) -> ExitCode {
     let mut it = args.iter();
     while let Some(a) = it.next() {
         match a.as_str() {
+            "--help" | "-h" => {
+                print!("{TASKS}");
+                return ExitCode::SUCCESS;
+            }
             "--check" => check = true,
             "--docs" => {
                 opts.out = root.join("docs");
@@ -105,6 +109,10 @@ fn studies_task(args: &[String]) -> ExitCode {
     let mut jobs = 0;
     let mut it = args.iter();
     while let Some(a) = it.next() {
+        if matches!(a.as_str(), "--help" | "-h") {
+            print!("{TASKS}");
+            return ExitCode::SUCCESS;
+        }
         match (a.as_str(), it.next()) {
             ("--out", Some(d)) => out = PathBuf::from(d),
             ("--jobs", Some(n)) => match n.parse() {

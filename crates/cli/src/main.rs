@@ -2,7 +2,9 @@
 //!
 //! This binary is the one error sink of the workspace: every command returns a
 //! `Result`, and `main` prints the error with its chain of causes on stderr and maps it
-//! to an exit code (0 success, 1 the simulation failed, 2 bad input).
+//! to an exit code, the same table for every verb ([`EXIT_CODES`]). Standard output is
+//! written through [`out`]: a closed pipe (`amca model … | head -3`) ends the command
+//! quietly with success.
 
 mod model;
 
@@ -13,11 +15,40 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
+/// The exit codes of every verb (`amca --help` prints them).
+pub const EXIT_CODES: &str = "\
+Exit codes (every command):
+  0  done
+  1  the simulation diverged (run.csv and summary.json keep the record up to the failure)
+  2  bad input: arguments, a scenario or sweep file, a --set override, an output too large
+  3  the task was missed (--strict; reserved)
+  4  the output could not be written (folder locked by another amca, disk full, permission)
+  5  safety stop of the real-time runner (reserved)";
+
+/// Columns of run.csv (`amca run --help` prints them).
+pub const RUN_CSV_COLUMNS: &str = "\
+run.csv: one row per recorded control step (every record.decimation-th), columns:
+  t            time t_k, s
+  q1 q2        true joint positions, rad
+  qd1 qd2      true joint velocities, rad/s
+  y1 y2        the image feature of the received (held) frame, px
+  yd1 yd2      desired feature y_d(t_k), px
+  e1 e2        e = y - y_d, px
+  u1 u2        commanded voltage after saturation, V
+  tau1 tau2    torque applied to the plant (amplifier K_a sat(u) plus disturbances), N·m
+  theta1..N    θ̂ used by this step's command (N = 8 in torque mode, 11 in voltage mode)
+  yt1 yt2      true projection of the end effector at t_k (no noise, no latency), px
+  sat1 sat2    1 if axis i saturated at this step, else 0
+  frame        1 if a new camera frame arrived at this step, else 0
+Numbers are in shortest round-trip form (parse back to the same f64).
+Files are committed together with complete.json written last; readers check it.";
+
 #[derive(Parser)]
 #[command(
     name = "amca",
     version,
-    about = "AMCA adaptive 2D visual servoing: simulate, check and inspect scenarios"
+    about = "AMCA adaptive 2D visual servoing: simulate, check and inspect scenarios",
+    after_help = EXIT_CODES
 )]
 struct Cli {
     #[command(subcommand)]
@@ -26,16 +57,21 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run a scenario; write run.csv and summary.json to --out and print the summary.
+    /// Run a scenario; write run.csv, summary.json and scenario.toml (resolved) to --out
+    /// and print the summary.
+    #[command(after_help = RUN_CSV_COLUMNS)]
     Run {
         /// The scenario file (TOML).
         scenario: PathBuf,
-        /// Output folder.
+        /// Output folder (locked while written; one writer at a time).
         #[arg(long, default_value = "out")]
         out: PathBuf,
         /// Override a scenario value by its TOML path, e.g. --set gains.k_p[0]=8.
         #[arg(long = "set", value_name = "PATH=VALUE")]
         set: Vec<String>,
+        /// Write run.csv even if it is estimated above 2 GB (else: raise record.decimation).
+        #[arg(long)]
+        allow_large_output: bool,
     },
     /// Validate a scenario and print it resolved (every default filled in).
     Check {
@@ -77,6 +113,13 @@ impl Failure {
             error: e.into(),
         }
     }
+    /// The output could not be written (exit code 4).
+    pub fn output(e: impl Into<Box<dyn std::error::Error>>) -> Self {
+        Self {
+            code: 4,
+            error: e.into(),
+        }
+    }
     /// The simulation failed (exit code 1).
     fn simulation(e: impl Into<Box<dyn std::error::Error>>) -> Self {
         Self {
@@ -86,40 +129,57 @@ impl Failure {
     }
 }
 
+/// Writes `text` to standard output. A closed pipe (the reader, e.g. `head`, is done) is
+/// success; any other write error is exit code 4.
+pub fn out(text: &str) -> Result<(), Failure> {
+    use std::io::Write;
+    let mut stdout = std::io::stdout().lock();
+    match stdout
+        .write_all(text.as_bytes())
+        .and_then(|()| stdout.flush())
+    {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(Failure::output(format!(
+            "cannot write to standard output: {e}"
+        ))),
+        _ => Ok(()),
+    }
+}
+
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
-        Err(e) if !e.use_stderr() => e.exit(), // --help, --version
         Err(e) => {
-            // One line: clap's first line, without the usage and help hints.
-            let text = e.to_string();
-            eprintln!("{}", text.lines().next().unwrap_or("error: bad arguments"));
-            return ExitCode::from(2);
+            // --help and --version on stdout (a closed pipe is fine), usage errors on
+            // stderr in full: the error, "did you mean", the usage line, the hint.
+            let _ = e.print();
+            return ExitCode::from(if e.use_stderr() { 2 } else { 0 });
         }
     };
     let result = match cli.command {
-        Command::Run { scenario, out, set } => run(&scenario, &out, &set),
+        Command::Run {
+            scenario,
+            out,
+            set,
+            allow_large_output,
+        } => run(&scenario, &out, &set, allow_large_output),
         Command::Check { scenario, set } => check(&scenario, &set),
-        Command::Scenario => {
-            print!("{}", sim::DEFAULT_SCENARIO_TOML);
-            Ok(())
-        }
+        Command::Scenario => out(sim::DEFAULT_SCENARIO_TOML),
         Command::Model(args) => model::model(&args),
         Command::Sweep { sweep, out, jobs } => sweep_cmd(&sweep, &out, jobs),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(f) => {
-            eprintln!(
-                "error: {}",
-                sim::input::clip_lines(&f.error.to_string(), 1024)
-            );
+            let mut shown = sim::input::clip_lines(&f.error.to_string(), 1024);
+            eprintln!("error: {shown}");
             let mut source = f.error.source();
             while let Some(cause) = source {
-                eprintln!(
-                    "  caused by: {}",
-                    sim::input::clip_lines(&cause.to_string(), 1024)
-                );
+                let text = sim::input::clip_lines(&cause.to_string(), 1024);
+                // A cause already quoted by the message above it is not repeated.
+                if !shown.contains(&text) {
+                    eprintln!("  caused by: {text}");
+                }
+                shown = text;
                 source = cause.source();
             }
             ExitCode::from(f.code)
@@ -128,11 +188,37 @@ fn main() -> ExitCode {
 }
 
 fn load(path: &Path, set: &[String]) -> Result<sim::Scenario, Failure> {
-    sim::Scenario::load(path, set).map_err(Failure::input)
+    sim::Scenario::load(path, set).map_err(|e| {
+        if matches!(e, sim::ScenarioError::Parse { .. }) && looks_like_a_sweep(path) {
+            Failure::input(format!(
+                "{} looks like a sweep file (it has `base`, `vary`, `samples` or `variants`): run it with `amca sweep {}`\n{e}",
+                path.display(),
+                path.display()
+            ))
+        } else {
+            Failure::input(e)
+        }
+    })
 }
 
-fn run(path: &Path, out: &Path, set: &[String]) -> Result<(), Failure> {
+/// Whether `path` is TOML whose top level has keys only a sweep file has.
+fn looks_like_a_sweep(path: &Path) -> bool {
+    sim::input::read_file(path)
+        .ok()
+        .and_then(|t| t.parse::<toml::Table>().ok())
+        .is_some_and(|t| {
+            ["base", "vary", "samples", "variants"]
+                .iter()
+                .any(|k| t.contains_key(*k))
+        })
+}
+
+fn run(path: &Path, out_dir: &Path, set: &[String], allow_large: bool) -> Result<(), Failure> {
     let scenario = load(path, set)?;
+    let options = sim::RunOptions {
+        allow_large_output: allow_large,
+        ..sim::RunOptions::default()
+    };
     let start = Instant::now();
     // A bar only on a terminal, and only once a run has taken more than a second.
     let bar = ProgressBar::with_draw_target(Some(scenario.steps), ProgressDrawTarget::hidden());
@@ -141,21 +227,25 @@ fn run(path: &Path, out: &Path, set: &[String]) -> Result<(), Failure> {
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let on_terminal = std::io::stderr().is_terminal();
-    let outcome = sim::run_to_dir_with_progress(&scenario, out, |done, _| {
+    let outcome = sim::run_to_dir_with(&scenario, out_dir, &options, |done, _| {
         if on_terminal && bar.is_hidden() && start.elapsed() > Duration::from_secs(1) {
             bar.set_draw_target(ProgressDrawTarget::stderr());
         }
         bar.set_position(done);
     })
-    .map_err(|e| Failure::input(format!("cannot write to {}: {e}", out.display())))?;
+    .map_err(|e| match e {
+        sim::OutputError::TooLarge { .. } => Failure::input(e),
+        e => Failure::output(e),
+    })?;
     bar.finish_and_clear();
     let s = &outcome.summary;
-    println!("{}", summary_table(s));
-    println!(
-        "wrote {} and {}",
-        out.join("run.csv").display(),
-        out.join("summary.json").display()
-    );
+    out(&format!(
+        "{}\nwrote {}, {} and {}\n",
+        summary_table(s),
+        out_dir.join("run.csv").display(),
+        out_dir.join("summary.json").display(),
+        out_dir.join("scenario.toml").display()
+    ))?;
     match outcome.error {
         None => Ok(()),
         Some(e) => Err(Failure::simulation(format!(
@@ -208,24 +298,19 @@ fn summary_table(s: &sim::Summary) -> String {
 fn check(path: &Path, set: &[String]) -> Result<(), Failure> {
     let scenario = load(path, set)?;
     let text = toml::to_string(&scenario.file).map_err(Failure::input)?;
-    println!(
-        "# {} is valid; resolved with every default:",
-        path.display()
-    );
-    print!("{text}");
-    println!(
-        "\n# derived: y(0) = ({:.3}, {:.3}) px, target y_f = ({:.3}, {:.3}) px, {} control steps, θ = {:?}",
+    out(&format!(
+        "# {} is valid; resolved with every default:\n{text}\n# derived: y(0) = ({:.3}, {:.3}) px, target y_f = ({:.3}, {:.3}) px, {} control steps, θ = {:?}\n",
+        path.display(),
         scenario.y0[0],
         scenario.y0[1],
         scenario.target[0],
         scenario.target[1],
         scenario.steps,
         scenario.theta.as_slice()
-    );
-    Ok(())
+    ))
 }
 
-fn sweep_cmd(path: &Path, out: &Path, jobs: usize) -> Result<(), Failure> {
+fn sweep_cmd(path: &Path, out_dir: &Path, jobs: usize) -> Result<(), Failure> {
     let sweep = sim::sweep::Sweep::load(path).map_err(Failure::input)?;
     let total = sweep.len();
     let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::hidden());
@@ -238,17 +323,17 @@ fn sweep_cmd(path: &Path, out: &Path, jobs: usize) -> Result<(), Failure> {
     );
     let start = Instant::now();
     let title = path.display().to_string();
-    let stats =
-        sim::sweep::run_sweep_to_dir(&sweep, &title, jobs, out, |done, _| bar.set_position(done))
-            .map_err(|e| Failure::input(format!("cannot write to {}: {e}", out.display())))?;
+    let stats = sim::sweep::run_sweep_to_dir(&sweep, &title, jobs, out_dir, |done, _| {
+        bar.set_position(done)
+    })
+    .map_err(|e| Failure::output(format!("cannot write to {}: {e}", out_dir.display())))?;
     bar.finish_and_clear();
-    print!("{}", stats.markdown(&title));
-    println!(
-        "\n{} runs in {:.2} s; wrote {} and {}",
+    out(&format!(
+        "{}\n{} runs in {:.2} s; wrote {} and {}\n",
+        stats.markdown(&title),
         stats.runs,
         start.elapsed().as_secs_f64(),
-        out.join("runs.csv").display(),
-        out.join("summary.md").display()
-    );
-    Ok(())
+        out_dir.join("runs.csv").display(),
+        out_dir.join("summary.md").display()
+    ))
 }

@@ -75,6 +75,28 @@ pub fn model(args: &ModelArgs) -> Result<(), Failure> {
     let hd = mass_matrix_dot(&theta, &q, &qd);
     let j = params.geometry().jacobian(&q);
     let y = regressor(&q, &qd, &v, &a);
+    let yt = y * theta;
+    // Finite inputs can overflow (q̇ = 1e308 squares to inf): name the first quantity
+    // that is not finite instead of printing inf or NaN.
+    let quantities: [(&str, &[f64]); 8] = [
+        ("H", h.as_slice()),
+        ("C", c.as_slice()),
+        ("g", g.as_slice()),
+        ("D", d.as_slice()),
+        ("Ḣ", hd.as_slice()),
+        ("J", j.as_slice()),
+        ("Y", y.as_slice()),
+        ("Yθ", yt.as_slice()),
+    ];
+    if let Some((name, _)) = quantities
+        .iter()
+        .find(|(_, x)| x.iter().any(|v| !v.is_finite()))
+    {
+        return Err(Failure::input(format!(
+            "{name} is not finite at q = ({:?}, {:?}), q̇ = ({:?}, {:?}), v = ({:?}, {:?}), a = ({:?}, {:?}): the inputs are too large",
+            q[0], q[1], qd[0], qd[1], v[0], v[1], a[0], a[1]
+        )));
+    }
     if args.json {
         let value = json!({
             "q": [q[0], q[1]], "qd": [qd[0], qd[1]], "v": [v[0], v[1]], "a": [a[0], a[1]],
@@ -82,11 +104,8 @@ pub fn model(args: &ModelArgs) -> Result<(), Failure> {
             "J": rows(&j), "theta": theta.as_slice(), "Y": rows(&y),
             "Y_theta": [(y * theta)[0], (y * theta)[1]],
         });
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&value).map_err(Failure::input)?
-        );
-        return Ok(());
+        let text = serde_json::to_string_pretty(&value).map_err(Failure::input)?;
+        return crate::out(&format!("{text}\n"));
     }
     let m2 = |name: &str, m: &Matrix2<f64>| {
         format!(
@@ -97,25 +116,26 @@ pub fn model(args: &ModelArgs) -> Result<(), Failure> {
             m[(1, 1)]
         )
     };
-    println!(
+    let mut lines = Vec::new();
+    lines.push(format!(
         "q = ({}, {}) rad, q̇ = ({}, {}) rad/s, v = ({}, {}), a = ({}, {})",
         q[0], q[1], qd[0], qd[1], v[0], v[1], a[0], a[1]
-    );
-    println!("{}", m2("H", &h));
-    println!("{}", m2("C", &c));
-    println!("{}", m2("D", &d));
-    println!("{}", m2("Ḣ", &hd));
-    println!("{}", m2("J", &j));
-    println!("g     [{:>12.6} {:>12.6}]", g[0], g[1]);
-    println!("θ     {:?}", theta.as_slice());
+    ));
+    lines.push(m2("H", &h));
+    lines.push(m2("C", &c));
+    lines.push(m2("D", &d));
+    lines.push(m2("Ḣ", &hd));
+    lines.push(m2("J", &j));
+    lines.push(format!("g     [{:>12.6} {:>12.6}]", g[0], g[1]));
+    lines.push(format!("θ     {:?}", theta.as_slice()));
     for i in 0..2 {
         let row: Vec<String> = (0..8).map(|k| format!("{:>10.5}", y[(i, k)])).collect();
-        println!("Y[{}]  {}", i + 1, row.join(" "));
+        lines.push(format!("Y[{}]  {}", i + 1, row.join(" ")));
     }
-    let yt = y * theta;
-    println!(
+    lines.push(format!(
         "Yθ    [{:>12.6} {:>12.6}]  (= H a + C v + D v + g)",
         yt[0], yt[1]
-    );
-    Ok(())
+    ));
+    lines.push(String::new());
+    crate::out(&lines.join("\n"))
 }

@@ -194,7 +194,10 @@ fn model_prints_json_and_rejects_bad_numbers() {
         args.extend_from_slice(bad);
         let o = amca(&args);
         assert_eq!(o.status.code(), Some(2), "{bad:?}");
-        assert_eq!(stderr(&o).trim().lines().count(), 1, "{}", stderr(&o));
+        // clap's whole message: the reason on the first line, then usage and a hint.
+        let e = stderr(&o);
+        assert!(e.lines().next().unwrap().contains("--q"), "{e}");
+        assert!(e.contains("try '--help'"), "{e}");
     }
     let o = amca(&[
         "model",
@@ -238,4 +241,137 @@ fn sweep_writes_runs_and_summary_and_is_identical_across_jobs() {
     let o = amca(&["sweep", f.to_str().unwrap(), "--out", a.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("vary[0]"));
+}
+
+fn amca_in(args: &[&str], stdin_closed_stdout: bool) -> Output {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_amca"));
+    c.args(args);
+    if !stdin_closed_stdout {
+        return c.output().unwrap();
+    }
+    // stdout is a pipe whose reader has gone (as `| head -0` leaves it).
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    c.stdout(writer);
+    c.stderr(std::process::Stdio::piped());
+    c.spawn().unwrap().wait_with_output().unwrap()
+}
+
+#[test]
+fn a_closed_stdout_is_not_a_panic() {
+    for args in [
+        &["model", "--q", "0.5,1.3", "--qd", "0.1,0.2"][..],
+        &["scenario"],
+        &["--help"],
+    ] {
+        let o = amca_in(args, true);
+        assert_eq!(o.status.code(), Some(0), "{args:?}: {}", stderr(&o));
+        assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+    }
+}
+
+#[test]
+fn usage_errors_print_clap_in_full_and_help_lists_the_exit_codes() {
+    let o = amca(&["runn"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("similar subcommand exists: 'run'"),
+        "{}",
+        stderr(&o)
+    );
+    let o = amca(&["run"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("<SCENARIO>"), "{}", stderr(&o));
+    let help = String::from_utf8(amca(&["--help"]).stdout).unwrap();
+    for code in [
+        "0  done",
+        "1  the simulation diverged",
+        "2  bad input",
+        "3  the task was missed",
+        "4  the output could not",
+        "5  safety stop",
+    ] {
+        assert!(help.contains(code), "{code} not in {help}");
+    }
+    let help = String::from_utf8(amca(&["run", "--help"]).stdout).unwrap();
+    for col in ["tau1 tau2", "sat1 sat2", "frame", "N·m", "rad/s", "px"] {
+        assert!(help.contains(col), "{col} not in {help}");
+    }
+}
+
+#[test]
+fn model_overflow_is_an_error_not_inf() {
+    let o = amca(&["model", "--q", "0.5,1.3", "--qd", "1e308,1e308"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("not finite"), "{}", stderr(&o));
+    assert!(o.stdout.is_empty());
+}
+
+#[test]
+fn messages_name_one_path_a_line_and_print_once() {
+    let dir = tmp("messages");
+    let f = dir.join("r.toml");
+    std::fs::write(&f, "[robot]\nl1 = \"x\"\n").unwrap();
+    let e = stderr(&amca(&["check", f.to_str().unwrap()]));
+    assert!(
+        e.contains("robot.l1: invalid type") && !e.contains("in `"),
+        "{e}"
+    );
+    std::fs::write(&f, "seed = 1\n[robot]\nl9 = 1.0\n").unwrap();
+    let e = stderr(&amca(&["check", f.to_str().unwrap()]));
+    assert!(e.contains("line 2") && e.contains("`g0`, `payload`"), "{e}");
+    std::fs::write(&f, "[gains]\n\nkp = 1.0\n").unwrap();
+    let e = stderr(&amca(&["check", f.to_str().unwrap()]));
+    assert!(
+        e.contains("line 3") && e.contains("unknown field `kp`"),
+        "{e}"
+    );
+    let e = stderr(&amca(&["check", "/nonexistent/file.toml"]));
+    assert_eq!(e.matches("No such file").count(), 1, "{e}");
+    let e = stderr(&amca(&[
+        "check",
+        &repo().join("sweeps/baselines.toml").display().to_string(),
+    ]));
+    assert!(e.contains("looks like a sweep file"), "{e}");
+    let long = "a.".repeat(52_000) + "a=1";
+    let o = amca(&["check", f.to_str().unwrap(), "--set", &long]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).len() < 2000, "{} bytes", stderr(&o).len());
+}
+
+#[test]
+fn a_locked_output_folder_is_exit_4_and_a_huge_output_exit_2() {
+    let dir = tmp("locked");
+    let _held = sim::output::OutputDir::lock(&dir).unwrap();
+    let o = amca(&[
+        "run",
+        &paper(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--set",
+        "task.duration=0.1",
+    ]);
+    assert_eq!(o.status.code(), Some(4), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("another amca process"),
+        "{}",
+        stderr(&o)
+    );
+    let big = tmp("big");
+    let o = amca(&[
+        "run",
+        &paper(),
+        "--out",
+        big.to_str().unwrap(),
+        "--set",
+        "task.duration=10000",
+        "--set",
+        "rates.control_period=1e-5",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("--allow-large-output"),
+        "{}",
+        stderr(&o)
+    );
 }

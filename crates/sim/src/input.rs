@@ -97,11 +97,59 @@ pub fn check_text(text: &str) -> Result<(), ScenarioError> {
     check_nesting(text, true).map_err(|message| ScenarioError::Parse { message })
 }
 
-/// A parse error whose message quotes at most [`MESSAGE_EXCERPT_BYTES`] of any line.
-pub fn parse_error(e: impl std::fmt::Display) -> ScenarioError {
+/// A parse error whose message quotes at most [`MESSAGE_EXCERPT_BYTES`] of any line; one
+/// without a line (from a table, after overrides) names its TOML path first,
+/// `robot.l1: invalid type …`, instead of toml's trailing ``in `robot` ``.
+pub fn parse_error(e: toml::de::Error) -> ScenarioError {
+    let message = if e.span().is_some() {
+        e.to_string()
+    } else {
+        with_path(&e)
+    };
     ScenarioError::Parse {
-        message: clip_lines(&e.to_string(), MESSAGE_EXCERPT_BYTES),
+        message: clip_lines(message.trim_end(), MESSAGE_EXCERPT_BYTES),
     }
+}
+
+/// `path: message` of an error without a span (toml prints ``message\nin `path` ``).
+fn with_path(e: &toml::de::Error) -> String {
+    let shown = e.to_string();
+    let path = shown
+        .lines()
+        .rev()
+        .find_map(|l| l.strip_prefix("in `").and_then(|l| l.strip_suffix('`')));
+    let message = e.message().trim_end();
+    match path {
+        Some(p)
+            if message.starts_with(&format!("{p}.")) || message.starts_with(&format!("{p}:")) =>
+        {
+            message.to_string()
+        }
+        Some(p) => format!("{p}: {message}"),
+        None => message.to_string(),
+    }
+}
+
+/// The message of an error inside the table `section` read as one value (as `[robot]`
+/// is): one path, `robot.l1: …`; `extra_keys` are added to an unknown-field list.
+pub fn section_error(section: &str, e: &toml::de::Error, extra_keys: &[&str]) -> String {
+    let mut message = with_path(e);
+    if message.starts_with("unknown field") {
+        for k in extra_keys {
+            message.push_str(&format!(", `{k}`"));
+        }
+    }
+    format!("{section}.{message}")
+        .replacen(
+            &format!("{section}.unknown"),
+            &format!("{section}: unknown"),
+            1,
+        )
+        .replacen(
+            &format!("{section}.invalid"),
+            &format!("{section}: invalid"),
+            1,
+        )
 }
 
 /// Every line of `message` cut with [`excerpt`] to `max` bytes.

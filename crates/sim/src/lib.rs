@@ -31,6 +31,7 @@
 
 mod error;
 pub mod input;
+pub mod output;
 pub mod overrides;
 mod record;
 mod scenario;
@@ -42,30 +43,50 @@ pub use record::{CsvRecorder, MAX_THETA, Recorder, Series, StepRecord, Summary, 
 pub use scenario::*;
 pub use simulator::{RunError, RunOutcome, Simulation, run, run_with_progress, true_parameters};
 
-use std::io::{self, Write};
+use std::io;
 use std::path::Path;
 
 /// Largest camera latency a scenario may ask for, in frames.
 pub const MAX_LATENCY_FRAMES: u32 = 15;
 
-/// Writes `bytes` to `path` atomically: a temporary file in the same folder, then rename.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
-    let tmp = path.with_extension(format!(
-        "{}.tmp",
-        path.extension().and_then(|e| e.to_str()).unwrap_or("")
-    ));
-    {
-        let mut f = io::BufWriter::new(std::fs::File::create(&tmp)?);
-        f.write_all(bytes)?;
-        f.flush()?;
-    }
-    std::fs::rename(&tmp, path)
+pub use output::{OutputError, write_atomic};
+
+/// Options of [`run_to_dir_with`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RunOptions {
+    /// Write `run.csv` even when its estimate is above `max_output_bytes`.
+    pub allow_large_output: bool,
+    /// The largest estimated `run.csv` written without `allow_large_output`, bytes.
+    pub max_output_bytes: u64,
 }
 
-/// Runs `scenario`, streaming `run.csv` into `dir` (atomically: a temporary file renamed
-/// at the end, also when the run fails) and writing `summary.json`. Returns the outcome.
-pub fn run_to_dir(scenario: &Scenario, dir: &Path) -> io::Result<RunOutcome> {
-    run_to_dir_with_progress(scenario, dir, |_, _| {})
+impl Default for RunOptions {
+    fn default() -> Self {
+        Self {
+            allow_large_output: false,
+            max_output_bytes: output::MAX_OUTPUT_BYTES,
+        }
+    }
+}
+
+/// Bytes per value of `run.csv` assumed by [`estimate_csv`] (the paper run averages 18.3
+/// per float column, 2 per flag; a sign, 17 digits, a point and a comma are 20).
+const CSV_BYTES_PER_VALUE: u64 = 20;
+
+/// The rows and an estimate of the bytes of the `run.csv` that [`run_to_dir`] writes for
+/// `scenario` (every `record.decimation`-th control step, plus the header).
+pub fn estimate_csv(scenario: &Scenario) -> (u64, u64) {
+    let decimation = u64::from(scenario.file.record.decimation.max(1));
+    let rows = scenario.steps.div_ceil(decimation);
+    let columns = csv_header(scenario.theta_hat0.len()).split(',').count() as u64;
+    (rows, rows.saturating_mul(columns * CSV_BYTES_PER_VALUE))
+}
+
+/// Runs `scenario` into `dir` with the default [`RunOptions`]: `run.csv`, `summary.json`
+/// and `scenario.toml`, committed together (see [`output`]). Returns the outcome, also
+/// when the simulation stopped early (the files then hold everything up to the failure).
+pub fn run_to_dir(scenario: &Scenario, dir: &Path) -> Result<RunOutcome, OutputError> {
+    run_to_dir_with(scenario, dir, &RunOptions::default(), |_, _| {})
 }
 
 /// [`run_to_dir`] with a progress callback (see [`run_with_progress`]).
@@ -73,16 +94,55 @@ pub fn run_to_dir_with_progress(
     scenario: &Scenario,
     dir: &Path,
     progress: impl FnMut(u64, u64),
-) -> io::Result<RunOutcome> {
-    std::fs::create_dir_all(dir)?;
-    let csv_path = dir.join("run.csv");
-    let tmp = dir.join("run.csv.tmp");
-    let file = io::BufWriter::with_capacity(1 << 16, std::fs::File::create(&tmp)?);
+) -> Result<RunOutcome, OutputError> {
+    run_to_dir_with(scenario, dir, &RunOptions::default(), progress)
+}
+
+/// [`run_to_dir`] with options and a progress callback.
+///
+/// Refuses (before creating anything) a `run.csv` estimated ([`estimate_csv`]) above
+/// `options.max_output_bytes` unless `options.allow_large_output`; locks `dir` (a second
+/// writer fails at once with [`OutputError::Locked`]); streams `run.csv` into a unique
+/// temporary; commits the three files together with the marker `complete.json` written
+/// last. On any error nothing is renamed into place and no temporary remains.
+pub fn run_to_dir_with(
+    scenario: &Scenario,
+    dir: &Path,
+    options: &RunOptions,
+    progress: impl FnMut(u64, u64),
+) -> Result<RunOutcome, OutputError> {
+    let (rows, estimate) = estimate_csv(scenario);
+    if !options.allow_large_output && estimate > options.max_output_bytes {
+        let decimation = u64::from(scenario.file.record.decimation.max(1));
+        let per_row = estimate / rows.max(1);
+        let fits = (options.max_output_bytes / per_row.max(1)).max(1);
+        return Err(OutputError::TooLarge {
+            estimate,
+            rows,
+            limit: options.max_output_bytes,
+            suggested_decimation: (scenario.steps.div_ceil(fits)).max(decimation + 1),
+        });
+    }
+    let out = output::OutputDir::lock(dir)?;
+    let io_at = |name: &str| {
+        let path = dir.join(name);
+        move |source: io::Error| OutputError::Io { path, source }
+    };
+    let csv = out.create("run.csv")?;
     let n_theta = scenario.theta_hat0.len();
-    let mut rec = CsvRecorder::new(file, n_theta, scenario.file.record.decimation);
+    let mut rec = CsvRecorder::new(csv, n_theta, scenario.file.record.decimation);
     let outcome = run_with_progress(scenario, &mut rec, progress);
-    rec.finish()?;
-    std::fs::rename(&tmp, &csv_path)?;
-    outcome.summary.write_json(&dir.join("summary.json"))?;
+    let outcome = match outcome.error {
+        Some(RunError::Io(e)) => return Err(io_at("run.csv")(e)),
+        error => RunOutcome { error, ..outcome },
+    };
+    let csv = rec.finish().map_err(io_at("run.csv"))?;
+    let json = serde_json::to_string_pretty(&outcome.summary)
+        .map_err(|e| io_at("summary.json")(io::Error::other(e)))?;
+    let summary = out.create_with("summary.json", format!("{json}\n").as_bytes())?;
+    let resolved =
+        toml::to_string(&scenario.file).map_err(|e| io_at("scenario.toml")(io::Error::other(e)))?;
+    let resolved = out.create_with("scenario.toml", resolved.as_bytes())?;
+    out.commit(vec![csv, summary, resolved])?;
     Ok(outcome)
 }

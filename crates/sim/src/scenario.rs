@@ -162,13 +162,13 @@ impl TryFrom<toml::Table> for RobotSection {
             Some(toml::Value::Integer(v)) => v as f64,
             Some(other) => {
                 return Err(format!(
-                    "payload: expected a number, found {}",
+                    "robot.payload: expected a number, found {}",
                     other.type_str()
                 ));
             }
         };
-        let params =
-            PhysicalParams::deserialize(toml::Value::Table(table)).map_err(|e| e.to_string())?;
+        let params = PhysicalParams::deserialize(toml::Value::Table(table))
+            .map_err(|e| crate::input::section_error("robot", &e, &["payload"]))?;
         Ok(Self { params, payload })
     }
 }
@@ -405,7 +405,7 @@ impl Scenario {
         crate::input::check_text(text)?;
         let user: toml::Table = text.parse().map_err(crate::input::parse_error)?;
         // Check the file as written first, so unknown keys are reported against it.
-        let _: ScenarioFile = user.clone().try_into().map_err(crate::input::parse_error)?;
+        let _: ScenarioFile = toml::from_str(text).map_err(crate::input::parse_error)?;
         let mut table = crate::overrides::default_table();
         // A file that names an absolute target drops the default offset.
         if user

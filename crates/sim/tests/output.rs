@@ -1,0 +1,188 @@
+//! Output folders: one writer at a time, no symlink followed, files committed together
+//! with a marker written last, no temporary left behind.
+
+use sim::output::{self, OutputDir, OutputError};
+use sim::{RunOptions, Scenario, run_to_dir, run_to_dir_with};
+use std::path::{Path, PathBuf};
+
+fn tmpdir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("amca-out-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn short() -> Scenario {
+    Scenario::from_toml_with("", &["task.duration=0.5".into()]).unwrap()
+}
+
+fn temporaries(dir: &Path) -> Vec<String> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".tmp"))
+        .collect()
+}
+
+fn assert_consistent(dir: &Path) {
+    let files = output::read_complete(dir).unwrap();
+    let names: Vec<&str> = files.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(names, ["run.csv", "summary.json", "scenario.toml"]);
+    let csv = std::fs::read_to_string(dir.join("run.csv")).unwrap();
+    let fields = csv.lines().next().unwrap().split(',').count();
+    assert!(csv.lines().all(|l| l.split(',').count() == fields));
+    let summary: sim::Summary =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(csv.lines().count() as u64, summary.steps + 1);
+    // scenario.toml is the resolved scenario: it loads back to the same experiment.
+    let again = Scenario::load(&dir.join("scenario.toml"), &[]).unwrap();
+    assert_eq!(again.steps, summary.steps);
+}
+
+#[test]
+fn a_second_writer_fails_at_once_while_the_first_holds_the_folder() {
+    let dir = tmpdir("locked");
+    let held = OutputDir::lock(&dir).unwrap();
+    let err = run_to_dir(&short(), &dir).unwrap_err();
+    assert!(matches!(err, OutputError::Locked { .. }), "{err}");
+    assert!(err.to_string().contains("another amca process"), "{err}");
+    drop(held);
+    run_to_dir(&short(), &dir).unwrap();
+    assert_consistent(&dir);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn concurrent_writers_never_mix_their_files() {
+    let dir = tmpdir("concurrent");
+    let a = Scenario::from_toml_with("", &["task.duration=2".into()]).unwrap();
+    let b = Scenario::from_toml_with("", &["task.duration=1".into()]).unwrap();
+    let (ra, rb) = std::thread::scope(|s| {
+        let ha = s.spawn(|| run_to_dir(&a, &dir));
+        let hb = s.spawn(|| run_to_dir(&b, &dir));
+        (ha.join().unwrap(), hb.join().unwrap())
+    });
+    // Either one was refused with Locked, or they ran one after the other.
+    for r in [&ra, &rb] {
+        if let Err(e) = r {
+            assert!(matches!(e, OutputError::Locked { .. }), "{e}");
+        }
+    }
+    assert!(ra.is_ok() || rb.is_ok());
+    assert_consistent(&dir);
+    assert!(temporaries(&dir).is_empty());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[cfg(unix)]
+#[test]
+fn symlinks_at_the_old_temporary_name_and_the_target_are_not_followed() {
+    let dir = tmpdir("symlink");
+    let victim = dir.join("victim");
+    std::fs::write(&victim, "precious").unwrap();
+    let out = dir.join("o");
+    std::fs::create_dir_all(&out).unwrap();
+    std::os::unix::fs::symlink(&victim, out.join("run.csv.tmp")).unwrap();
+    std::os::unix::fs::symlink(&victim, out.join("summary.json")).unwrap();
+    run_to_dir(&short(), &out).unwrap();
+    assert_eq!(std::fs::read_to_string(&victim).unwrap(), "precious");
+    let meta = std::fs::symlink_metadata(out.join("summary.json")).unwrap();
+    assert!(
+        meta.file_type().is_file(),
+        "summary.json is still a symlink"
+    );
+    assert_consistent(&out);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_failure_between_the_files_leaves_no_marker_and_no_temporary() {
+    let dir = tmpdir("between");
+    run_to_dir(&short(), &dir).unwrap();
+    assert_consistent(&dir);
+    // summary.json replaced by a non-empty folder: renaming the new summary over it fails
+    // after run.csv has been renamed.
+    std::fs::remove_file(dir.join("summary.json")).unwrap();
+    std::fs::create_dir_all(dir.join("summary.json").join("x")).unwrap();
+    let long = Scenario::from_toml_with("", &["task.duration=1".into()]).unwrap();
+    let err = run_to_dir(&long, &dir).unwrap_err();
+    assert!(err.to_string().contains("summary.json"), "{err}");
+    assert!(
+        output::read_complete(&dir).is_err(),
+        "a marker after a failed commit"
+    );
+    assert!(!dir.join(output::MARKER_FILE).exists());
+    assert!(temporaries(&dir).is_empty(), "{:?}", temporaries(&dir));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_failed_write_leaves_no_temporary_and_a_killed_one_is_cleaned_up() {
+    let dir = tmpdir("failed");
+    {
+        let out = OutputDir::lock(&dir).unwrap();
+        let mut f = out.create("run.csv").unwrap();
+        std::io::Write::write_all(&mut f, b"t,q1\n0,").unwrap();
+        assert_eq!(temporaries(&dir).len(), 1);
+        // The recorder fails here: the staged file is dropped, never committed.
+    }
+    assert!(temporaries(&dir).is_empty());
+    assert!(!dir.join("run.csv").exists());
+    // A killed writer's temporary (left by SIGKILL) is removed by the next writer.
+    std::fs::write(dir.join(".amca-run.csv.AbCdEf.tmp"), vec![b'x'; 1000]).unwrap();
+    run_to_dir(&short(), &dir).unwrap();
+    assert!(temporaries(&dir).is_empty());
+    assert_consistent(&dir);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn an_output_above_the_limit_is_refused_before_anything_is_written() {
+    let dir = std::env::temp_dir().join(format!("amca-out-large-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let sc = Scenario::from_toml_with(
+        "",
+        &[
+            "task.duration=10000".into(),
+            "rates.control_period=1e-5".into(),
+        ],
+    )
+    .unwrap();
+    let (rows, bytes) = sim::estimate_csv(&sc);
+    assert_eq!(rows, 1_000_000_000);
+    assert!(bytes > 400_000_000_000, "{bytes}");
+    let err = run_to_dir(&sc, &dir).unwrap_err();
+    let OutputError::TooLarge {
+        suggested_decimation,
+        ..
+    } = err
+    else {
+        panic!("{err}")
+    };
+    assert!(err.to_string().contains("--allow-large-output"));
+    assert!(!dir.exists());
+    // The suggested decimation fits under the limit.
+    let sc = Scenario::from_toml_with(
+        "",
+        &[
+            "task.duration=10000".into(),
+            "rates.control_period=1e-5".into(),
+            format!("record.decimation={suggested_decimation}"),
+        ],
+    )
+    .unwrap();
+    assert!(sim::estimate_csv(&sc).1 <= sim::output::MAX_OUTPUT_BYTES);
+    // A small limit refuses the short run too; allowing it writes it.
+    let opts = RunOptions {
+        max_output_bytes: 1000,
+        ..RunOptions::default()
+    };
+    assert!(run_to_dir_with(&short(), &dir, &opts, |_, _| {}).is_err());
+    let opts = RunOptions {
+        allow_large_output: true,
+        ..opts
+    };
+    run_to_dir_with(&short(), &dir, &opts, |_, _| {}).unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+}
