@@ -35,6 +35,7 @@ pub mod output;
 pub mod overrides;
 mod record;
 mod scenario;
+pub mod shortest;
 mod simulator;
 pub mod sweep;
 

@@ -40,6 +40,20 @@ const TMP_PREFIX: &str = ".amca-";
 /// Suffix of every temporary file.
 const TMP_SUFFIX: &str = ".tmp";
 
+/// A new temporary `.amca-<name>.<random>.tmp` in `dir`, created exclusively, readable
+/// like a file made by `File::create` (0o666 less the umask; tempfile's default is 0o600).
+fn new_temp(dir: &Path, name: &str) -> io::Result<tempfile::NamedTempFile> {
+    let prefix = format!("{TMP_PREFIX}{name}.");
+    let mut b = tempfile::Builder::new();
+    b.prefix(&prefix).suffix(TMP_SUFFIX);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        b.permissions(std::fs::Permissions::from_mode(0o666));
+    }
+    b.tempfile_in(dir)
+}
+
 /// The largest estimated `run.csv` written without `--allow-large-output`, bytes (2 GB).
 pub const MAX_OUTPUT_BYTES: u64 = 2_000_000_000;
 
@@ -181,14 +195,10 @@ impl OutputDir {
     /// Starts writing `name` (a plain file name): an exclusively created temporary with a
     /// unique name in the folder.
     pub fn create(&self, name: &str) -> Result<StagedFile, OutputError> {
-        let tmp = tempfile::Builder::new()
-            .prefix(&format!("{TMP_PREFIX}{name}."))
-            .suffix(TMP_SUFFIX)
-            .tempfile_in(&self.dir)
-            .map_err(|source| OutputError::Io {
-                path: self.dir.join(name),
-                source,
-            })?;
+        let tmp = new_temp(&self.dir, name).map_err(|source| OutputError::Io {
+            path: self.dir.join(name),
+            source,
+        })?;
         Ok(StagedFile {
             name: name.to_string(),
             out: BufWriter::with_capacity(1 << 16, tmp),
@@ -298,10 +308,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
     let name = path
         .file_name()
         .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
-    let mut tmp = tempfile::Builder::new()
-        .prefix(&format!("{TMP_PREFIX}{name}."))
-        .suffix(TMP_SUFFIX)
-        .tempfile_in(dir)?;
+    let mut tmp = new_temp(dir, &name)?;
     tmp.write_all(bytes)?;
     tmp.as_file().sync_all()?;
     tmp.persist(path).map_err(|e| e.error)?;

@@ -101,25 +101,28 @@ impl<A: Recorder, B: Recorder> Recorder for (A, B) {
 }
 
 /// The CSV header for `n_theta` parameters: `t,q1,q2,qd1,qd2,y1,y2,yd1,yd2,e1,e2,u1,u2,
-/// tau1,tau2,theta1,…,thetaN,yt1,yt2` (`yt` is the true projection at t, `y` the received
-/// frame).
+/// tau1,tau2,theta1,…,thetaN,yt1,yt2,sat1,sat2,frame` (`yt` is the true projection at t,
+/// `y` the received frame; `sat1`, `sat2`, `frame` are 0/1 flags, appended last so that
+/// readers of the older columns keep working). Units: README, section "run.csv".
 pub fn csv_header(n_theta: usize) -> String {
     let mut h = String::from("t,q1,q2,qd1,qd2,y1,y2,yd1,yd2,e1,e2,u1,u2,tau1,tau2");
     for i in 1..=n_theta {
         h.push_str(&format!(",theta{i}"));
     }
-    h.push_str(",yt1,yt2");
+    h.push_str(",yt1,yt2,sat1,sat2,frame");
     h
 }
 
-/// Streams every `decimation`-th step as a CSV row (shortest round-trip float formatting,
-/// so the bytes are deterministic).
+/// Streams every `decimation`-th step as a CSV row: floats in shortest round-trip form,
+/// byte-identical to `{}` ([`crate::shortest`]), flags as `0`/`1`; each row is built in
+/// one reused buffer and written with one `write_all` (no allocation per step).
 pub struct CsvRecorder<W: Write> {
     out: W,
     decimation: u64,
     seen: u64,
     header_written: bool,
     n_theta: usize,
+    row: Vec<u8>,
 }
 
 impl<W: Write> CsvRecorder<W> {
@@ -131,50 +134,60 @@ impl<W: Write> CsvRecorder<W> {
             seen: 0,
             header_written: false,
             n_theta,
+            row: Vec::with_capacity(1024),
         }
+    }
+
+    fn write_header(&mut self) -> io::Result<()> {
+        self.header_written = true;
+        writeln!(self.out, "{}", csv_header(self.n_theta))
     }
 
     /// Writes the header if no row came, flushes and returns the writer.
     pub fn finish(mut self) -> io::Result<W> {
         if !self.header_written {
-            writeln!(self.out, "{}", csv_header(self.n_theta))?;
+            self.write_header()?;
         }
         self.out.flush()?;
         Ok(self.out)
     }
 }
 
+/// Appends `x` and a comma.
+#[inline]
+fn field(row: &mut Vec<u8>, x: f64) {
+    crate::shortest::push(row, x);
+    row.push(b',');
+}
+
 impl<W: Write> Recorder for CsvRecorder<W> {
     fn record(&mut self, s: &StepRecord) -> io::Result<()> {
         if !self.header_written {
-            writeln!(self.out, "{}", csv_header(self.n_theta))?;
-            self.header_written = true;
+            self.write_header()?;
         }
         if self.seen.is_multiple_of(self.decimation) {
-            let o = &mut self.out;
-            write!(
-                o,
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-                s.t,
-                s.q[0],
-                s.q[1],
-                s.qd[0],
-                s.qd[1],
-                s.y[0],
-                s.y[1],
-                s.y_d[0],
-                s.y_d[1],
-                s.e[0],
-                s.e[1],
-                s.u[0],
-                s.u[1],
-                s.tau[0],
-                s.tau[1]
-            )?;
-            for th in s.theta() {
-                write!(o, ",{th}")?;
+            let row = &mut self.row;
+            row.clear();
+            field(row, s.t);
+            for pair in [s.q, s.qd, s.y, s.y_d, s.e, s.u, s.tau] {
+                field(row, pair[0]);
+                field(row, pair[1]);
             }
-            writeln!(o, ",{},{}", s.y_true[0], s.y_true[1])?;
+            for th in s.theta() {
+                field(row, *th);
+            }
+            field(row, s.y_true[0]);
+            field(row, s.y_true[1]);
+            let flag = |b: bool| if b { b'1' } else { b'0' };
+            row.extend_from_slice(&[
+                flag(s.saturated[0]),
+                b',',
+                flag(s.saturated[1]),
+                b',',
+                flag(s.new_frame),
+                b'\n',
+            ]);
+            self.out.write_all(row)?;
         }
         self.seen += 1;
         Ok(())

@@ -186,3 +186,71 @@ fn an_output_above_the_limit_is_refused_before_anything_is_written() {
     run_to_dir_with(&short(), &dir, &opts, |_, _| {}).unwrap();
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The `write!("{}")` rows of before the lean path, for comparison.
+struct DisplayRows(Vec<String>);
+
+impl sim::Recorder for DisplayRows {
+    fn record(&mut self, s: &sim::StepRecord) -> std::io::Result<()> {
+        let mut r = format!(
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            s.t,
+            s.q[0],
+            s.q[1],
+            s.qd[0],
+            s.qd[1],
+            s.y[0],
+            s.y[1],
+            s.y_d[0],
+            s.y_d[1],
+            s.e[0],
+            s.e[1],
+            s.u[0],
+            s.u[1],
+            s.tau[0],
+            s.tau[1]
+        );
+        for th in s.theta() {
+            r += &format!(",{th}");
+        }
+        r += &format!(",{},{}", s.y_true[0], s.y_true[1]);
+        r += &format!(
+            ",{},{},{}",
+            u8::from(s.saturated[0]),
+            u8::from(s.saturated[1]),
+            u8::from(s.new_frame)
+        );
+        self.0.push(r);
+        Ok(())
+    }
+}
+
+#[test]
+fn csv_rows_are_byte_identical_to_display_formatting() {
+    for set in [
+        vec![],
+        vec![
+            "noise.pixel_sigma=0.5".to_string(),
+            "controller.mode=voltage".into(),
+        ],
+        vec!["amplifier.v_max=0.5".to_string(), "task.duration=2".into()],
+    ] {
+        let sc = Scenario::from_toml_with("", &set).unwrap();
+        let mut rec = (
+            sim::CsvRecorder::new(Vec::new(), sc.theta_hat0.len(), 1),
+            DisplayRows(Vec::new()),
+        );
+        let out = sim::run(&sc, &mut rec);
+        assert!(out.is_ok());
+        let csv = String::from_utf8(rec.0.finish().unwrap()).unwrap();
+        let mut lines = csv.lines();
+        assert_eq!(lines.next().unwrap(), sim::csv_header(sc.theta_hat0.len()));
+        let rows: Vec<&str> = lines.collect();
+        assert_eq!(rows.len(), rec.1.0.len());
+        for (a, b) in rows.iter().zip(&rec.1.0) {
+            assert_eq!(a, b);
+        }
+        // Saturated and frame flags are really written (the v_max case saturates).
+        assert!(rows.iter().any(|r| r.ends_with(",1")));
+    }
+}
