@@ -297,17 +297,25 @@ fn summary_table(s: &sim::Summary) -> String {
 
 fn check(path: &Path, set: &[String]) -> Result<(), Failure> {
     let scenario = load(path, set)?;
-    let text = toml::to_string(&scenario.file).map_err(Failure::input)?;
+    let text = sim::resolved::to_commented_toml(&scenario.file);
+    let theta: Vec<String> = scenario.theta.iter().map(|v| significant(*v)).collect();
     out(&format!(
-        "# {} is valid; resolved with every default:\n{text}\n# derived: y(0) = ({:.3}, {:.3}) px, target y_f = ({:.3}, {:.3}) px, {} control steps, θ = {:?}\n",
+        "# {} is valid; resolved with every default:\n{text}\n# derived: y(0) = ({:.3}, {:.3}) px, target y_f = ({:.3}, {:.3}) px, {} control steps, θ = [{}]\n",
         path.display(),
         scenario.y0[0],
         scenario.y0[1],
         scenario.target[0],
         scenario.target[1],
         scenario.steps,
-        scenario.theta.as_slice()
+        theta.join(", ")
     ))
+}
+
+/// `x` to 12 significant digits, shortest form: 0.16104000000000002 prints 0.16104.
+fn significant(x: f64) -> String {
+    format!("{x:.11e}")
+        .parse::<f64>()
+        .map_or_else(|_| x.to_string(), |v| v.to_string())
 }
 
 fn sweep_cmd(path: &Path, out_dir: &Path, jobs: usize) -> Result<(), Failure> {

@@ -34,6 +34,7 @@ pub mod input;
 pub mod output;
 pub mod overrides;
 mod record;
+pub mod resolved;
 mod scenario;
 pub mod shortest;
 mod simulator;
@@ -141,8 +142,7 @@ pub fn run_to_dir_with(
     let json = serde_json::to_string_pretty(&outcome.summary)
         .map_err(|e| io_at("summary.json")(io::Error::other(e)))?;
     let summary = out.create_with("summary.json", format!("{json}\n").as_bytes())?;
-    let resolved =
-        toml::to_string(&scenario.file).map_err(|e| io_at("scenario.toml")(io::Error::other(e)))?;
+    let resolved = resolved::to_commented_toml(&scenario.file);
     let resolved = out.create_with("scenario.toml", resolved.as_bytes())?;
     out.commit(vec![csv, summary, resolved])?;
     Ok(outcome)
