@@ -187,8 +187,8 @@ fn main() -> ExitCode {
     }
 }
 
-fn load(path: &Path, set: &[String]) -> Result<sim::Scenario, Failure> {
-    sim::Scenario::load(path, set).map_err(|e| {
+fn load(path: &Path, set: &[String]) -> Result<(sim::ScenarioFile, sim::Scenario), Failure> {
+    sim::Scenario::load_file(path, set).map_err(|e| {
         if matches!(e, sim::ScenarioError::Parse { .. }) && looks_like_a_sweep(path) {
             Failure::input(format!(
                 "{} looks like a sweep file (it has `base`, `vary`, `samples` or `variants`): run it with `amca sweep {}`\n{e}",
@@ -214,14 +214,15 @@ fn looks_like_a_sweep(path: &Path) -> bool {
 }
 
 fn run(path: &Path, out_dir: &Path, set: &[String], allow_large: bool) -> Result<(), Failure> {
-    let scenario = load(path, set)?;
+    let (file, scenario) = load(path, set)?;
     let options = sim::RunOptions {
         allow_large_output: allow_large,
+        file: Some(&file),
         ..sim::RunOptions::default()
     };
     let start = Instant::now();
     // A bar only on a terminal, and only once a run has taken more than a second.
-    let bar = ProgressBar::with_draw_target(Some(scenario.steps), ProgressDrawTarget::hidden());
+    let bar = ProgressBar::with_draw_target(Some(scenario.steps()), ProgressDrawTarget::hidden());
     bar.set_style(
         ProgressStyle::with_template("{bar:40} {percent}% simulated, {elapsed} elapsed, ETA {eta}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
@@ -250,7 +251,8 @@ fn run(path: &Path, out_dir: &Path, set: &[String], allow_large: bool) -> Result
         None => Ok(()),
         Some(e) => Err(Failure::simulation(format!(
             "the simulation failed ({} of {} steps kept in run.csv): {e}",
-            s.steps, scenario.steps
+            s.steps,
+            scenario.steps()
         ))),
     }
 }
@@ -296,17 +298,23 @@ fn summary_table(s: &sim::Summary) -> String {
 }
 
 fn check(path: &Path, set: &[String]) -> Result<(), Failure> {
-    let scenario = load(path, set)?;
-    let text = sim::resolved::to_commented_toml(&scenario.file);
-    let theta: Vec<String> = scenario.theta.iter().map(|v| significant(*v)).collect();
+    let (file, scenario) = load(path, set)?;
+    // Whatever would fail at t = 0 fails here.
+    scenario.dry_run().map_err(|e| {
+        Failure::input(format!(
+            "the scenario is valid but its first control step fails: {e}"
+        ))
+    })?;
+    let text = sim::resolved::to_commented_toml(&file);
+    let theta: Vec<String> = scenario.theta().iter().map(|v| significant(*v)).collect();
     out(&format!(
         "# {} is valid; resolved with every default:\n{text}\n# derived: y(0) = ({:.3}, {:.3}) px, target y_f = ({:.3}, {:.3}) px, {} control steps, θ = [{}]\n",
         path.display(),
-        scenario.y0[0],
-        scenario.y0[1],
-        scenario.target[0],
-        scenario.target[1],
-        scenario.steps,
+        scenario.y0()[0],
+        scenario.y0()[1],
+        scenario.target()[0],
+        scenario.target()[1],
+        scenario.steps(),
         theta.join(", ")
     ))
 }

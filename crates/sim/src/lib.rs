@@ -29,21 +29,35 @@
 //! assert!(outcome.summary.final_abs_error.iter().all(|e| *e < 1.0));
 //! ```
 
+mod camera;
 mod error;
 pub mod input;
+mod laws;
 pub mod output;
 pub mod overrides;
+mod plant;
 mod record;
+mod report;
 pub mod resolved;
 mod scenario;
 pub mod shortest;
 mod simulator;
 pub mod sweep;
 
-pub use error::{ScenarioError, SimError};
-pub use record::{CsvRecorder, MAX_THETA, Recorder, Series, StepRecord, Summary, csv_header};
+pub use camera::{FramePipeline, GeometricPipeline, TrueImage};
+pub use error::{FailureCause, ScenarioError, SimError};
+pub use laws::{
+    ArmModelKind, ControllerKind, ControllerSection, DynServo, Mode, PdGains, ServoCommand,
+    SignKind,
+};
+pub use plant::{JointState, Scheme, TruePlant, rk4};
+pub use record::{
+    CLAIM_FINAL_ERROR_PX, CsvRecorder, MAX_THETA, Recorder, RunStatus, Series, StepRecord, Summary,
+    csv_header,
+};
+pub use report::{Issue, Report};
 pub use scenario::*;
-pub use simulator::{RunError, RunOutcome, Simulation, run, run_with_progress, true_parameters};
+pub use simulator::{RunError, RunOutcome, Simulation, run, run_with_progress};
 
 use std::io;
 use std::path::Path;
@@ -54,19 +68,23 @@ pub const MAX_LATENCY_FRAMES: u32 = 15;
 pub use output::{OutputError, write_atomic};
 
 /// Options of [`run_to_dir_with`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct RunOptions {
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunOptions<'a> {
     /// Write `run.csv` even when its estimate is above `max_output_bytes`.
     pub allow_large_output: bool,
     /// The largest estimated `run.csv` written without `allow_large_output`, bytes.
     pub max_output_bytes: u64,
+    /// The resolved file the scenario was built from (`Scenario::load_file`): written as
+    /// `scenario.toml`, commented ([`resolved`]), with the other files.
+    pub file: Option<&'a ScenarioFile>,
 }
 
-impl Default for RunOptions {
+impl Default for RunOptions<'_> {
     fn default() -> Self {
         Self {
             allow_large_output: false,
             max_output_bytes: output::MAX_OUTPUT_BYTES,
+            file: None,
         }
     }
 }
@@ -78,14 +96,14 @@ const CSV_BYTES_PER_VALUE: u64 = 20;
 /// The rows and an estimate of the bytes of the `run.csv` that [`run_to_dir`] writes for
 /// `scenario` (every `record.decimation`-th control step, plus the header).
 pub fn estimate_csv(scenario: &Scenario) -> (u64, u64) {
-    let decimation = u64::from(scenario.file.record.decimation.max(1));
-    let rows = scenario.steps.div_ceil(decimation);
-    let columns = csv_header(scenario.theta_hat0.len()).split(',').count() as u64;
+    let decimation = u64::from(scenario.decimation().max(1));
+    let rows = scenario.steps().div_ceil(decimation);
+    let columns = csv_header(scenario.n_theta()).split(',').count() as u64;
     (rows, rows.saturating_mul(columns * CSV_BYTES_PER_VALUE))
 }
 
-/// Runs `scenario` into `dir` with the default [`RunOptions`]: `run.csv`, `summary.json`
-/// and `scenario.toml`, committed together (see [`output`]). Returns the outcome, also
+/// Runs `scenario` into `dir` with the default [`RunOptions`]: `run.csv` and
+/// `summary.json` (and `scenario.toml` when [`RunOptions::file`] is given), committed together (see [`output`]). Returns the outcome, also
 /// when the simulation stopped early (the files then hold everything up to the failure).
 pub fn run_to_dir(scenario: &Scenario, dir: &Path) -> Result<RunOutcome, OutputError> {
     run_to_dir_with(scenario, dir, &RunOptions::default(), |_, _| {})
@@ -110,19 +128,19 @@ pub fn run_to_dir_with_progress(
 pub fn run_to_dir_with(
     scenario: &Scenario,
     dir: &Path,
-    options: &RunOptions,
+    options: &RunOptions<'_>,
     progress: impl FnMut(u64, u64),
 ) -> Result<RunOutcome, OutputError> {
     let (rows, estimate) = estimate_csv(scenario);
     if !options.allow_large_output && estimate > options.max_output_bytes {
-        let decimation = u64::from(scenario.file.record.decimation.max(1));
+        let decimation = u64::from(scenario.decimation().max(1));
         let per_row = estimate / rows.max(1);
         let fits = (options.max_output_bytes / per_row.max(1)).max(1);
         return Err(OutputError::TooLarge {
             estimate,
             rows,
             limit: options.max_output_bytes,
-            suggested_decimation: (scenario.steps.div_ceil(fits)).max(decimation + 1),
+            suggested_decimation: (scenario.steps().div_ceil(fits)).max(decimation + 1),
         });
     }
     let out = output::OutputDir::lock(dir)?;
@@ -131,8 +149,7 @@ pub fn run_to_dir_with(
         move |source: io::Error| OutputError::Io { path, source }
     };
     let csv = out.create("run.csv")?;
-    let n_theta = scenario.theta_hat0.len();
-    let mut rec = CsvRecorder::new(csv, n_theta, scenario.file.record.decimation);
+    let mut rec = CsvRecorder::new(csv, scenario.n_theta(), scenario.decimation());
     let outcome = run_with_progress(scenario, &mut rec, progress);
     let outcome = match outcome.error {
         Some(RunError::Io(e)) => return Err(io_at("run.csv")(e)),
@@ -142,8 +159,11 @@ pub fn run_to_dir_with(
     let json = serde_json::to_string_pretty(&outcome.summary)
         .map_err(|e| io_at("summary.json")(io::Error::other(e)))?;
     let summary = out.create_with("summary.json", format!("{json}\n").as_bytes())?;
-    let resolved = resolved::to_commented_toml(&scenario.file);
-    let resolved = out.create_with("scenario.toml", resolved.as_bytes())?;
-    out.commit(vec![csv, summary, resolved])?;
+    let mut files = vec![csv, summary];
+    if let Some(file) = options.file {
+        let resolved = resolved::to_commented_toml(file);
+        files.push(out.create_with("scenario.toml", resolved.as_bytes())?);
+    }
+    out.commit(files)?;
     Ok(outcome)
 }

@@ -8,11 +8,11 @@
 //! `target` is given) is removed. The text loads back to the same scenario.
 //!
 //! ```
-//! let sc = sim::Scenario::from_toml_with("", &["gains.k_p[0]=8.5".into()]).unwrap();
-//! let text = sim::resolved::to_commented_toml(&sc.file);
+//! let file = sim::ScenarioFile::from_toml_with("", &["gains.k_p[0]=8.5".into()]).unwrap();
+//! let text = sim::resolved::to_commented_toml(&file);
 //! assert!(text.contains("k_p = [8.5, 7.0]"));
 //! assert!(text.contains("alpha = 67567.0               # px/m [paper]"));
-//! assert_eq!(sim::Scenario::from_toml(&text).unwrap().file, sc.file);
+//! assert_eq!(sim::ScenarioFile::from_toml_with(&text, &[]).unwrap(), file);
 //! ```
 
 use crate::scenario::{DEFAULT_SCENARIO_TOML, ScenarioFile};
@@ -86,17 +86,17 @@ fn to_edit_value(v: &toml::Value) -> Option<Value> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::Scenario;
+    use crate::ScenarioFile;
 
     #[test]
     fn the_default_resolves_to_the_default_text() {
-        let sc = Scenario::from_toml("").unwrap();
-        assert_eq!(to_commented_toml(&sc.file), DEFAULT_SCENARIO_TOML);
+        let file = ScenarioFile::from_toml_with("", &[]).unwrap();
+        assert_eq!(to_commented_toml(&file), DEFAULT_SCENARIO_TOML);
     }
 
     #[test]
     fn changed_values_keep_their_comments_and_load_back() {
-        let sc = Scenario::from_toml_with(
+        let file = ScenarioFile::from_toml_with(
             "[task]\ntarget = [480.0, 450.0]\n[camera]\nz = 1.1\n",
             &[
                 "controller.mode=voltage".into(),
@@ -104,7 +104,7 @@ mod tests {
             ],
         )
         .unwrap();
-        let text = to_commented_toml(&sc.file);
+        let text = to_commented_toml(&file);
         assert!(
             text.contains("z = 1.1                       # m [ours]"),
             "{text}"
@@ -113,6 +113,7 @@ mod tests {
         assert!(text.contains("pixel_sigma = 0.1"), "{text}");
         assert!(text.contains("target = [480.0, 450.0]"), "{text}");
         assert!(!text.contains("target_offset"), "{text}");
-        assert_eq!(Scenario::from_toml(&text).unwrap().file, sc.file);
+        assert_eq!(ScenarioFile::from_toml_with(&text, &[]).unwrap(), file);
+        crate::Scenario::build(&file).unwrap();
     }
 }

@@ -2,7 +2,7 @@
 //! with a marker written last, no temporary left behind.
 
 use sim::output::{self, OutputDir, OutputError};
-use sim::{RunOptions, Scenario, run_to_dir, run_to_dir_with};
+use sim::{RunOptions, Scenario, ScenarioFile, run_to_dir_with};
 use std::path::{Path, PathBuf};
 
 fn tmpdir(name: &str) -> PathBuf {
@@ -14,6 +14,17 @@ fn tmpdir(name: &str) -> PathBuf {
 
 fn short() -> Scenario {
     Scenario::from_toml_with("", &["task.duration=0.5".into()]).unwrap()
+}
+
+/// `amca run`'s way: run.csv, summary.json and the resolved scenario.toml.
+fn run_to_dir(sc: &Scenario, dir: &Path) -> Result<sim::RunOutcome, OutputError> {
+    let file =
+        ScenarioFile::from_toml_with("", &[format!("task.duration={}", sc.duration())]).unwrap();
+    let opts = RunOptions {
+        file: Some(&file),
+        ..RunOptions::default()
+    };
+    run_to_dir_with(sc, dir, &opts, |_, _| {})
 }
 
 fn temporaries(dir: &Path) -> Vec<String> {
@@ -37,7 +48,7 @@ fn assert_consistent(dir: &Path) {
     assert_eq!(csv.lines().count() as u64, summary.steps + 1);
     // scenario.toml is the resolved scenario: it loads back to the same experiment.
     let again = Scenario::load(&dir.join("scenario.toml"), &[]).unwrap();
-    assert_eq!(again.steps, summary.steps);
+    assert_eq!(again.steps(), summary.steps);
 }
 
 #[test]
@@ -150,6 +161,7 @@ fn an_output_above_the_limit_is_refused_before_anything_is_written() {
     )
     .unwrap();
     let (rows, bytes) = sim::estimate_csv(&sc);
+    let run_to_dir = |sc: &Scenario, dir: &Path| sim::run_to_dir(sc, dir);
     assert_eq!(rows, 1_000_000_000);
     assert!(bytes > 400_000_000_000, "{bytes}");
     let err = run_to_dir(&sc, &dir).unwrap_err();
@@ -237,14 +249,14 @@ fn csv_rows_are_byte_identical_to_display_formatting() {
     ] {
         let sc = Scenario::from_toml_with("", &set).unwrap();
         let mut rec = (
-            sim::CsvRecorder::new(Vec::new(), sc.theta_hat0.len(), 1),
+            sim::CsvRecorder::new(Vec::new(), sc.n_theta(), 1),
             DisplayRows(Vec::new()),
         );
         let out = sim::run(&sc, &mut rec);
         assert!(out.is_ok());
         let csv = String::from_utf8(rec.0.finish().unwrap()).unwrap();
         let mut lines = csv.lines();
-        assert_eq!(lines.next().unwrap(), sim::csv_header(sc.theta_hat0.len()));
+        assert_eq!(lines.next().unwrap(), sim::csv_header(sc.n_theta()));
         let rows: Vec<&str> = lines.collect();
         assert_eq!(rows.len(), rec.1.0.len());
         for (a, b) in rows.iter().zip(&rec.1.0) {
