@@ -84,5 +84,7 @@ pub use regressor::{
     VoltageTheta, regressor, regressor_trig, voltage_parameters, voltage_regressor,
 };
 
-/// Re-export of the nalgebra version this crate's types come from.
+/// Re-export of nalgebra 0.35, the version this crate's types (and those of `camera-model`,
+/// `trajectory`, `amca` and `sim`) come from: `use robot_model::nalgebra::Vector2;` names
+/// exactly these types, whichever nalgebra a dependent crate also depends on.
 pub use nalgebra;
