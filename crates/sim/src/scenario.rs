@@ -72,13 +72,13 @@ impl TryFrom<toml::Table> for RobotSection {
             Some(toml::Value::Integer(v)) => v as f64,
             Some(other) => {
                 return Err(format!(
-                    "payload: expected a number, found {}",
+                    "robot.payload: expected a number, found {}",
                     other.type_str()
                 ));
             }
         };
-        let params =
-            PhysicalParams::deserialize(toml::Value::Table(table)).map_err(|e| e.to_string())?;
+        let params = PhysicalParams::deserialize(toml::Value::Table(table))
+            .map_err(|e| crate::input::section_error("robot", &e, &["payload"]))?;
         Ok(Self { params, payload })
     }
 }
@@ -258,12 +258,12 @@ impl ScenarioFile {
     /// Parses scenario text over the defaults and applies `path=value` overrides (as
     /// `amca run --set`); the values are not validated yet (see [`Scenario::build`]).
     pub fn from_toml_with(text: &str, overrides: &[String]) -> Result<Self, ScenarioError> {
-        let parse = |e: toml::de::Error| ScenarioError::Parse {
-            message: e.to_string(),
-        };
+        crate::input::check_text(text)?;
+        let parse = crate::input::parse_error;
         let user: toml::Table = text.parse().map_err(parse)?;
-        // Check the file as written first, so unknown keys are reported against it.
-        let _: ScenarioFile = user.clone().try_into().map_err(parse)?;
+        // Check the file as written first (with its spans, so that every message has a
+        // line), so unknown keys are reported against it.
+        let _: ScenarioFile = toml::from_str(text).map_err(parse)?;
         let mut table = crate::overrides::default_table();
         // A file that names an absolute target drops the default offset.
         if user
@@ -323,10 +323,7 @@ impl Scenario {
         path: &Path,
         overrides: &[String],
     ) -> Result<(ScenarioFile, Self), ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = crate::input::read_file(path)?;
         let file = ScenarioFile::from_toml_with(&text, overrides)?;
         let sc = Self::build(&file)?;
         Ok((file, sc))
