@@ -1,9 +1,9 @@
 //! Project automation behind `cargo xtask` (a plain workspace member, P3 of the style
 //! guide): `reproduce` reruns the paper's study, redraws its figures and checks its claims;
 //! `bench` runs the benchmarks briefly and prints their table; `studies` compares baselines and
-//! maps robustness (docs/baselines.md, docs/robustness.md).
+//! maps robustness (docs/baselines.md, docs/robustness.md). Figures are drawn by the
+//! `figures` crate, the same code as `amca plot`.
 
 pub mod bench;
-pub mod plot;
 pub mod reproduce;
 pub mod studies;

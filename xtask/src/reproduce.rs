@@ -1,7 +1,7 @@
 //! `cargo xtask reproduce`: rerun the paper's simulation study, redraw figures 2–9 from the
 //! recorded runs and check each of the paper's claims with a number.
 
-use crate::plot::{Figure, Line, Panel, Stroke, colors, render, thin};
+use figures::{Figure, RunSeries, overview, paper_figures, render};
 use sim::{CsvRecorder, Scenario, Series, StepRecord, Summary};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -126,291 +126,34 @@ fn run_scenario(name: &'static str, file: &'static str, opts: &Options) -> Resul
     })
 }
 
-fn series(rows: &[StepRecord], f: impl Fn(&StepRecord) -> f64) -> Vec<(f64, f64)> {
-    thin(&rows.iter().map(|r| (r.t, f(r))).collect::<Vec<_>>(), 3000)
-}
-
-fn line(
-    label: &str,
-    points: Vec<(f64, f64)>,
-    color: plotters::style::RGBColor,
-    stroke: Stroke,
-    width: u32,
-) -> Line {
-    Line {
+/// The run as the figure module reads it.
+pub fn run_series(run: &Run, label: &str) -> RunSeries {
+    let col = |f: &dyn Fn(&StepRecord) -> f64| run.rows.iter().map(f).collect::<Vec<_>>();
+    let n_theta = run.rows.first().map_or(0, |r| r.n_theta);
+    RunSeries {
         label: label.into(),
-        points,
-        color,
-        stroke,
-        width,
+        t: col(&|r| r.t),
+        y: [col(&|r| r.y_true[0]), col(&|r| r.y_true[1])],
+        y_d: [col(&|r| r.y_d[0]), col(&|r| r.y_d[1])],
+        e: [col(&|r| r.e[0]), col(&|r| r.e[1])],
+        u: [col(&|r| r.u[0]), col(&|r| r.u[1])],
+        theta_hat: (0..n_theta).map(|j| col(&|r| r.theta_hat[j])).collect(),
+        true_theta: run.summary.true_theta.clone(),
+        v_max: run.scenario.controller.v_max,
+        duration: run.summary.simulated_time,
     }
 }
 
-fn time_panel(caption: &str, y_label: &str, lines: Vec<Line>) -> Panel {
-    Panel {
-        caption: caption.into(),
-        x_label: "time t (s)".into(),
-        y_label: y_label.into(),
-        lines,
-        hlines: vec![],
-        invert_y: false,
-        equal_aspect: false,
-    }
-}
-
+/// Figures 2–9 (the figure module's paper set for the two runs) and the README overview.
 fn figures(paper: &Run, ideal: &Run) -> Vec<Figure> {
-    let (p, i) = (&paper.rows, &ideal.rows);
-    let size = (1100, 600);
-    let mut figs = Vec::new();
-    for (axis, fig, sym) in [(0usize, "fig2-y1", "y1"), (1, "fig3-y2", "y2")] {
-        figs.push(Figure {
-            name: fig.into(),
-            size,
-            panels: vec![time_panel(
-                &format!(
-                    "Fig. {}: image coordinate {sym}, actual and desired",
-                    axis + 2
-                ),
-                &format!("{sym} (px)"),
-                vec![
-                    line(
-                        &format!("{sym}, 33 Hz camera"),
-                        series(p, |r| r.y_true[axis]),
-                        colors::BLUE,
-                        Stroke::Solid,
-                        2,
-                    ),
-                    line(
-                        &format!("{sym}, ideal camera (1 kHz)"),
-                        series(i, |r| r.y_true[axis]),
-                        colors::VERMILLION,
-                        Stroke::Solid,
-                        1,
-                    ),
-                    line(
-                        &format!("{sym}_d, desired"),
-                        series(p, |r| r.y_d[axis]),
-                        colors::BLACK,
-                        Stroke::Dashed,
-                        2,
-                    ),
-                ],
-            )],
-        });
-    }
-    for (axis, fig, sym) in [
-        (0usize, "fig4-error-y1", "Δy1"),
-        (1, "fig5-error-y2", "Δy2"),
-    ] {
-        figs.push(Figure {
-            name: fig.into(),
-            size,
-            panels: vec![time_panel(
-                &format!(
-                    "Fig. {}: tracking error {sym} = y − y_d of the received frame",
-                    axis + 4
-                ),
-                &format!("{sym} (px)"),
-                vec![
-                    line(
-                        &format!("{sym}, 33 Hz camera"),
-                        series(p, |r| r.e[axis]),
-                        colors::BLUE,
-                        Stroke::Solid,
-                        2,
-                    ),
-                    line(
-                        &format!("{sym}, ideal camera"),
-                        series(i, |r| r.e[axis]),
-                        colors::VERMILLION,
-                        Stroke::Solid,
-                        1,
-                    ),
-                ],
-            )],
-        });
-    }
-    let v_max = paper.scenario.controller.v_max;
-    for (axis, fig) in [(0usize, "fig6-voltage-v1"), (1, "fig7-voltage-v2")] {
-        let mut panel = time_panel(
-            &format!(
-                "Fig. {}: output voltage V{} (joint {})",
-                axis + 6,
-                axis + 1,
-                axis + 2
-            ),
-            &format!("V{} (V)", axis + 1),
-            vec![
-                line(
-                    &format!("V{}, 33 Hz camera", axis + 1),
-                    series(p, |r| r.u[axis]),
-                    colors::BLUE,
-                    Stroke::Solid,
-                    1,
-                ),
-                line(
-                    &format!("V{}, ideal camera", axis + 1),
-                    series(i, |r| r.u[axis]),
-                    colors::VERMILLION,
-                    Stroke::Solid,
-                    2,
-                ),
-            ],
-        );
-        panel.hlines = vec![
-            (v_max, format!("±V_max = {v_max} V")),
-            (-v_max, String::new()),
-        ];
-        figs.push(Figure {
-            name: fig.into(),
-            size,
-            panels: vec![panel],
-        });
-    }
-    // Fig. 8: θ̂ against time, true values dotted; gravity terms on their own scale.
-    let truth = &paper.summary.true_theta;
-    let groups: [(&str, &[usize]); 2] = [
-        ("gravity parameters θ5, θ6 (N·m)", &[4, 5]),
-        (
-            "inertia θ1–θ4 (kg·m²) and friction θ7, θ8 (N·m·s/rad)",
-            &[0, 1, 2, 3, 6, 7],
-        ),
-    ];
-    let mut panels = Vec::new();
-    for (k, (caption, idx)) in groups.iter().enumerate() {
-        let mut lines = Vec::new();
-        for &j in idx.iter() {
-            let color = colors::CYCLE[j % colors::CYCLE.len()];
-            lines.push(line(
-                &format!("θ{} estimate", j + 1),
-                series(p, |r| r.theta_hat[j]),
-                color,
-                Stroke::Solid,
-                2,
-            ));
-            lines.push(line(
-                &format!("θ{} true", j + 1),
-                vec![(0.0, truth[j]), (paper.summary.simulated_time, truth[j])],
-                color,
-                Stroke::Dotted,
-                1,
-            ));
-        }
-        panels.push(time_panel(
-            &if k == 0 {
-                format!("Fig. 8: parameter estimates (33 Hz camera): {caption}")
-            } else {
-                (*caption).to_string()
-            },
-            "estimate of θ_i",
-            lines,
-        ));
-    }
-    figs.push(Figure {
-        name: "fig8-parameters".into(),
-        size: (1100, 900),
-        panels,
-    });
-    // Fig. 9: the path in the image, v growing downwards as on a screen.
-    let path = |rows: &[StepRecord], f: fn(&StepRecord) -> [f64; 2]| -> Vec<(f64, f64)> {
-        rows.iter().step_by(5).map(|r| (f(r)[0], f(r)[1])).collect()
-    };
-    figs.push(Figure {
-        name: "fig9-image-path".into(),
-        size: (900, 800),
-        panels: vec![Panel {
-            caption: "Fig. 9: path of the target in the image".into(),
-            x_label: "y1 = u (px)".into(),
-            y_label: "y2 = v (px), downwards".into(),
-            lines: vec![
-                line(
-                    "actual, 33 Hz camera",
-                    path(p, |r| r.y_true),
-                    colors::BLUE,
-                    Stroke::Solid,
-                    3,
-                ),
-                line(
-                    "actual, ideal camera",
-                    path(i, |r| r.y_true),
-                    colors::VERMILLION,
-                    Stroke::Solid,
-                    1,
-                ),
-                line(
-                    "desired",
-                    path(p, |r| r.y_d),
-                    colors::BLACK,
-                    Stroke::Dashed,
-                    2,
-                ),
-            ],
-            hlines: vec![],
-            invert_y: true,
-            equal_aspect: true,
-        }],
-    });
-    // Overview for the README: path and error together.
-    figs.push(Figure {
-        name: "fig0-overview".into(),
-        size: (1100, 800),
-        panels: vec![
-            time_panel(
-                "AMCA on the reference task: y follows y_d (33 Hz camera)",
-                "y (px)",
-                vec![
-                    line(
-                        "y1",
-                        series(p, |r| r.y_true[0]),
-                        colors::BLUE,
-                        Stroke::Solid,
-                        2,
-                    ),
-                    line(
-                        "y1_d",
-                        series(p, |r| r.y_d[0]),
-                        colors::BLUE,
-                        Stroke::Dashed,
-                        1,
-                    ),
-                    line(
-                        "y2",
-                        series(p, |r| r.y_true[1]),
-                        colors::VERMILLION,
-                        Stroke::Solid,
-                        2,
-                    ),
-                    line(
-                        "y2_d",
-                        series(p, |r| r.y_d[1]),
-                        colors::VERMILLION,
-                        Stroke::Dashed,
-                        1,
-                    ),
-                ],
-            ),
-            time_panel(
-                "tracking error Δy",
-                "Δy (px)",
-                vec![
-                    line(
-                        "Δy1",
-                        series(p, |r| r.e[0]),
-                        colors::GREEN,
-                        Stroke::Solid,
-                        1,
-                    ),
-                    line(
-                        "Δy2",
-                        series(p, |r| r.e[1]),
-                        colors::PURPLE,
-                        Stroke::Solid,
-                        1,
-                    ),
-                ],
-            ),
-        ],
-    });
+    let p = run_series(paper, "33 Hz camera");
+    let i = run_series(ideal, "ideal camera (1 kHz)");
+    let mut figs = paper_figures(&[p.clone(), i]);
+    figs.push(overview(
+        &p,
+        "fig0-overview",
+        "AMCA on the reference task: y follows y_d (33 Hz camera)",
+    ));
     figs
 }
 

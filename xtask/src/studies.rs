@@ -1,7 +1,7 @@
 //! `cargo xtask studies`: baselines against AMCA, robustness sweeps, a Monte Carlo; writes
 //! `docs/baselines.md`, `docs/robustness.md` and their figures under `docs/figures/`.
 
-use crate::plot::{Figure, Line, Panel, Stroke, colors, render, thin};
+use figures::{Figure, Legend, Line, Panel, Stroke, colors, render, thin};
 use sim::sweep::{RunRow, Sweep, SweepStats, run_sweep};
 use sim::{Scenario, Series, StepRecord, Summary};
 use std::fmt::Write as _;
@@ -255,6 +255,7 @@ pub fn baselines(fig_dir: &Path) -> Result<(String, &'static Contender), String>
             }
         );
         let mut lines = Vec::new();
+        let mut sc_duration = 0.0f64;
         for (k, c) in CONTENDERS.iter().enumerate() {
             let mut set: Vec<&str> = c.set.to_vec();
             let pl = format!("robot.payload={payload}");
@@ -263,6 +264,7 @@ pub fn baselines(fig_dir: &Path) -> Result<(String, &'static Contender), String>
             let mut series = Series::new(1, sc.steps as usize);
             let out = sim::run(&sc, &mut series);
             let s = &out.summary;
+            sc_duration = sc_duration.max(s.simulated_time);
             let p = Point { summary: s.clone() };
             let _ = writeln!(
                 md,
@@ -287,20 +289,24 @@ pub fn baselines(fig_dir: &Path) -> Result<(String, &'static Contender), String>
             lines.push(Line {
                 label: c.name.to_string(),
                 points: err_norm(&series.rows),
-                color: colors::CYCLE[k % colors::CYCLE.len()],
+                color: colors::MANY[k % colors::MANY.len()],
                 stroke: Stroke::Solid,
-                width: if c.name == "amca" { 2 } else { 1 },
+                width: if c.name == "amca" { 3 } else { 2 },
             });
         }
-        panels.push(Panel {
-            caption: format!("tracking error ‖Δy‖, {label}"),
-            x_label: "time t (s)".into(),
-            y_label: "‖Δy‖ (px)".into(),
-            lines,
-            hlines: vec![(1.0, "1 px".into())],
-            invert_y: false,
-            equal_aspect: false,
-        });
+        // AMCA last, so it is drawn on top of the others.
+        lines.rotate_left(1);
+        let mut panel = Panel::new(
+            format!("tracking error ‖Δy‖ (log scale), {label}"),
+            "time t (s)",
+            "‖Δy‖ (px)",
+        );
+        panel.lines = lines;
+        panel.hlines = vec![(1.0, "1 px".into())];
+        panel.log_y = true;
+        panel.legend = Legend::Outside;
+        panel.x_range = Some((0.0, sc_duration));
+        panels.push(panel);
     }
     render(
         &Figure {
@@ -552,13 +558,9 @@ pub fn robustness(fig_dir: &Path, best: &'static Contender, jobs: usize) -> Resu
         let err_lines = lines_of(&|p| p.final_err());
         let v_lines = lines_of(&|p| p.max_v());
         let panel = |caption: String, y: &str, lines: Vec<Line>, h: (f64, &str)| Panel {
-            caption,
-            x_label: x_label.clone(),
-            y_label: y.into(),
             lines,
             hlines: vec![(h.0, h.1.into())],
-            invert_y: false,
-            equal_aspect: false,
+            ..Panel::new(caption, x_label.clone(), y)
         };
         render(
             &Figure {
@@ -789,13 +791,13 @@ pub fn monte_carlo(
             name: "monte-carlo-cdf".into(),
             size: (1000, 600),
             panels: vec![Panel {
-                caption: "Monte Carlo: share of runs with final max |Δy| below x".into(),
-                x_label: "log10 of final max |Δy| (px)".into(),
-                y_label: "runs (%)".into(),
                 lines,
-                hlines: vec![],
-                invert_y: false,
-                equal_aspect: false,
+                legend: Legend::LowerRight,
+                ..Panel::new(
+                    "Monte Carlo: share of runs with final max |Δy| below x",
+                    "log10 of final max |Δy| (px)",
+                    "runs (%)",
+                )
             }],
         },
         fig_dir,

@@ -4,7 +4,11 @@
 //! `Result`, and `main` prints the error with its chain of causes on stderr and maps it
 //! to an exit code (0 success, 1 the simulation failed, 2 bad input).
 
+mod compare;
 mod model;
+mod plot;
+mod rundir;
+mod view;
 
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -61,6 +65,12 @@ enum Command {
         #[arg(long, default_value_t = 0)]
         jobs: usize,
     },
+    /// Draw the paper's figure set (SVG and PNG) for run folders, overlaid.
+    Plot(plot::PlotArgs),
+    /// Compare the figures of merit of run folders side by side, with differences.
+    Compare(compare::CompareArgs),
+    /// Write one self-contained HTML page to watch runs (or a sweep) in a browser.
+    View(view::ViewArgs),
 }
 
 /// A failure and its exit code.
@@ -106,6 +116,9 @@ fn main() -> ExitCode {
         }
         Command::Model(args) => model::model(&args),
         Command::Sweep { sweep, out, jobs } => sweep_cmd(&sweep, &out, jobs),
+        Command::Plot(args) => plot::plot(&args),
+        Command::Compare(args) => compare::compare(&args),
+        Command::View(args) => view::view(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,418 @@
+//! `amca view RUN_DIR... [--out FILE]`: one self-contained HTML page (data, script and
+//! styles inline; no network) to look at runs in a browser — the arm moving in its plane
+//! with the camera's field of view, the camera image, time plots with a cursor, play,
+//! pause, speed and scrub, several runs overlaid — or, for a sweep folder (`runs.csv` +
+//! `summary.md`), a scatter / heat map of a figure of merit against the varied values.
+//!
+//! The page's template, script and styles are `assets/view/*`, embedded at build time.
+//! Series are decimated for display (`--max-points` per run); run.csv keeps everything.
+
+use crate::Failure;
+use crate::rundir::{RunDir, load_all, output_failure};
+use figures::Table;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+const TEMPLATE: &str = include_str!("../assets/view/page.html");
+const SCRIPT: &str = include_str!("../assets/view/viewer.js");
+const STYLE: &str = include_str!("../assets/view/viewer.css");
+
+/// Largest page written (the issue's budget for the paper run is 5 MB).
+pub const MAX_PAGE_BYTES: usize = 64 << 20;
+
+/// Arguments of `amca view`.
+#[derive(clap::Args)]
+pub struct ViewArgs {
+    /// Run folders (run.csv + summary.json), or one sweep folder (runs.csv + summary.md).
+    #[arg(required = true, value_name = "RUN_DIR")]
+    dirs: Vec<PathBuf>,
+    /// The HTML file to write (default: DIR/view.html for one folder, view.html otherwise).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Samples per run kept for display (evenly spaced; the last is always kept).
+    #[arg(long, default_value_t = 2500, value_parser = clap::value_parser!(u32).range(10..=200_000))]
+    max_points: u32,
+}
+
+/// A number for the page: 7 significant digits, trailing zeros dropped; NaN/inf → null.
+fn num(out: &mut String, v: f64) {
+    if !v.is_finite() {
+        out.push_str("null");
+        return;
+    }
+    if v == 0.0 {
+        out.push('0');
+        return;
+    }
+    let mag = v.abs().log10().floor() as i32;
+    let decimals = (6 - mag).clamp(0, 12) as usize;
+    let s = format!("{v:.decimals$}");
+    let s = if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.')
+    } else {
+        &s
+    };
+    out.push_str(if s == "-0" { "0" } else { s });
+}
+
+fn array(out: &mut String, vals: impl IntoIterator<Item = f64>) {
+    out.push('[');
+    for (k, v) in vals.into_iter().enumerate() {
+        if k > 0 {
+            out.push(',');
+        }
+        num(out, v);
+    }
+    out.push(']');
+}
+
+fn string(out: &mut String, s: &str) {
+    // serde_json escapes quotes, backslashes and control characters.
+    out.push_str(&serde_json::Value::String(s.to_string()).to_string());
+}
+
+/// Indices kept for display: every `step`-th row and the last.
+fn kept(n: usize, max: usize) -> Vec<usize> {
+    let step = n.div_ceil(max.max(1)).max(1);
+    let mut idx: Vec<usize> = (0..n).step_by(step).collect();
+    if n > 0 && idx.last() != Some(&(n - 1)) {
+        idx.push(n - 1);
+    }
+    idx
+}
+
+/// Frame instants: the times at which the received frame (y1, y2) changed, at full
+/// resolution; at most `max` of them (then evenly thinned), with whether they were thinned.
+fn frame_instants(t: &[f64], y1: &[f64], y2: &[f64], max: usize) -> (Vec<usize>, bool) {
+    let mut f = Vec::new();
+    for k in 1..t.len().min(y1.len()).min(y2.len()) {
+        if y1[k] != y1[k - 1] || y2[k] != y2[k - 1] {
+            f.push(k);
+        }
+    }
+    if f.len() > max {
+        let step = f.len().div_ceil(max);
+        (f.into_iter().step_by(step).collect(), true)
+    } else {
+        (f, false)
+    }
+}
+
+const PALETTE: [&str; 8] = [
+    "#0072b2", "#d55e00", "#009e73", "#cc79a7", "#e69f00", "#56b4e9", "#8c5628", "#787878",
+];
+
+fn run_json(out: &mut String, r: &RunDir, k: usize, max: usize) -> Result<(), Failure> {
+    let tb = &r.table;
+    let csv = r.dir.join("run.csv");
+    let col = |n: &str| {
+        tb.require(n)
+            .map_err(|e| Failure::input(format!("{}: {e}", csv.display())))
+    };
+    let t = col("t")?;
+    let idx = kept(t.len(), max);
+    let m = &r.meta;
+    out.push_str("{\"label\":");
+    string(out, &r.label);
+    let _ = write!(out, ",\"color\":\"{}\"", PALETTE[k % PALETTE.len()]);
+    out.push_str(",\"dir\":");
+    string(out, &r.dir.display().to_string());
+    out.push_str(",\"meta\":{\"v_max\":");
+    num(out, m.v_max);
+    out.push_str(",\"l\":");
+    array(out, m.lengths);
+    out.push_str(",\"al\":");
+    num(out, m.alpha_lambda);
+    out.push_str(",\"phi\":");
+    num(out, m.phi);
+    out.push_str(",\"oc\":");
+    array(out, m.optical_center);
+    out.push_str(",\"pp\":");
+    array(out, m.principal_point);
+    out.push_str(",\"res\":");
+    array(out, m.resolution.map(f64::from));
+    out.push_str(",\"frame_rate\":");
+    num(out, m.frame_rate);
+    out.push_str(",\"target\":");
+    array(out, m.target);
+    out.push_str(",\"t_f\":");
+    num(out, m.t_f);
+    out.push_str(",\"duration\":");
+    num(out, r.duration());
+    out.push_str(",\"r_t\":");
+    num(out, m.target_radius);
+    let _ = write!(out, ",\"from_file\":{}}}", m.from_file);
+    out.push_str(",\"true_theta\":");
+    array(out, r.vec("true_theta"));
+    out.push_str(",\"status\":");
+    string(out, &r.text("status"));
+    out.push_str(",\"failure\":");
+    string(out, &r.text("failure"));
+    // The series, decimated.
+    let y1 = col("y1")?;
+    let y2 = col("y2")?;
+    let yt1 = tb.col("yt1").unwrap_or(y1);
+    let yt2 = tb.col("yt2").unwrap_or(y2);
+    let mut named: Vec<(&str, &[f64])> = vec![("t", t)];
+    for n in ["q1", "q2"] {
+        named.push((n, col(n)?));
+    }
+    named.push(("y1", y1));
+    named.push(("y2", y2));
+    named.push(("yt1", yt1));
+    named.push(("yt2", yt2));
+    for n in ["yd1", "yd2", "e1", "e2", "u1", "u2"] {
+        named.push((n, col(n)?));
+    }
+    out.push_str(",\"s\":{");
+    for (j, (n, c)) in named.iter().enumerate() {
+        if j > 0 {
+            out.push(',');
+        }
+        let _ = write!(out, "\"{n}\":");
+        array(
+            out,
+            idx.iter().map(|&i| c.get(i).copied().unwrap_or(f64::NAN)),
+        );
+    }
+    out.push_str("},\"th\":[");
+    let mut j = 1;
+    while let Some(c) = tb.col(&format!("theta{j}")) {
+        if j > 1 {
+            out.push(',');
+        }
+        array(out, idx.iter().map(|&i| c[i]));
+        j += 1;
+    }
+    out.push(']');
+    let (frames, thinned) = frame_instants(t, y1, y2, 4 * max);
+    out.push_str(",\"frames\":{\"t\":");
+    array(out, frames.iter().map(|&i| t[i]));
+    out.push_str(",\"y1\":");
+    array(out, frames.iter().map(|&i| y1[i]));
+    out.push_str(",\"y2\":");
+    array(out, frames.iter().map(|&i| y2[i]));
+    let _ = write!(out, ",\"thinned\":{thinned}}}");
+    out.push('}');
+    Ok(())
+}
+
+/// The page's data for run folders.
+pub fn runs_data(runs: &[RunDir], max: usize) -> Result<String, Failure> {
+    let mut out = String::from("{\"kind\":\"runs\",\"runs\":[");
+    for (k, r) in runs.iter().enumerate() {
+        if k > 0 {
+            out.push(',');
+        }
+        run_json(&mut out, r, k, max)?;
+    }
+    out.push_str("]}");
+    Ok(out)
+}
+
+/// Columns of runs.csv that are results, not varied values.
+const RESULT_COLUMNS: [&str; 16] = [
+    "status",
+    "failure_cause",
+    "failure_time",
+    "max_e1",
+    "max_e2",
+    "final_e1",
+    "final_e2",
+    "rms_e",
+    "settling_1px",
+    "max_u1",
+    "max_u2",
+    "saturated_fraction",
+    "final_position_e1",
+    "final_position_e2",
+    "claims_hold",
+    "run",
+];
+
+/// The page's data for a sweep folder.
+pub fn sweep_data(dir: &Path) -> Result<String, Failure> {
+    let path = dir.join("runs.csv");
+    let len = std::fs::metadata(&path)
+        .map_err(|e| Failure::input(format!("cannot read {}: {e}", path.display())))?
+        .len();
+    if len > crate::rundir::MAX_CSV_BYTES {
+        return Err(Failure::input(format!("{}: too large", path.display())));
+    }
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| Failure::input(format!("cannot read {}: {e}", path.display())))?;
+    let tb = Table::parse(&text).map_err(|e| Failure::input(format!("{}: {e}", path.display())))?;
+    let title = std::fs::read_to_string(dir.join("summary.md"))
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with('#'))
+                .map(|l| l.trim_start_matches('#').trim().to_string())
+        })
+        .unwrap_or_else(|| dir.display().to_string());
+    let mut out = String::from("{\"kind\":\"sweep\",\"title\":");
+    string(&mut out, &title);
+    out.push_str(",\"n\":");
+    num(&mut out, tb.rows() as f64);
+    out.push_str(",\"varied\":[");
+    let varied: Vec<&String> = tb
+        .names()
+        .iter()
+        .filter(|n| !RESULT_COLUMNS.contains(&n.as_str()))
+        .collect();
+    for (k, n) in varied.iter().enumerate() {
+        if k > 0 {
+            out.push(',');
+        }
+        string(&mut out, n);
+    }
+    out.push_str("],\"cols\":{");
+    for (k, n) in tb.names().iter().enumerate() {
+        if k > 0 {
+            out.push(',');
+        }
+        string(&mut out, n);
+        out.push(':');
+        if n == "claims_hold" {
+            // true / false as 1 / 0, so it can be drawn.
+            array(
+                &mut out,
+                (0..tb.rows()).map(|i| match tb.text(n, i) {
+                    "true" => 1.0,
+                    "false" => 0.0,
+                    _ => f64::NAN,
+                }),
+            );
+        } else if tb.is_text(n) {
+            out.push('[');
+            for i in 0..tb.rows() {
+                if i > 0 {
+                    out.push(',');
+                }
+                string(&mut out, tb.text(n, i));
+            }
+            out.push(']');
+        } else {
+            let c = tb.col(n).unwrap_or(&[]);
+            array(&mut out, c.iter().copied());
+        }
+    }
+    out.push_str("}}");
+    Ok(out)
+}
+
+fn escape_html(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// The page: the template with the styles, the data (as JSON in a `<script
+/// type="application/json">`, `</` escaped) and the script inline.
+pub fn page(title: &str, data: &str) -> String {
+    let data = data.replace("</", "<\\/");
+    TEMPLATE
+        .replace("{{TITLE}}", &escape_html(title))
+        .replace("/*{{STYLE}}*/", STYLE)
+        .replace("{{DATA}}", &data)
+        .replace("/*{{SCRIPT}}*/", SCRIPT)
+}
+
+/// Writes the page.
+pub fn view(args: &ViewArgs) -> Result<(), Failure> {
+    let sweep = args.dirs.iter().any(|d| d.join("runs.csv").is_file());
+    let (title, data) = if sweep {
+        let [dir] = args.dirs.as_slice() else {
+            return Err(Failure::input(
+                "a sweep folder (with runs.csv) is viewed on its own: give one folder",
+            ));
+        };
+        (format!("amca sweep: {}", dir.display()), sweep_data(dir)?)
+    } else {
+        let runs = load_all(&args.dirs)?;
+        let names: Vec<&str> = runs.iter().map(|r| r.label.as_str()).collect();
+        (
+            format!("amca run: {}", names.join(", ")),
+            runs_data(&runs, args.max_points as usize)?,
+        )
+    };
+    let html = page(&title, &data);
+    if html.len() > MAX_PAGE_BYTES {
+        return Err(Failure::input(format!(
+            "the page would be {} bytes; lower --max-points",
+            html.len()
+        )));
+    }
+    let out = match (&args.out, args.dirs.as_slice()) {
+        (Some(o), _) => o.clone(),
+        (None, [one]) => one.join("view.html"),
+        (None, _) => PathBuf::from("view.html"),
+    };
+    if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent)
+            .map_err(|e| output_failure(format!("cannot create {}: {e}", parent.display())))?;
+    }
+    sim::write_atomic(&out, html.as_bytes())
+        .map_err(|e| output_failure(format!("cannot write {}: {e}", out.display())))?;
+    println!(
+        "wrote {} ({:.2} MB); open it in a browser",
+        out.display(),
+        html.len() as f64 / 1e6
+    );
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_are_short_and_exact_enough() {
+        let mut s = String::new();
+        for v in [
+            0.0,
+            1.0,
+            -2.5,
+            536.123456789,
+            1.2345678e-7,
+            f64::NAN,
+            -0.0000001,
+        ] {
+            num(&mut s, v);
+            s.push(' ');
+        }
+        assert_eq!(s, "0 1 -2.5 536.1235 0.000000123457 null -0.0000001 ");
+        // 7 significant digits for values of order one: q to 1e-6 rad.
+        let mut s = String::new();
+        num(&mut s, 1.23456789);
+        assert_eq!(s, "1.234568");
+    }
+
+    #[test]
+    fn decimation_keeps_the_ends_and_bounds_the_count() {
+        let k = kept(10001, 2500);
+        assert_eq!(k.first(), Some(&0));
+        assert_eq!(k.last(), Some(&10000));
+        assert!(k.len() <= 2501);
+        assert!(k.contains(&5000));
+        assert_eq!(kept(5, 2500), vec![0, 1, 2, 3, 4]);
+    }
+
+    #[test]
+    fn frames_are_where_the_received_image_changes() {
+        let t = [0.0, 1.0, 2.0, 3.0, 4.0];
+        let y1 = [1.0, 1.0, 2.0, 2.0, 3.0];
+        let y2 = [0.0; 5];
+        assert_eq!(frame_instants(&t, &y1, &y2, 10), (vec![2, 4], false));
+    }
+
+    #[test]
+    fn the_page_is_self_contained_and_its_data_cannot_close_the_script() {
+        let html = page("a <b>", "{\"label\":\"</script><x>\"}");
+        assert!(html.contains("a &lt;b&gt;"));
+        assert!(!html.contains("</script><x>"));
+        assert!(!html.contains("http://") && !html.contains("https://"));
+        assert!(!html.contains("{{"));
+    }
+}

@@ -1,0 +1,655 @@
+//! A small figure description ([`Figure`] of [`Panel`]s of [`Line`]s) and one renderer
+//! for SVG and PNG (plotters), with an embedded font so PNGs render the same on a machine
+//! without font packages.
+
+use crate::text::{FONT_BYTES, TextFix};
+use plotters::coord::Shift;
+use plotters::coord::ranged1d::ValueFormatter;
+use plotters::coord::types::RangedCoordf64;
+use plotters::prelude::*;
+use plotters::style::{FontStyle, register_font};
+use std::path::{Path, PathBuf};
+use std::sync::Once;
+
+static REGISTER: Once = Once::new();
+
+fn register() {
+    REGISTER.call_once(|| {
+        // Registering a valid embedded font cannot fail; if it did, text would be missing
+        // and the drawing call reports it.
+        let _ = register_font("sans-serif", FontStyle::Normal, FONT_BYTES);
+    });
+}
+
+/// How a line is drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stroke {
+    /// Solid.
+    Solid,
+    /// Dashed.
+    Dashed,
+    /// Dotted.
+    Dotted,
+}
+
+/// One data series.
+#[derive(Debug, Clone)]
+pub struct Line {
+    /// Legend label.
+    pub label: String,
+    /// (x, y) points.
+    pub points: Vec<(f64, f64)>,
+    /// Colour.
+    pub color: RGBColor,
+    /// Stroke style.
+    pub stroke: Stroke,
+    /// Width in px.
+    pub width: u32,
+}
+
+impl Line {
+    /// A line from its parts.
+    pub fn new(
+        label: impl Into<String>,
+        points: Vec<(f64, f64)>,
+        color: RGBColor,
+        stroke: Stroke,
+        width: u32,
+    ) -> Self {
+        Self {
+            label: label.into(),
+            points,
+            color,
+            stroke,
+            width,
+        }
+    }
+}
+
+/// Where a panel's legend goes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Legend {
+    /// Inside the plot, upper right.
+    #[default]
+    UpperRight,
+    /// Inside the plot, upper left.
+    UpperLeft,
+    /// Inside the plot, lower right.
+    LowerRight,
+    /// Inside the plot, lower left.
+    LowerLeft,
+    /// In a column right of the plot (covers no data).
+    Outside,
+    /// No legend.
+    Hidden,
+}
+
+/// One chart.
+#[derive(Debug, Clone, Default)]
+pub struct Panel {
+    /// Caption above the chart.
+    pub caption: String,
+    /// x-axis label with units.
+    pub x_label: String,
+    /// y-axis label with units.
+    pub y_label: String,
+    /// Data series (drawn as polylines in order: later ones on top).
+    pub lines: Vec<Line>,
+    /// Horizontal reference lines (value, label), dashed grey.
+    pub hlines: Vec<(f64, String)>,
+    /// Draw the y axis growing downwards (image coordinates).
+    pub invert_y: bool,
+    /// Keep equal scales on both axes (for image paths).
+    pub equal_aspect: bool,
+    /// The x range; `None`: the data's extent. Time axes pass (0, duration) so that the
+    /// last tick (10 s) is drawn.
+    pub x_range: Option<(f64, f64)>,
+    /// Logarithmic y axis (values ≤ 0 are drawn at the axis' lower end).
+    pub log_y: bool,
+    /// Where the legend goes.
+    pub legend: Legend,
+}
+
+impl Panel {
+    /// A panel with a caption and axis labels, no data yet.
+    pub fn new(
+        caption: impl Into<String>,
+        x_label: impl Into<String>,
+        y_label: impl Into<String>,
+    ) -> Self {
+        Self {
+            caption: caption.into(),
+            x_label: x_label.into(),
+            y_label: y_label.into(),
+            ..Self::default()
+        }
+    }
+}
+
+/// A figure: panels stacked vertically.
+#[derive(Debug, Clone)]
+pub struct Figure {
+    /// File stem, e.g. `fig2-y1`.
+    pub name: String,
+    /// The panels.
+    pub panels: Vec<Panel>,
+    /// Size in px.
+    pub size: (u32, u32),
+}
+
+/// Palettes that read well in print and for colour-blind readers.
+pub mod colors {
+    use plotters::style::RGBColor;
+    /// Blue.
+    pub const BLUE: RGBColor = RGBColor(0, 114, 178);
+    /// Vermillion.
+    pub const VERMILLION: RGBColor = RGBColor(213, 94, 0);
+    /// Bluish green.
+    pub const GREEN: RGBColor = RGBColor(0, 158, 115);
+    /// Reddish purple.
+    pub const PURPLE: RGBColor = RGBColor(204, 121, 167);
+    /// Orange.
+    pub const ORANGE: RGBColor = RGBColor(230, 159, 0);
+    /// Sky blue.
+    pub const SKY: RGBColor = RGBColor(86, 180, 233);
+    /// Yellow.
+    pub const YELLOW: RGBColor = RGBColor(240, 228, 66);
+    /// Black.
+    pub const BLACK: RGBColor = RGBColor(0, 0, 0);
+    /// Grey.
+    pub const GREY: RGBColor = RGBColor(120, 120, 120);
+    /// Brown.
+    pub const BROWN: RGBColor = RGBColor(140, 86, 40);
+    /// Eight distinguishable colours (Okabe–Ito, yellow replaced by brown and grey for
+    /// contrast on white), in order; pure black is left to the axes.
+    pub const CYCLE: [RGBColor; 8] = [BLUE, VERMILLION, GREEN, PURPLE, ORANGE, SKY, BROWN, GREY];
+    /// Twelve distinguishable colours for figures with more series than [`CYCLE`] holds:
+    /// Paul Tol's "muted" nine (colour-blind safe), then three dark ones.
+    pub const MANY: [RGBColor; 12] = [
+        RGBColor(51, 34, 136),   // indigo
+        RGBColor(204, 102, 119), // rose
+        RGBColor(17, 119, 51),   // green
+        RGBColor(136, 204, 238), // cyan
+        RGBColor(221, 204, 119), // sand
+        RGBColor(136, 34, 85),   // wine
+        RGBColor(68, 170, 153),  // teal
+        RGBColor(153, 153, 51),  // olive
+        RGBColor(170, 68, 153),  // purple
+        RGBColor(0, 0, 0),       // black
+        RGBColor(230, 97, 1),    // orange
+        RGBColor(90, 90, 90),    // dark grey
+    ];
+    /// The `k`-th of `n` series: [`CYCLE`] when it has room for all `n`, else [`MANY`].
+    pub fn pick(k: usize, n: usize) -> RGBColor {
+        if n <= CYCLE.len() {
+            CYCLE[k % CYCLE.len()]
+        } else {
+            MANY[k % MANY.len()]
+        }
+    }
+}
+
+/// Keeps the envelope of a dense series: for each bucket of points, its first, minimum and
+/// maximum (in order), so ripple and spikes survive the thinning; the last point is kept.
+pub fn thin(points: &[(f64, f64)], max_points: usize) -> Vec<(f64, f64)> {
+    if points.len() <= max_points || max_points < 6 {
+        return points.to_vec();
+    }
+    let bucket = points.len().div_ceil(max_points / 3);
+    let mut out = Vec::with_capacity(max_points + 3);
+    for chunk in points.chunks(bucket) {
+        let first = chunk[0];
+        let (mut lo, mut hi) = (first, first);
+        for p in chunk {
+            if p.1 < lo.1 {
+                lo = *p;
+            }
+            if p.1 > hi.1 {
+                hi = *p;
+            }
+        }
+        let mut three = [first, lo, hi];
+        three.sort_by(|a, b| a.0.total_cmp(&b.0));
+        for p in three {
+            if out.last() != Some(&p) {
+                out.push(p);
+            }
+        }
+    }
+    if let Some(last) = points.last()
+        && out.last() != Some(last)
+    {
+        out.push(*last);
+    }
+    out
+}
+
+/// The data's extent: ((x0, x1), (y0, y1)), finite values only; y padded by 8 % (or by a
+/// factor on a log axis).
+fn bounds(panel: &Panel) -> ((f64, f64), (f64, f64)) {
+    let mut x = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut y = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut y_pos_min = f64::INFINITY;
+    for l in &panel.lines {
+        for &(a, b) in &l.points {
+            if a.is_finite() && b.is_finite() {
+                x = (x.0.min(a), x.1.max(a));
+                y = (y.0.min(b), y.1.max(b));
+                if b > 0.0 {
+                    y_pos_min = y_pos_min.min(b);
+                }
+            }
+        }
+    }
+    for (v, _) in &panel.hlines {
+        if v.is_finite() {
+            y = (y.0.min(*v), y.1.max(*v));
+            if *v > 0.0 {
+                y_pos_min = y_pos_min.min(*v);
+            }
+        }
+    }
+    if !x.0.is_finite() {
+        x = (0.0, 1.0);
+    }
+    if !y.0.is_finite() {
+        y = (0.0, 1.0);
+    }
+    if let Some(r) = panel.x_range {
+        x = r;
+    }
+    if x.1 - x.0 <= 0.0 {
+        x = (x.0 - 0.5, x.0 + 0.5);
+    }
+    if panel.log_y {
+        let hi = if y.1 > 0.0 { y.1 } else { 1.0 };
+        // At most eight decades below the top, so a single zero does not flatten the rest.
+        let lo = y_pos_min.min(hi).max(hi * 1e-8);
+        let lo = if lo.is_finite() { lo } else { hi * 1e-3 };
+        let (lo, hi) = if hi / lo < 10.0 {
+            (hi / 10.0, hi)
+        } else {
+            (lo, hi)
+        };
+        return (x, (lo / 1.3, hi * 1.3));
+    }
+    let span = (y.1 - y.0).abs().max(1e-9);
+    (x, (y.0 - 0.08 * span, y.1 + 0.08 * span))
+}
+
+/// Tick label: whole numbers without decimals, others with up to three, trailing zeros
+/// removed ("10", "2.5", "0.125").
+fn tick(v: f64) -> String {
+    if v == 0.0 {
+        return "0".into();
+    }
+    let a = v.abs();
+    if !(1e-3..1e5).contains(&a) {
+        return format!("{v:.0e}");
+    }
+    let s = if a >= 100.0 {
+        format!("{v:.0}")
+    } else {
+        format!("{v:.3}")
+            .trim_end_matches('0')
+            .trim_end_matches('.')
+            .to_string()
+    };
+    if s == "-0" { "0".into() } else { s }
+}
+
+/// The width (px) of an outside legend for these entries at `font` px.
+fn legend_width(entries: &[(String, ShapeStyle, Stroke)], font: f64) -> u32 {
+    let text = entries
+        .iter()
+        .map(|(l, _, _)| crate::text::layout(l, font as f32).width)
+        .fold(0.0f32, f32::max);
+    (text as u32).saturating_add(58)
+}
+
+/// Draws a legend swatch: a short line in the series' style (dashes for dashed series).
+fn swatch<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    (x, y): (i32, i32),
+    style: ShapeStyle,
+    stroke: Stroke,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    match stroke {
+        Stroke::Solid => area.draw(&PathElement::new(vec![(x, y), (x + 28, y)], style)),
+        Stroke::Dashed => {
+            for k in 0..3 {
+                let x0 = x + k * 11;
+                area.draw(&PathElement::new(vec![(x0, y), (x0 + 7, y)], style))?;
+            }
+            Ok(())
+        }
+        Stroke::Dotted => {
+            for k in 0..5 {
+                let x0 = x + k * 6;
+                area.draw(&PathElement::new(vec![(x0, y), (x0 + 2, y)], style))?;
+            }
+            Ok(())
+        }
+    }
+}
+
+fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> Result<(), String> {
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("{e:?}");
+    // Legend entries: every labelled line and hline.
+    let hline_style = colors::GREY.stroke_width(1);
+    let mut entries: Vec<(String, ShapeStyle, Stroke)> = Vec::new();
+    for (_, label) in &p.hlines {
+        if !label.is_empty() {
+            entries.push((label.clone(), hline_style, Stroke::Dashed));
+        }
+    }
+    for l in &p.lines {
+        if !l.label.is_empty() {
+            entries.push((l.label.clone(), l.color.stroke_width(l.width), l.stroke));
+        }
+    }
+    let (plot_area, legend_area) = if p.legend == Legend::Outside && !entries.is_empty() {
+        let (w, _) = area.dim_in_pixel();
+        let lw = legend_width(&entries, 15.0).min(w / 2);
+        let (a, b) = area.split_horizontally(w - lw);
+        (a, Some(b))
+    } else {
+        (area.clone(), None)
+    };
+    let ((x0, x1), (mut y0, mut y1)) = bounds(p);
+    let (mut x0, mut x1) = (x0, x1);
+    if p.equal_aspect {
+        let (w, h) = plot_area.dim_in_pixel();
+        let (w, h) = (
+            f64::from(w.saturating_sub(110)),
+            f64::from(h.saturating_sub(90)),
+        );
+        let (sx, sy) = ((x1 - x0) / w, (y1 - y0) / h);
+        let s = sx.max(sy);
+        let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+        (x0, x1) = (cx - 0.5 * s * w, cx + 0.5 * s * w);
+        (y0, y1) = (cy - 0.5 * s * h, cy + 0.5 * s * h);
+    }
+    let mut builder = ChartBuilder::on(&plot_area);
+    builder
+        .caption(&p.caption, ("sans-serif", 22))
+        .margin(12)
+        .margin_right(24)
+        .x_label_area_size(45)
+        .y_label_area_size(70);
+    let lo = y0;
+    if p.log_y {
+        let chart = builder
+            .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
+            .map_err(err)?;
+        fill(chart, p, &entries, x0, x1, |v| v.max(lo), |v| v)?;
+    } else if p.invert_y {
+        // An inverted axis is drawn as −y with labels negated back.
+        let chart = builder.build_cartesian_2d(x0..x1, -y1..-y0).map_err(err)?;
+        fill(chart, p, &entries, x0, x1, |v| -v, |v| -v)?;
+    } else {
+        let chart = builder.build_cartesian_2d(x0..x1, y0..y1).map_err(err)?;
+        fill(chart, p, &entries, x0, x1, |v| v, |v| v)?;
+    }
+    if let Some(la) = legend_area {
+        let font = ("sans-serif", 15).into_font().color(&BLACK);
+        let top = 12 + 30; // below the caption, level with the plot's top
+        for (k, (label, style, stroke)) in entries.iter().enumerate() {
+            let y = top + 12 + 22 * k as i32;
+            swatch(&la, (6, y), *style, *stroke).map_err(err)?;
+            la.draw(&Text::new(
+                label.clone(),
+                (42, y),
+                font.clone().pos(plotters::style::text_anchor::Pos::new(
+                    plotters::style::text_anchor::HPos::Left,
+                    plotters::style::text_anchor::VPos::Center,
+                )),
+            ))
+            .map_err(err)?;
+        }
+    }
+    Ok(())
+}
+
+/// Draws the mesh, the series and an inside legend on a built chart. `to_axis` maps a data
+/// value to the axis (negation for an inverted axis, clamping for a log axis), `to_label`
+/// maps an axis value back for the tick labels.
+#[allow(clippy::too_many_arguments)]
+fn fill<'a, DB, Y>(
+    mut chart: ChartContext<'a, DB, Cartesian2d<RangedCoordf64, Y>>,
+    p: &Panel,
+    entries: &[(String, ShapeStyle, Stroke)],
+    x0: f64,
+    x1: f64,
+    to_axis: impl Fn(f64) -> f64,
+    to_label: impl Fn(f64) -> f64,
+) -> Result<(), String>
+where
+    DB: DrawingBackend + 'a,
+    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("{e:?}");
+    let y_fmt = |v: &f64| tick(to_label(*v));
+    let x_fmt = |v: &f64| tick(*v);
+    chart
+        .configure_mesh()
+        .x_desc(&p.x_label)
+        .y_desc(&p.y_label)
+        .x_label_formatter(&x_fmt)
+        .y_label_formatter(&y_fmt)
+        .label_style(("sans-serif", 15))
+        .axis_desc_style(("sans-serif", 17))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(err)?;
+    let inside = !matches!(p.legend, Legend::Outside | Legend::Hidden);
+    let hline_style = colors::GREY.stroke_width(1);
+    for (v, label) in &p.hlines {
+        let y = to_axis(*v);
+        let anno = chart
+            .draw_series(DashedLineSeries::new(
+                vec![(x0, y), (x1, y)],
+                3,
+                4,
+                hline_style,
+            ))
+            .map_err(err)?;
+        if inside && !label.is_empty() {
+            anno.label(label.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], hline_style));
+        }
+    }
+    for l in &p.lines {
+        let style = l.color.stroke_width(l.width);
+        let pts: Vec<(f64, f64)> = l
+            .points
+            .iter()
+            .filter(|(a, b)| a.is_finite() && b.is_finite())
+            .map(|&(a, b)| (a, to_axis(b)))
+            .collect();
+        let anno = match l.stroke {
+            Stroke::Solid => chart
+                .draw_series(LineSeries::new(pts, style))
+                .map_err(err)?,
+            Stroke::Dashed => chart
+                .draw_series(DashedLineSeries::new(pts, 8, 5, style))
+                .map_err(err)?,
+            Stroke::Dotted => chart
+                .draw_series(DashedLineSeries::new(pts, 2, 4, style))
+                .map_err(err)?,
+        };
+        if inside && !l.label.is_empty() {
+            anno.label(l.label.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
+        }
+    }
+    if inside && !entries.is_empty() {
+        let pos = match p.legend {
+            Legend::UpperLeft => SeriesLabelPosition::UpperLeft,
+            Legend::LowerRight => SeriesLabelPosition::LowerRight,
+            Legend::LowerLeft => SeriesLabelPosition::LowerLeft,
+            _ => SeriesLabelPosition::UpperRight,
+        };
+        chart
+            .configure_series_labels()
+            .position(pos)
+            .background_style(WHITE.mix(0.85))
+            .border_style(colors::GREY)
+            .label_font(("sans-serif", 15))
+            .draw()
+            .map_err(err)?;
+    }
+    Ok(())
+}
+
+fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) -> Result<(), String> {
+    root.fill(&WHITE).map_err(|e| format!("{e:?}"))?;
+    let areas = root.split_evenly((fig.panels.len().max(1), 1));
+    for (area, panel) in areas.iter().zip(&fig.panels) {
+        draw_panel(area, panel)?;
+    }
+    root.present().map_err(|e| format!("{e:?}"))
+}
+
+/// A unique temporary name next to `path` (same folder, so the rename is atomic).
+fn temp_name(path: &Path, ext: &str) -> PathBuf {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static N: AtomicU64 = AtomicU64::new(0);
+    let stem = path
+        .file_stem()
+        .map_or_else(|| "figure".into(), |s| s.to_string_lossy().into_owned());
+    path.with_file_name(format!(
+        ".{stem}.{}.{}.tmp.{ext}",
+        std::process::id(),
+        N.fetch_add(1, Ordering::Relaxed)
+    ))
+}
+
+fn publish(tmp: &Path, path: &Path, drawn: Result<(), String>) -> Result<(), String> {
+    let done = drawn.and_then(|()| std::fs::rename(tmp, path).map_err(|e| e.to_string()));
+    if done.is_err() {
+        let _ = std::fs::remove_file(tmp);
+    }
+    done.map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// Writes `dir/<name>.svg` and `dir/<name>.png`, each atomically (a temporary file in
+/// `dir`, then a rename). Returns the two paths.
+pub fn render(fig: &Figure, dir: &Path) -> Result<[PathBuf; 2], String> {
+    register();
+    if fig.size.0 < 100 || fig.size.1 < 100 || fig.size.0 > 8000 || fig.size.1 > 8000 {
+        return Err(format!(
+            "{}: size {}×{} px is outside 100–8000 px",
+            fig.name, fig.size.0, fig.size.1
+        ));
+    }
+    let svg = dir.join(format!("{}.svg", fig.name));
+    let tmp = temp_name(&svg, "svg");
+    let drawn = draw(SVGBackend::new(&tmp, fig.size).into_drawing_area(), fig);
+    publish(&tmp, &svg, drawn)?;
+    let png = dir.join(format!("{}.png", fig.name));
+    let tmp = temp_name(&png, "png");
+    let drawn = draw(
+        TextFix(BitMapBackend::new(&tmp, fig.size)).into_drawing_area(),
+        fig,
+    );
+    publish(&tmp, &png, drawn)?;
+    Ok([svg, png])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    #[test]
+    fn ticks_read_as_numbers() {
+        assert_eq!(tick(10.0), "10");
+        assert_eq!(tick(2.5), "2.5");
+        assert_eq!(tick(0.125), "0.125");
+        assert_eq!(tick(-0.0), "0");
+        assert_eq!(tick(512.0), "512");
+        assert_eq!(tick(1e-6), "1e-6");
+    }
+
+    #[test]
+    fn log_bounds_ignore_zeros_and_stay_positive() {
+        let mut p = Panel::new("c", "x", "y");
+        p.log_y = true;
+        p.lines.push(Line::new(
+            "a",
+            vec![(0.0, 0.0), (1.0, 0.01), (2.0, 50.0)],
+            colors::BLUE,
+            Stroke::Solid,
+            1,
+        ));
+        let (_, (lo, hi)) = bounds(&p);
+        assert!(lo > 0.0 && lo < 0.01 && hi > 50.0);
+    }
+
+    #[test]
+    fn an_explicit_x_range_wins() {
+        let mut p = Panel::new("c", "x", "y");
+        p.x_range = Some((0.0, 10.0));
+        p.lines.push(Line::new(
+            "a",
+            vec![(0.0, 1.0), (9.999, 2.0)],
+            colors::BLUE,
+            Stroke::Solid,
+            1,
+        ));
+        assert_eq!(bounds(&p).0, (0.0, 10.0));
+    }
+
+    proptest! {
+        /// Thinning keeps the first and last points, every bucket's extremes, order in x,
+        /// and at most about max_points points.
+        #[test]
+        fn thinning_keeps_the_envelope(ys in proptest::collection::vec(-1e3f64..1e3, 1..3000), max in 6usize..400) {
+            let pts: Vec<(f64, f64)> = ys.iter().enumerate().map(|(i, y)| (i as f64, *y)).collect();
+            let th = thin(&pts, max);
+            prop_assert_eq!(th.first(), pts.first());
+            prop_assert_eq!(th.last(), pts.last());
+            prop_assert!(th.windows(2).all(|w| w[0].0 < w[1].0));
+            let lo = pts.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
+            let hi = pts.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
+            prop_assert!(th.iter().any(|p| p.1 == lo) && th.iter().any(|p| p.1 == hi));
+            if pts.len() > max { prop_assert!(th.len() <= max + 4, "{} > {}", th.len(), max); }
+        }
+    }
+
+    #[test]
+    fn render_writes_both_files_and_no_temporaries() {
+        let dir = std::env::temp_dir().join(format!("figures-render-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut p = Panel::new("a caption", "time t (s)", "y (px)");
+        p.legend = Legend::Outside;
+        p.lines.push(Line::new(
+            "one",
+            vec![(0.0, 1.0), (1.0, 2.0)],
+            colors::BLUE,
+            Stroke::Dashed,
+            2,
+        ));
+        let fig = Figure {
+            name: "t".into(),
+            panels: vec![p],
+            size: (400, 300),
+        };
+        let [svg, png] = render(&fig, &dir).unwrap();
+        assert!(std::fs::read_to_string(svg).unwrap().contains("time t (s)"));
+        assert_eq!(&std::fs::read(png).unwrap()[1..4], b"PNG");
+        let names: Vec<String> = std::fs::read_dir(&dir)
+            .unwrap()
+            .flatten()
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .collect();
+        assert_eq!(names.len(), 2, "{names:?}");
+        let bad = Figure {
+            size: (10, 10),
+            ..fig
+        };
+        assert!(render(&bad, &dir).unwrap_err().contains("size"));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
