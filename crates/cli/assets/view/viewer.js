@@ -178,6 +178,7 @@
 
     function drawArm() {
       var f = fit(arm), ctx = f.ctx, w = f.w, h = f.h, M = worldMap(w, h);
+      state.armMap = M;
       ctx.clearRect(0, 0, w, h);
       // Grid every 0.1 m.
       ctx.strokeStyle = "#eeeeee"; ctx.lineWidth = 1;
@@ -263,6 +264,7 @@
 
     function drawImage() {
       var f = fit(img), ctx = f.ctx, w = f.w, h = f.h, M = imageMap(w, h);
+      state.imgMap = M;
       ctx.fillStyle = "#202024"; ctx.fillRect(0, 0, w, h);
       // Sensor area brighter; pixel grid ticks.
       var r0 = runs[0].meta;
@@ -493,6 +495,9 @@
       play: playFn,
       pause: pause,
       duration: T,
+      // Where a point of the plane (m) / of the image (px) is drawn, in CSS px of the canvas.
+      armToCanvas: function (x, y) { var M = state.armMap; return [M.x(x), M.y(y)]; },
+      imageToCanvas: function (u, v) { var M = state.imgMap; return [M.x(u), M.y(v)]; },
       state: function () {
         return {
           t: state.t, playing: state.playing, speed: state.speed,
@@ -615,7 +620,8 @@
       if (!p) { tip.style.display = "none"; return; }
       var rows = names.map(function (k) {
         var v = cols[k][p.i];
-        return "<tr><td>" + escapeHtml(k) + "</td><td>" + escapeHtml(typeof v === "number" ? tickLabel(v) : String(v)) + "</td></tr>";
+        var shown = v === null || v === undefined || v === "" ? "—" : typeof v === "number" ? tickLabel(v) : String(v);
+        return "<tr><td>" + escapeHtml(k) + "</td><td>" + escapeHtml(shown) + "</td></tr>";
       });
       tip.innerHTML = "<table>" + rows.join("") + "</table>";
       tip.style.display = "block";

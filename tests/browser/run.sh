@@ -1,0 +1,78 @@
+#!/usr/bin/env bash
+# tests/browser/run.sh [--install]: the `amca view` pages in a real browser.
+#
+# Builds the CLI, runs the paper scenario and the calibration sweep into a temporary
+# folder, writes their pages with `amca view`, then drives Debian's chromium with
+# playwright-core (node's built-in test runner, view.test.mjs). Screenshots go to
+# target/browser/. Needs: node >= 20 with npm, /usr/bin/chromium (apt `chromium`), and
+# tests/browser/node_modules (`npm ci`); --install installs whatever is missing.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+ROOT=$(pwd)
+SUITE=browser
+INSTALL=0
+for a in "$@"; do
+  case "$a" in
+    --install) INSTALL=1 ;;
+    *) echo "usage: tests/browser/run.sh [--install]" >&2; exit 2 ;;
+  esac
+done
+
+missing=()
+command -v node >/dev/null 2>&1 || missing+=(nodejs)
+command -v npm >/dev/null 2>&1 || missing+=(npm)
+[[ -x /usr/bin/chromium ]] || missing+=(chromium)
+if ((${#missing[@]})); then
+  if ((INSTALL)); then
+    export DEBIAN_FRONTEND=noninteractive
+    timeout 900 apt-get -o DPkg::Lock::Timeout=600 update
+    timeout 1800 apt-get -o DPkg::Lock::Timeout=600 install -y "${missing[@]}"
+  else
+    echo "SKIP $SUITE: missing ${missing[*]}; rerun with --install"
+    exit 77
+  fi
+fi
+if [[ ! -f tests/browser/node_modules/playwright-core/package.json ]]; then
+  if ((INSTALL)); then
+    (cd tests/browser && timeout 600 npm ci --ignore-scripts --no-audit --no-fund)
+  else
+    echo "SKIP $SUITE: missing tests/browser/node_modules (npm ci); rerun with --install"
+    exit 77
+  fi
+fi
+
+WORK=$(mktemp -d "${TMPDIR:-/tmp}/amca-browser.XXXXXX")
+cleanup() { rm -rf "$WORK"; }
+trap cleanup EXIT
+
+echo "[$SUITE] building the CLI"
+timeout 1800 cargo build --release --quiet -p amca-cli
+AMCA="$ROOT/target/release/amca"
+echo "[$SUITE] running scenarios/paper.toml and sweeps/calibration.toml"
+timeout 300 "$AMCA" run scenarios/paper.toml --out "$WORK/paper" >/dev/null
+timeout 300 "$AMCA" sweep sweeps/calibration.toml --out "$WORK/sweep" >/dev/null
+timeout 120 "$AMCA" view "$WORK/paper" --out "$WORK/paper.html"
+timeout 120 "$AMCA" view "$WORK/sweep" --out "$WORK/sweep.html"
+
+mkdir -p target/browser
+export AMCA_PAGE="$WORK/paper.html"
+export AMCA_RUN_CSV="$WORK/paper/run.csv"
+export AMCA_SWEEP_PAGE="$WORK/sweep.html"
+export AMCA_SWEEP_CSV="$WORK/sweep/runs.csv"
+export AMCA_SHOTS="$ROOT/target/browser"
+export AMCA_CHROMIUM=/usr/bin/chromium
+
+echo "[$SUITE] testing in $(/usr/bin/chromium --version 2>/dev/null | head -1)"
+set +e
+(cd tests/browser && timeout 600 node --test --test-concurrency=1 --test-timeout=120000 \
+  --test-reporter=tap view.test.mjs) | tee "$WORK/tap.txt"
+status=${PIPESTATUS[0]}
+set -e
+passed=$(grep -E '^# pass ' "$WORK/tap.txt" | awk '{print $3}' | tail -1)
+failed=$(grep -E '^# fail ' "$WORK/tap.txt" | awk '{print $3}' | tail -1)
+passed=${passed:-0}
+failed=${failed:-0}
+if ((status != 0 && failed == 0)); then failed=1; fi
+echo "screenshots: target/browser/"
+echo "$SUITE: $passed passed, $failed failed"
+((status == 0 && failed == 0))

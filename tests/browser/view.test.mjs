@@ -1,0 +1,251 @@
+// The `amca view` pages in Debian's chromium, driven by playwright-core.
+// Run by tests/browser/run.sh, which builds the pages and sets:
+//   AMCA_PAGE, AMCA_RUN_CSV      the paper run's page and its run.csv
+//   AMCA_SWEEP_PAGE, AMCA_SWEEP_CSV  the calibration sweep's page and its runs.csv
+//   AMCA_SHOTS                   where screenshots go (target/browser)
+//   AMCA_CHROMIUM                the browser (/usr/bin/chromium)
+import { test, before, after } from "node:test";
+import assert from "node:assert/strict";
+import fs from "node:fs";
+import os from "node:os";
+import path from "node:path";
+import { pathToFileURL } from "node:url";
+import { chromium } from "playwright-core";
+
+const env = (k) => {
+  const v = process.env[k];
+  if (!v) throw new Error(`${k} is not set: run tests/browser/run.sh`);
+  return v;
+};
+const PAGE = env("AMCA_PAGE");
+const RUN_CSV = env("AMCA_RUN_CSV");
+const SWEEP_PAGE = env("AMCA_SWEEP_PAGE");
+const SWEEP_CSV = env("AMCA_SWEEP_CSV");
+const SHOTS = env("AMCA_SHOTS");
+const STEP = 30_000; // ms, the limit of every single browser step
+
+// Tolerances of the 5 s check. The page keeps every 4th..5th step of the run (2 500 of
+// 10 001) with 7 significant digits and interpolates linearly between kept samples; at
+// t = 5 s the arm is settled (|q̇| < 0.01 rad/s), so interpolation and rounding errors are
+// below 1e-5 rad and 1e-3 px. The bounds leave a factor of 10.
+const Q_TOL = 1e-4; // rad
+const Y_TOL = 0.01; // px
+const PX_TOL = 0.75; // CSS px, where a drawn point lands against the page's own map
+
+function readCsv(file) {
+  const lines = fs.readFileSync(file, "utf8").trim().split("\n");
+  const names = lines[0].split(",");
+  const rows = lines.slice(1).map((l) => l.split(","));
+  const col = (n) => {
+    const k = names.indexOf(n);
+    assert.ok(k >= 0, `${file} has no column ${n}`);
+    return rows.map((r) => r[k]);
+  };
+  return { names, rows, col };
+}
+
+let context;
+let userDir;
+
+before(async () => {
+  userDir = fs.mkdtempSync(path.join(os.tmpdir(), "amca-chromium-"));
+  context = await chromium.launchPersistentContext(userDir, {
+    executablePath: env("AMCA_CHROMIUM"),
+    headless: true,
+    args: [
+      "--headless",
+      "--no-sandbox",
+      "--disable-background-networking",
+      "--disable-component-update",
+      "--disable-sync",
+      "--no-first-run",
+      "--disable-gpu",
+    ],
+    viewport: { width: 1400, height: 1300 },
+    deviceScaleFactor: 1,
+    timeout: STEP,
+  });
+  context.setDefaultTimeout(STEP);
+  fs.mkdirSync(SHOTS, { recursive: true });
+});
+
+after(async () => {
+  if (context) await context.close();
+  if (userDir) fs.rmSync(userDir, { recursive: true, force: true });
+});
+
+// Opens a page, recording console errors, page errors and any request that is not
+// file:// (the page must work offline).
+async function open(file) {
+  const page = await context.newPage();
+  const errors = [];
+  const network = [];
+  page.on("console", (m) => {
+    if (m.type() === "error") errors.push(m.text());
+  });
+  page.on("pageerror", (e) => errors.push(String(e)));
+  await page.route("**/*", (route) => {
+    const url = route.request().url();
+    if (url.startsWith("file://")) return route.continue();
+    network.push(url);
+    return route.abort();
+  });
+  const t0 = Date.now();
+  await page.goto(pathToFileURL(file).href, { waitUntil: "load", timeout: STEP });
+  await page.waitForSelector("body[data-ready=true]", { timeout: STEP });
+  const loadMs = Date.now() - t0;
+  return { page, errors, network, loadMs };
+}
+
+// Share of a canvas' pixels that differ from its most common colour.
+async function inkShare(page, selector) {
+  return page.evaluate((sel) => {
+    const c = document.querySelector(sel);
+    const d = c.getContext("2d").getImageData(0, 0, c.width, c.height).data;
+    const counts = new Map();
+    for (let i = 0; i < d.length; i += 4 * 7) {
+      const k = (d[i] << 24) | (d[i + 1] << 16) | (d[i + 2] << 8) | d[i + 3];
+      counts.set(k, (counts.get(k) || 0) + 1);
+    }
+    let total = 0, top = 0;
+    for (const v of counts.values()) {
+      total += v;
+      top = Math.max(top, v);
+    }
+    return { share: 1 - top / total, colours: counts.size };
+  }, selector);
+}
+
+// The RGBA of a canvas pixel at CSS coordinates.
+async function pixel(page, selector, x, y) {
+  return page.evaluate(
+    ([sel, x, y]) => {
+      const c = document.querySelector(sel);
+      const r = c.width / c.getBoundingClientRect().width;
+      return Array.from(c.getContext("2d").getImageData(Math.round(x * r), Math.round(y * r), 1, 1).data);
+    },
+    [selector, x, y],
+  );
+}
+
+const hex = (h) => [1, 3, 5].map((k) => parseInt(h.slice(k, k + 2), 16));
+const close = (a, b, tol) => a.slice(0, 3).every((v, k) => Math.abs(v - b[k]) <= tol);
+
+test("the paper run's page weighs at most 5 MB, works offline and logs no error", async () => {
+  const bytes = fs.statSync(PAGE).size;
+  assert.ok(bytes <= 5 * 1024 * 1024, `page is ${bytes} bytes`);
+  const { page, errors, network, loadMs } = await open(PAGE);
+  console.log(`# page ${(bytes / 1e6).toFixed(2)} MB, loaded and drawn in ${loadMs} ms`);
+  assert.deepEqual(errors, []);
+  assert.deepEqual(network, []);
+  const html = fs.readFileSync(PAGE, "utf8");
+  assert.ok(!/<script[^>]+src=|<link[^>]+href=/i.test(html), "external script or style");
+  await page.close();
+});
+
+test("every canvas is drawn", async () => {
+  const { page, errors } = await open(PAGE);
+  for (const sel of ["#arm", "#image", "#plot-error", "#plot-voltage", "#plot-theta"]) {
+    const { share, colours } = await inkShare(page, sel);
+    assert.ok(share > 0.01 && colours > 5, `${sel} looks blank: ${share} of pixels, ${colours} colours`);
+  }
+  assert.deepEqual(errors, []);
+  await page.close();
+});
+
+test("scrubbing to t = 5 s shows the arm at q(5 s) and the image marker at y(5 s) of run.csv", async () => {
+  const csv = readCsv(RUN_CSV);
+  const t = csv.col("t").map(Number);
+  const k = t.findIndex((v) => Math.abs(v - 5) < 1e-9);
+  assert.ok(k > 0, "run.csv has no row at t = 5 s");
+  const want = {};
+  for (const n of ["q1", "q2", "y1", "y2", "yt1", "yt2"]) want[n] = Number(csv.col(n)[k]);
+
+  const { page, errors } = await open(PAGE);
+  // Drag the slider: set its value and fire `input`, as a user's scrub does.
+  await page.$eval("#scrub", (el) => {
+    el.value = "5";
+    el.dispatchEvent(new Event("input", { bubbles: true }));
+  });
+  const d = await page.evaluate(() => ({ ...document.body.dataset }));
+  assert.equal(Number(d.t), 5);
+  assert.ok(Math.abs(Number(d.q1) - want.q1) <= Q_TOL, `q1 ${d.q1} vs ${want.q1}`);
+  assert.ok(Math.abs(Number(d.q2) - want.q2) <= Q_TOL, `q2 ${d.q2} vs ${want.q2}`);
+  assert.ok(Math.abs(Number(d.y1) - want.y1) <= Y_TOL, `y1 ${d.y1} vs ${want.y1}`);
+  assert.ok(Math.abs(Number(d.y2) - want.y2) <= Y_TOL, `y2 ${d.y2} vs ${want.y2}`);
+  assert.ok(Math.abs(Number(d.yt1) - want.yt1) <= Y_TOL, `yt1 ${d.yt1} vs ${want.yt1}`);
+  assert.ok(Math.abs(Number(d.yt2) - want.yt2) <= Y_TOL, `yt2 ${d.yt2} vs ${want.yt2}`);
+
+  // The arm is drawn there: the tip computed here from run.csv's q(5 s) and the link
+  // lengths (f_R of spec (2)) is where the page drew it, and that pixel is the target disc.
+  const run = await page.evaluate(() => JSON.parse(document.getElementById("amca-data").textContent).runs[0]);
+  const [l1, l2] = run.meta.l;
+  const tip = [
+    l1 * Math.cos(want.q1) + l2 * Math.cos(want.q1 + want.q2),
+    l1 * Math.sin(want.q1) + l2 * Math.sin(want.q1 + want.q2),
+  ];
+  const [tx, ty] = await page.evaluate(([x, y]) => window.viewer.armToCanvas(x, y), tip);
+  const arm = await page.$eval("#arm", (c) => ({ ...c.dataset }));
+  assert.ok(Math.abs(Number(arm.tipX) - tx) <= PX_TOL && Math.abs(Number(arm.tipY) - ty) <= PX_TOL,
+    `tip drawn at (${arm.tipX}, ${arm.tipY}), expected (${tx}, ${ty})`);
+  const disc = await pixel(page, "#arm", tx, ty);
+  assert.ok(close(disc, [242, 242, 242], 24), `target disc pixel ${disc}`);
+  // The elbow too.
+  const [ex, ey] = await page.evaluate(([x, y]) => window.viewer.armToCanvas(x, y),
+    [l1 * Math.cos(want.q1), l1 * Math.sin(want.q1)]);
+  assert.ok(Math.abs(Number(arm.elbowX) - ex) <= PX_TOL && Math.abs(Number(arm.elbowY) - ey) <= PX_TOL);
+
+  // The image marker: the true projection y(5 s) of run.csv, drawn in the run's colour.
+  const [mx, my] = await page.evaluate(([u, v]) => window.viewer.imageToCanvas(u, v), [want.yt1, want.yt2]);
+  const img = await page.$eval("#image", (c) => ({ ...c.dataset }));
+  assert.ok(Math.abs(Number(img.markerX) - mx) <= PX_TOL && Math.abs(Number(img.markerY) - my) <= PX_TOL,
+    `marker at (${img.markerX}, ${img.markerY}), expected (${mx}, ${my})`);
+  const m = await pixel(page, "#image", mx, my);
+  assert.ok(close(m, hex(run.color), 24), `marker pixel ${m}, run colour ${run.color}`);
+  // Frame instants shown by 5 s: the received image changes once per 33 Hz frame (5 s ×
+  // 33 Hz = 165 changes); a frame identical to the previous one is not a change, so fewer
+  // may be seen, never more.
+  const frames = Number(img.frames);
+  const due = 5 * run.meta.frame_rate;
+  assert.ok(frames <= due + 1 && frames >= 0.8 * due, `${frames} frames by 5 s, ${due} due`);
+
+  await page.screenshot({ path: path.join(SHOTS, "paper-5s.png"), fullPage: true });
+  assert.deepEqual(errors, []);
+  await page.close();
+});
+
+test("play advances time and pause stops it; viewer.seek clamps", async () => {
+  const { page, errors } = await open(PAGE);
+  await page.selectOption("#speed", "4");
+  await page.click("#play");
+  await page.waitForFunction(() => Number(document.body.dataset.t) > 0.2, null, { timeout: STEP });
+  await page.click("#play");
+  assert.equal(await page.evaluate(() => document.body.dataset.playing), "false");
+  const t1 = await page.evaluate(() => Number(document.body.dataset.t));
+  // Two animation frames later, time has not moved.
+  await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+  assert.equal(await page.evaluate(() => Number(document.body.dataset.t)), t1);
+  assert.equal(await page.evaluate(() => window.viewer.seek(1e9)), await page.evaluate(() => window.viewer.duration));
+  assert.equal(await page.evaluate(() => window.viewer.seek(-3)), 0);
+  assert.deepEqual(errors, []);
+  await page.close();
+});
+
+test("a sweep folder's page draws a point per run and shows a run's values", async () => {
+  const csv = readCsv(SWEEP_CSV);
+  const { page, errors } = await open(SWEEP_PAGE);
+  const points = Number(await page.evaluate(() => document.body.dataset.points));
+  assert.equal(points, csv.rows.length);
+  const { share } = await inkShare(page, "#sweep");
+  assert.ok(share > 0.05, `sweep canvas looks blank (${share})`);
+  // Hovering run 0 shows its row, values as in runs.csv.
+  assert.equal(await page.evaluate(() => window.viewer.hover(0)), true);
+  const tip = await page.textContent(".tip");
+  assert.ok(tip.includes("calibration.phi_error"), tip);
+  const rms = Number(csv.col("rms_e")[0]);
+  const row = await page.evaluate(() => window.viewer.row(0));
+  assert.ok(Math.abs(row.rms_e - rms) <= 1e-6 * Math.max(1, rms), `${row.rms_e} vs ${rms}`);
+  await page.screenshot({ path: path.join(SHOTS, "sweep.png"), fullPage: true });
+  assert.deepEqual(errors, []);
+  await page.close();
+});
