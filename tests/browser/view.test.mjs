@@ -135,7 +135,13 @@ test("the paper run's page weighs at most 5 MB, works offline and logs no error"
   const bytes = fs.statSync(PAGE).size;
   assert.ok(bytes <= 5 * 1024 * 1024, `page is ${bytes} bytes`);
   const { page, errors, network, loadMs } = await open(PAGE);
-  console.log(`# page ${(bytes / 1e6).toFixed(2)} MB, loaded and drawn in ${loadMs} ms`);
+  const timing = await page.evaluate(() => {
+    const nav = performance.getEntriesByType("navigation")[0];
+    return { script: Number(document.body.dataset.drawMs), domContentLoaded: nav ? nav.domContentLoadedEventEnd : NaN };
+  });
+  // Reported, not asserted (no timed assertions): the issue's budget is one second.
+  console.log(`# page ${(bytes / 1e6).toFixed(2)} MB; DOMContentLoaded at ${timing.domContentLoaded.toFixed(0)} ms, ` +
+    `parse + first draw ${timing.script} ms, goto to ready ${loadMs} ms`);
   assert.deepEqual(errors, []);
   assert.deepEqual(network, []);
   const html = fs.readFileSync(PAGE, "utf8");

@@ -202,3 +202,40 @@ fn view_of_a_sweep_folder_carries_every_run() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_runs_scenario_toml_gives_v_max_and_the_arm() {
+    let dir = tmp("scenario");
+    let (a, _) = two_runs(&dir);
+    // The resolved scenario as `amca check` prints it (comments included), with V_max = 12.
+    let paper = repo().join("scenarios/paper.toml");
+    let o = amca(&[
+        "check",
+        s(&paper),
+        "--set",
+        "amplifier.v_max=12",
+        "--set",
+        "robot.l1=0.4",
+    ]);
+    assert!(o.status.success(), "{}", out(&o));
+    std::fs::write(a.join("scenario.toml"), &o.stdout).unwrap();
+    let figs = dir.join("figs");
+    let o = amca(&["plot", s(&a), "--out", s(&figs)]);
+    assert!(o.status.success(), "{}", out(&o));
+    let v = std::fs::read_to_string(figs.join("fig6-voltage-v1.svg")).unwrap();
+    assert!(
+        v.contains("±V_max = 12 V"),
+        "V_max not read from scenario.toml"
+    );
+    let page = dir.join("p.html");
+    assert!(amca(&["view", s(&a), "--out", s(&page)]).status.success());
+    let d = page_data(&std::fs::read_to_string(&page).unwrap());
+    assert_eq!(d["runs"][0]["meta"]["l"][0], 0.4);
+    assert_eq!(d["runs"][0]["meta"]["from_file"], true);
+    // A broken scenario.toml is bad input, named.
+    std::fs::write(a.join("scenario.toml"), "gains = 3\n").unwrap();
+    let o = amca(&["plot", s(&a), "--out", s(&figs)]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(out(&o).contains("scenario.toml"), "{}", out(&o));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -3,6 +3,7 @@
 // data attributes on each canvas, and window.viewer.{seek,play,pause,state}.
 (function () {
   "use strict";
+  var T0 = performance.now();
   var data = JSON.parse(document.getElementById("amca-data").textContent);
   var app = document.getElementById("app");
   var DPR = Math.max(1, Math.min(window.devicePixelRatio || 1, 3));
@@ -514,6 +515,7 @@
       }
     };
     draw();
+    document.body.dataset.drawMs = (performance.now() - T0).toFixed(1);
     document.body.dataset.ready = "true";
   }
 
