@@ -406,7 +406,6 @@ fn image_path(runs: &[RunSeries]) -> Figure {
     p.lines = lines;
     p.invert_y = true;
     p.equal_aspect = true;
-    p.legend = Legend::UpperRight;
     Figure {
         name: "fig9-image-path".into(),
         size: (900, 800),

@@ -69,8 +69,10 @@ impl Line {
 /// Where a panel's legend goes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Legend {
-    /// Inside the plot, upper right.
+    /// Inside the plot, in the corner that covers the fewest data (upper right on ties).
     #[default]
+    Auto,
+    /// Inside the plot, upper right.
     UpperRight,
     /// Inside the plot, upper left.
     UpperLeft,
@@ -333,6 +335,58 @@ fn swatch<DB: DrawingBackend>(
     }
 }
 
+/// The inside corner whose legend box covers the fewest points of the panel's lines
+/// (segments sampled, so a line crossing a corner counts). `frac` maps a data point to
+/// the plot's unit square (y = 1 at the top); `box_frac` is the legend's size in it.
+fn auto_corner(p: &Panel, frac: impl Fn(f64, f64) -> (f64, f64), box_frac: (f64, f64)) -> Legend {
+    let (bw, bh) = box_frac;
+    let corners = [
+        (Legend::UpperRight, 1.0 - bw, 1.0, 1.0 - bh, 1.0),
+        (Legend::UpperLeft, 0.0, bw, 1.0 - bh, 1.0),
+        (Legend::LowerRight, 1.0 - bw, 1.0, 0.0, bh),
+        (Legend::LowerLeft, 0.0, bw, 0.0, bh),
+    ];
+    let mut counts = [0usize; 4];
+    let mut add = |(fx, fy): (f64, f64)| {
+        for (k, &(_, xa, xb, ya, yb)) in corners.iter().enumerate() {
+            if fx >= xa && fx <= xb && fy >= ya && fy <= yb {
+                counts[k] += 1;
+            }
+        }
+    };
+    let mut walk = |pts: &[(f64, f64)]| {
+        let mut prev: Option<(f64, f64)> = None;
+        for &(x, y) in pts {
+            if !(x.is_finite() && y.is_finite()) {
+                prev = None;
+                continue;
+            }
+            let b = frac(x, y);
+            if let Some(a) = prev {
+                for i in 1..=8 {
+                    let f = f64::from(i) / 8.0;
+                    add((a.0 + f * (b.0 - a.0), a.1 + f * (b.1 - a.1)));
+                }
+            } else {
+                add(b);
+            }
+            prev = Some(b);
+        }
+    };
+    for l in &p.lines {
+        walk(&l.points);
+    }
+    let (x0, x1) = p.x_range.unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
+    for (v, _) in &p.hlines {
+        let (a, b) = (x0.max(-1e300), x1.min(1e300));
+        if a.is_finite() && b.is_finite() {
+            walk(&[(a, *v), (b, *v)]);
+        }
+    }
+    let best = (0..4).min_by_key(|&k| counts[k]).unwrap_or(0);
+    corners[best].0
+}
+
 fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> Result<(), String> {
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("{e:?}");
     // Legend entries: every labelled line and hline.
@@ -370,6 +424,36 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
         (x0, x1) = (cx - 0.5 * s * w, cx + 0.5 * s * w);
         (y0, y1) = (cy - 0.5 * s * h, cy + 0.5 * s * h);
     }
+    let legend = if p.legend == Legend::Auto {
+        let (w, h) = plot_area.dim_in_pixel();
+        let (pw, ph) = (
+            f64::from(w.saturating_sub(70 + 12 + 24)).max(1.0),
+            f64::from(h.saturating_sub(45 + 24 + 30)).max(1.0),
+        );
+        let box_frac = (
+            (f64::from(legend_width(&entries, 15.0)) + 12.0) / pw,
+            (22.0 * entries.len() as f64 + 16.0) / ph,
+        );
+        let (lx0, lx1, ly0, ly1) = (x0, x1, y0, y1);
+        let log = |v: f64| v.max(ly0).log10();
+        auto_corner(
+            p,
+            |x, y| {
+                let fx = (x - lx0) / (lx1 - lx0);
+                let fy = if p.log_y {
+                    (log(y) - log(ly0)) / (log(ly1) - log(ly0))
+                } else if p.invert_y {
+                    (ly1 - y) / (ly1 - ly0)
+                } else {
+                    (y - ly0) / (ly1 - ly0)
+                };
+                (fx, fy)
+            },
+            box_frac,
+        )
+    } else {
+        p.legend
+    };
     let mut builder = ChartBuilder::on(&plot_area);
     builder
         .caption(&p.caption, ("sans-serif", 22))
@@ -382,14 +466,14 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
         let chart = builder
             .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
             .map_err(err)?;
-        fill(chart, p, &entries, x0, x1, |v| v.max(lo), |v| v)?;
+        fill(chart, p, legend, &entries, x0, x1, |v| v.max(lo), |v| v)?;
     } else if p.invert_y {
         // An inverted axis is drawn as −y with labels negated back.
         let chart = builder.build_cartesian_2d(x0..x1, -y1..-y0).map_err(err)?;
-        fill(chart, p, &entries, x0, x1, |v| -v, |v| -v)?;
+        fill(chart, p, legend, &entries, x0, x1, |v| -v, |v| -v)?;
     } else {
         let chart = builder.build_cartesian_2d(x0..x1, y0..y1).map_err(err)?;
-        fill(chart, p, &entries, x0, x1, |v| v, |v| v)?;
+        fill(chart, p, legend, &entries, x0, x1, |v| v, |v| v)?;
     }
     if let Some(la) = legend_area {
         let font = ("sans-serif", 15).into_font().color(&BLACK);
@@ -418,6 +502,7 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
 fn fill<'a, DB, Y>(
     mut chart: ChartContext<'a, DB, Cartesian2d<RangedCoordf64, Y>>,
     p: &Panel,
+    legend: Legend,
     entries: &[(String, ShapeStyle, Stroke)],
     x0: f64,
     x1: f64,
@@ -442,7 +527,7 @@ where
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
         .map_err(err)?;
-    let inside = !matches!(p.legend, Legend::Outside | Legend::Hidden);
+    let inside = !matches!(legend, Legend::Outside | Legend::Hidden);
     let hline_style = colors::GREY.stroke_width(1);
     for (v, label) in &p.hlines {
         let y = to_axis(*v);
@@ -484,7 +569,7 @@ where
         }
     }
     if inside && !entries.is_empty() {
-        let pos = match p.legend {
+        let pos = match legend {
             Legend::UpperLeft => SeriesLabelPosition::UpperLeft,
             Legend::LowerRight => SeriesLabelPosition::LowerRight,
             Legend::LowerLeft => SeriesLabelPosition::LowerLeft,
@@ -585,6 +670,32 @@ mod tests {
         ));
         let (_, (lo, hi)) = bounds(&p);
         assert!(lo > 0.0 && lo < 0.01 && hi > 50.0);
+    }
+
+    #[test]
+    fn the_automatic_legend_avoids_the_data() {
+        // A line along the top: the legend goes to a lower corner; rising: lower right.
+        let mut p = Panel::new("c", "x", "y");
+        p.lines.push(Line::new(
+            "a",
+            vec![(0.0, 1.0), (1.0, 1.0)],
+            colors::BLUE,
+            Stroke::Solid,
+            1,
+        ));
+        let frac = |x: f64, y: f64| (x, y);
+        assert!(matches!(
+            auto_corner(&p, frac, (0.3, 0.3)),
+            Legend::LowerRight | Legend::LowerLeft
+        ));
+        p.lines[0].points = vec![(0.0, 0.0), (1.0, 1.0)];
+        let c = auto_corner(&p, frac, (0.3, 0.3));
+        assert!(matches!(c, Legend::UpperLeft | Legend::LowerRight), "{c:?}");
+        p.lines[0].points = vec![(0.0, 0.0), (0.5, 0.9), (1.0, 0.0)];
+        assert!(matches!(
+            auto_corner(&p, frac, (0.2, 0.2)),
+            Legend::UpperRight | Legend::UpperLeft
+        ));
     }
 
     #[test]
