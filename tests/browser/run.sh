@@ -48,15 +48,18 @@ trap cleanup EXIT
 echo "[$SUITE] building the CLI"
 timeout 1800 cargo build --release --quiet -p amca-cli
 AMCA="$ROOT/target/release/amca"
-echo "[$SUITE] running scenarios/paper.toml and sweeps/calibration.toml"
+echo "[$SUITE] running scenarios/paper.toml, scenarios/ideal-camera.toml and sweeps/calibration.toml"
 timeout 300 "$AMCA" run scenarios/paper.toml --out "$WORK/paper" >/dev/null
+timeout 300 "$AMCA" run scenarios/ideal-camera.toml --out "$WORK/ideal" >/dev/null
 timeout 300 "$AMCA" sweep sweeps/calibration.toml --out "$WORK/sweep" >/dev/null
 timeout 120 "$AMCA" view "$WORK/paper" --out "$WORK/paper.html"
+timeout 120 "$AMCA" view "$WORK/paper" "$WORK/ideal" --out "$WORK/two.html"
 timeout 120 "$AMCA" view "$WORK/sweep" --out "$WORK/sweep.html"
 
 mkdir -p target/browser
 export AMCA_PAGE="$WORK/paper.html"
 export AMCA_RUN_CSV="$WORK/paper/run.csv"
+export AMCA_TWO_PAGE="$WORK/two.html"
 export AMCA_SWEEP_PAGE="$WORK/sweep.html"
 export AMCA_SWEEP_CSV="$WORK/sweep/runs.csv"
 export AMCA_SHOTS="$ROOT/target/browser"

@@ -1,6 +1,7 @@
 // The `amca view` pages in Debian's chromium, driven by playwright-core.
 // Run by tests/browser/run.sh, which builds the pages and sets:
 //   AMCA_PAGE, AMCA_RUN_CSV      the paper run's page and its run.csv
+//   AMCA_TWO_PAGE                the paper and ideal-camera runs on one page
 //   AMCA_SWEEP_PAGE, AMCA_SWEEP_CSV  the calibration sweep's page and its runs.csv
 //   AMCA_SHOTS                   where screenshots go (target/browser)
 //   AMCA_CHROMIUM                the browser (/usr/bin/chromium)
@@ -19,6 +20,7 @@ const env = (k) => {
 };
 const PAGE = env("AMCA_PAGE");
 const RUN_CSV = env("AMCA_RUN_CSV");
+const TWO_PAGE = env("AMCA_TWO_PAGE");
 const SWEEP_PAGE = env("AMCA_SWEEP_PAGE");
 const SWEEP_CSV = env("AMCA_SWEEP_CSV");
 const SHOTS = env("AMCA_SHOTS");
@@ -252,6 +254,35 @@ test("a sweep folder's page draws a point per run and shows a run's values", asy
   const row = await page.evaluate(() => window.viewer.row(0));
   assert.ok(Math.abs(row.rms_e - rms) <= 1e-6 * Math.max(1, rms), `${row.rms_e} vs ${rms}`);
   await page.screenshot({ path: path.join(SHOTS, "sweep.png"), fullPage: true });
+  assert.deepEqual(errors, []);
+  await page.close();
+});
+
+test("two runs overlaid: both arms drawn, each can be hidden", async () => {
+  const { page, errors } = await open(TWO_PAGE);
+  const boxes = await page.$$("#legend input[type=checkbox]");
+  assert.equal(boxes.length, 2);
+  await page.evaluate(() => window.viewer.seek(1.5));
+  const st = await page.evaluate(() => window.viewer.state());
+  assert.equal(st.runs.length, 2);
+  const data = await page.evaluate(() => JSON.parse(document.getElementById("amca-data").textContent).runs);
+  // The second run's elbow, where the page draws it, is in that run's colour (its link
+  // passes through the elbow; the joint circle is white with a dark rim, so sample on the
+  // link just past the joint).
+  const r = st.runs[1];
+  const [l1, l2] = data[1].meta.l;
+  const elbow = [l1 * Math.cos(r.q1), l1 * Math.sin(r.q1)];
+  const mid = [elbow[0] + 0.5 * l2 * Math.cos(r.q1 + r.q2), elbow[1] + 0.5 * l2 * Math.sin(r.q1 + r.q2)];
+  const [mx, my] = await page.evaluate(([x, y]) => window.viewer.armToCanvas(x, y), mid);
+  const before = await pixel(page, "#arm", mx, my);
+  assert.ok(before[3] > 200, `link 2 of run 2 not drawn at (${mx}, ${my}): ${before}`);
+  await page.screenshot({ path: path.join(SHOTS, "two-runs.png"), fullPage: true });
+  // Hide run 2: its link is gone from the arm view unless run 1 covers the same pixel.
+  await boxes[1].uncheck();
+  const after = await pixel(page, "#arm", mx, my);
+  const r1 = st.runs[0];
+  const covered = Math.hypot(r1.q1 - r.q1, r1.q2 - r.q2) < 0.01;
+  if (!covered) assert.notDeepEqual(after, before);
   assert.deepEqual(errors, []);
   await page.close();
 });

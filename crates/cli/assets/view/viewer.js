@@ -216,7 +216,8 @@
         var tp = [e[0] + l2 * Math.cos(q1 + q2), e[1] + l2 * Math.sin(q1 + q2)];
         var P0 = [M.x(0), M.y(0)], P1 = [M.x(e[0]), M.y(e[1])], P2 = [M.x(tp[0]), M.y(tp[1])];
         ctx.lineCap = "round";
-        ctx.strokeStyle = r.color; ctx.lineWidth = 9; ctx.globalAlpha = runs.length > 1 ? 0.75 : 1;
+        // Later runs narrower, so overlaid arms stay visible.
+        ctx.strokeStyle = r.color; ctx.lineWidth = Math.max(3, 9 - 3 * k); ctx.globalAlpha = runs.length > 1 ? 0.8 : 1;
         ctx.beginPath(); ctx.moveTo(P0[0], P0[1]); ctx.lineTo(P1[0], P1[1]); ctx.lineTo(P2[0], P2[1]); ctx.stroke();
         ctx.globalAlpha = 1;
         [P0, P1].forEach(function (P) {
@@ -309,7 +310,8 @@
         cross(ctx, M.x(yd1), M.y(yd2), 7, "#ffffff");
         var y1 = sample(s.t, s.y1, state.t, true), y2 = sample(s.t, s.y2, state.t, true);
         var yt1 = sample(s.t, s.yt1, state.t), yt2 = sample(s.t, s.yt2, state.t);
-        var rho = Math.max(5, r.meta.al * r.meta.r_t * M.s);
+        // True size of the target's image (ρ = α_λ r_t, spec 5.1); later runs smaller.
+        var rho = Math.max(4, r.meta.al * r.meta.r_t * M.s * (k ? Math.max(0.35, 1 - 0.3 * k) : 1));
         var X1 = M.x(yt1), Y1 = M.y(yt2);
         ctx.beginPath(); ctx.arc(X1, Y1, rho, 0, 2 * Math.PI); ctx.fillStyle = r.color; ctx.fill();
         ctx.lineWidth = 1.5; ctx.strokeStyle = "#fff"; ctx.stroke();
