@@ -527,6 +527,17 @@
     var names = Object.keys(cols);
     var numeric = names.filter(function (k) { return cols[k].some(function (v) { return typeof v === "number"; }) && k !== "run"; });
     var varied = data.varied.filter(function (k) { return numeric.indexOf(k) >= 0; });
+    // Text columns among the varied values (a sweep's `variant`): usable as a categorical
+    // axis, and written next to each point.
+    var categorical = data.varied.filter(function (k) { return numeric.indexOf(k) < 0 && cols[k].some(function (v) { return typeof v === "string" && v !== ""; }); });
+    var cats = {};
+    categorical.forEach(function (k) {
+      var seen = [];
+      cols[k].forEach(function (v) { if (seen.indexOf(v) < 0) seen.push(v); });
+      cats[k] = seen;
+      cols[k + " (index)"] = cols[k].map(function (v) { return seen.indexOf(v); });
+    });
+    function axisValues(name) { return cats[name] ? cols[name + " (index)"] : cols[name]; }
     var merits = numeric.filter(function (k) { return data.varied.indexOf(k) < 0; });
     var legend = document.getElementById("legend");
     legend.appendChild(el("span", { text: data.title + " · " + n + " runs" }));
@@ -536,8 +547,8 @@
       return { box: el("label", {}, [el("span", { text: label + " " }), s]), sel: s };
     }
     var defMerit = merits.indexOf("rms_e") >= 0 ? "rms_e" : merits[0];
-    var xs = select("sweep-x", "x:", numeric, varied[0] || numeric[0]);
-    var ys = select("sweep-y", "y:", numeric, varied.length > 1 ? varied[1] : defMerit);
+    var xs = select("sweep-x", "x:", categorical.concat(numeric), varied[0] || categorical[0] || numeric[0]);
+    var ys = select("sweep-y", "y:", categorical.concat(numeric), varied.length > 1 ? varied[1] : defMerit);
     var cs = select("sweep-color", "colour:", merits, defMerit);
     var logBox = el("input", { type: "checkbox", id: "sweep-log" }); logBox.checked = true;
     app.appendChild(el("div", { className: "sweep-controls" }, [xs.box, ys.box, cs.box, el("label", {}, [logBox, el("span", { text: " log colour scale" })])]));
@@ -555,7 +566,8 @@
     var pts = [];
     function draw() {
       var f = fit(canvas), ctx = f.ctx, w = f.w, h = f.h;
-      var X = cols[xs.sel.value], Y = cols[ys.sel.value], C = cols[cs.sel.value], S = cols.status || [];
+      var X = axisValues(xs.sel.value), Y = axisValues(ys.sel.value), C = cols[cs.sel.value], S = cols.status || [];
+      var label = categorical.filter(function (k) { return k !== xs.sel.value && k !== ys.sel.value; })[0];
       var useLog = logBox.checked;
       var cv = function (v) { return useLog ? (v > 0 ? Math.log10(v) : NaN) : v; };
       function range(a, tr) {
@@ -568,13 +580,16 @@
       var xr = range(X), yr = range(Y), cr = range(C, cv);
       var mx = 0.04 * (xr[1] - xr[0]), my = 0.06 * (yr[1] - yr[0]);
       xr = [xr[0] - mx, xr[1] + mx]; yr = [yr[0] - my, yr[1] + my];
-      var L = 70, R = 90, Tp = 12, B = 40;
+      var xc = cats[xs.sel.value], yc = cats[ys.sel.value];
+      var L = yc ? 110 : 70, R = 90, Tp = 12, B = 40;
       var px = function (v) { return L + (v - xr[0]) / (xr[1] - xr[0]) * (w - L - R); };
       var py = function (v) { return Tp + (1 - (v - yr[0]) / (yr[1] - yr[0])) * (h - Tp - B); };
       ctx.fillStyle = "#fff"; ctx.fillRect(0, 0, w, h);
       ctx.strokeStyle = "#eee"; ctx.fillStyle = "#555"; ctx.font = "11px sans-serif";
-      ticks(xr[0], xr[1], 8).forEach(function (v) { ctx.beginPath(); ctx.moveTo(px(v), Tp); ctx.lineTo(px(v), h - B); ctx.stroke(); ctx.fillText(tickLabel(v), px(v) - 8, h - B + 14); });
-      ticks(yr[0], yr[1], 6).forEach(function (v) { ctx.beginPath(); ctx.moveTo(L, py(v)); ctx.lineTo(w - R, py(v)); ctx.stroke(); var s = tickLabel(v); ctx.fillText(s, L - 6 - ctx.measureText(s).width, py(v) + 4); });
+      var xt = xc ? xc.map(function (_, i) { return i; }) : ticks(xr[0], xr[1], 8);
+      var yt = yc ? yc.map(function (_, i) { return i; }) : ticks(yr[0], yr[1], 6);
+      xt.forEach(function (v) { ctx.beginPath(); ctx.moveTo(px(v), Tp); ctx.lineTo(px(v), h - B); ctx.stroke(); var s = xc ? String(xc[v]) : tickLabel(v); ctx.fillText(s, px(v) - ctx.measureText(s).width / 2, h - B + 14); });
+      yt.forEach(function (v) { ctx.beginPath(); ctx.moveTo(L, py(v)); ctx.lineTo(w - R, py(v)); ctx.stroke(); var s = yc ? String(yc[v]) : tickLabel(v); ctx.fillText(s, L - 6 - ctx.measureText(s).width, py(v) + 4); });
       ctx.strokeStyle = "#999"; ctx.strokeRect(L, Tp, w - L - R, h - Tp - B);
       ctx.fillStyle = "#222"; ctx.font = "12px sans-serif";
       ctx.fillText(xs.sel.value, L + (w - L - R) / 2 - 40, h - 8);
@@ -600,6 +615,10 @@
           else { ctx.beginPath(); ctx.arc(X0, Y0, 4.5, 0, 2 * Math.PI); ctx.fill(); ctx.strokeStyle = "rgba(0,0,0,0.35)"; ctx.lineWidth = 0.8; ctx.stroke(); }
         }
         pts.push({ i: i, x: X0, y: Y0 });
+      }
+      if (label && pts.length <= 80) {
+        ctx.fillStyle = "#333"; ctx.font = "11px sans-serif";
+        pts.forEach(function (p) { ctx.fillText(String(cols[label][p.i]), p.x + 7, p.y + 4); });
       }
       // Colour bar.
       var bx = w - R + 24, bh = h - Tp - B;
