@@ -44,26 +44,34 @@ pub struct Meta {
 }
 
 impl Meta {
-    /// Reads the values from a resolved scenario (the one place that knows
-    /// `sim::Scenario`'s shape).
-    fn from_scenario(sc: &sim::Scenario, from_file: bool) -> Self {
-        let f = &sc.file;
+    /// Reads the values from a resolved scenario file and its validated scenario (the one
+    /// place that knows `sim::Scenario`'s shape).
+    fn from_scenario(f: &sim::ScenarioFile, sc: &sim::Scenario, from_file: bool) -> Self {
         let cam = &f.camera;
+        let p = sc.physical_params();
+        let target = sc.target();
         Self {
             from_file,
-            v_max: f.amplifier.v_max,
-            lengths: [f.robot.params.l1, f.robot.params.l2],
+            v_max: sc.v_max(),
+            lengths: [p.l1, p.l2],
             alpha_lambda: cam.alpha_lambda(),
             phi: cam.phi,
             optical_center: cam.optical_center,
             principal_point: cam.principal_point,
             resolution: cam.resolution,
-            frame_rate: cam.frame_rate,
-            target: [sc.target[0], sc.target[1]],
-            t_f: f.task.t_f,
-            duration: f.task.duration,
+            frame_rate: sc.frame_rate(),
+            target: [target[0], target[1]],
+            t_f: sc.t_f(),
+            duration: sc.duration(),
             target_radius: 0.01,
         }
+    }
+
+    /// Parses and validates scenario text (`""`: the defaults).
+    fn from_toml(text: &str, from_file: bool) -> Result<Self, sim::ScenarioError> {
+        let f = sim::ScenarioFile::from_toml_with(text, &[])?;
+        let sc = sim::Scenario::build(&f)?;
+        Ok(Self::from_scenario(&f, &sc, from_file))
     }
 }
 
@@ -125,12 +133,10 @@ impl RunDir {
         let sc_path = dir.join("scenario.toml");
         let meta = if sc_path.is_file() {
             let text = read_bounded(&sc_path, MAX_SMALL_BYTES)?;
-            let sc = sim::Scenario::from_toml(&text)
-                .map_err(|e| Failure::input(format!("{}: {e}", sc_path.display())))?;
-            Meta::from_scenario(&sc, true)
+            Meta::from_toml(&text, true)
+                .map_err(|e| Failure::input(format!("{}: {e}", sc_path.display())))?
         } else {
-            let sc = sim::Scenario::from_toml("").map_err(Failure::input)?;
-            Meta::from_scenario(&sc, false)
+            Meta::from_toml("", false).map_err(Failure::input)?
         };
         let label = dir
             .canonicalize()
