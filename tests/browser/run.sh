@@ -4,7 +4,7 @@
 # Builds the CLI, runs the paper scenario and the calibration sweep into a temporary
 # folder, writes their pages with `amca view`, then drives Debian's chromium with
 # playwright-core (node's built-in test runner, view.test.mjs). Screenshots go to
-# target/browser/. Needs: node >= 20 with npm, /usr/bin/chromium (apt `chromium`), and
+# target/browser/. Needs: node >= 18 with npm (Debian bookworm has 18), /usr/bin/chromium (apt `chromium`), and
 # tests/browser/node_modules (`npm ci`); --install installs whatever is missing.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
