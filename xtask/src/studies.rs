@@ -525,23 +525,25 @@ pub fn robustness(fig_dir: &Path, best: &'static Contender, jobs: usize) -> Resu
         };
         let x_label = format!("{} ({unit})", axis.title);
         let v_max = 10.0;
+        // The first contender (AMCA) wide underneath, the others narrower on top and the
+        // later ones dashed, so curves that coincide stay visible.
         let palette = [
-            (colors::BLUE, 3),
-            (colors::VERMILLION, 2),
-            (colors::GREEN, 2),
-            (colors::PURPLE, 2),
-            (colors::ORANGE, 2),
+            (colors::BLUE, 4, Stroke::Solid),
+            (colors::VERMILLION, 2, Stroke::Solid),
+            (colors::GREEN, 2, Stroke::Dashed),
+            (colors::PURPLE, 2, Stroke::Dashed),
+            (colors::ORANGE, 2, Stroke::Dotted),
         ];
         let lines_of = |f: &dyn Fn(&Point) -> f64| -> Vec<Line> {
             drawn
                 .iter()
                 .zip(&pts)
                 .zip(palette)
-                .map(|((c, p), (color, width))| Line {
+                .map(|((c, p), (color, width, stroke))| Line {
                     label: c.name.clone(),
                     points: mk(f, p),
                     color,
-                    stroke: Stroke::Solid,
+                    stroke,
                     width,
                 })
                 .collect()

@@ -495,6 +495,16 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
     Ok(())
 }
 
+/// The five segments (pixel offsets from the swatch's left end) of an inside legend's
+/// swatch: one 24 px line, three dashes or five dots, like the series.
+fn swatch_segments(stroke: Stroke) -> [(i32, i32); 5] {
+    match stroke {
+        Stroke::Solid => [(0, 5), (5, 10), (10, 15), (15, 20), (20, 24)],
+        Stroke::Dashed => [(0, 6), (9, 15), (18, 24), (18, 24), (18, 24)],
+        Stroke::Dotted => [(0, 2), (5, 7), (10, 12), (15, 17), (20, 22)],
+    }
+}
+
 /// Draws the mesh, the series and an inside legend on a built chart. `to_axis` maps a data
 /// value to the axis (negation for an inverted axis, clamping for a log axis), `to_label`
 /// maps an axis value back for the tick labels.
@@ -540,8 +550,11 @@ where
             ))
             .map_err(err)?;
         if inside && !label.is_empty() {
-            anno.label(label.clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], hline_style));
+            anno.label(label.clone()).legend(move |c| {
+                let [a, b, d, e, f] = swatch_segments(Stroke::Dashed)
+                    .map(|(x0, x1)| PathElement::new(vec![(x0, 0), (x1, 0)], hline_style));
+                EmptyElement::at(c) + a + b + d + e + f
+            });
         }
     }
     for l in &p.lines {
@@ -564,8 +577,12 @@ where
                 .map_err(err)?,
         };
         if inside && !l.label.is_empty() {
-            anno.label(l.label.clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
+            let stroke = l.stroke;
+            anno.label(l.label.clone()).legend(move |c| {
+                let [a, b, d, e, f] = swatch_segments(stroke)
+                    .map(|(x0, x1)| PathElement::new(vec![(x0, 0), (x1, 0)], style));
+                EmptyElement::at(c) + a + b + d + e + f
+            });
         }
     }
     if inside && !entries.is_empty() {
