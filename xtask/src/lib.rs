@@ -1,9 +1,11 @@
 //! Project automation behind `cargo xtask` (a plain workspace member, P3 of the style
 //! guide): `reproduce` reruns the paper's study, redraws its figures and checks its claims;
 //! `bench` runs the benchmarks briefly and prints their table; `studies` compares baselines and
-//! maps robustness (docs/baselines.md, docs/robustness.md). Figures are drawn by the
-//! `figures` crate, the same code as `amca plot`.
+//! maps robustness (docs/baselines.md, docs/robustness.md); `test` runs every test suite
+//! (Rust, Python, Slurm, browser). Figures are drawn by the `figures` crate, the same code
+//! as `amca plot`.
 
 pub mod bench;
 pub mod reproduce;
 pub mod studies;
+pub mod suites;
