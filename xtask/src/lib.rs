@@ -2,10 +2,10 @@
 //! guide): `reproduce` reruns the paper's study, redraws its figures and checks its claims;
 //! `bench` runs the benchmarks briefly and prints their table; `studies` compares baselines and
 //! maps robustness (docs/baselines.md, docs/robustness.md); `test` runs every test suite
-//! (Rust, Python, Slurm, browser).
+//! (Rust, Python, Slurm, browser). Figures are drawn by the `figures` crate, the same code
+//! as `amca plot`.
 
 pub mod bench;
-pub mod plot;
 pub mod reproduce;
 pub mod studies;
 pub mod suites;

@@ -5,7 +5,7 @@
 //! positions (common random numbers across the swept values), for binary and
 //! intensity-weighted moments.
 
-use crate::plot::{Figure, Line, Panel, Stroke, colors, render};
+use figures::{Figure, Legend, Line, Panel, Stroke, colors, render};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use vision::{RenderConfig, Renderer, Tracker, TrackerConfig, Weights};
@@ -260,10 +260,14 @@ fn figure(s: &Study, dir: &Path) -> Result<(), String> {
                 hlines: vec![hline],
                 invert_y: false,
                 equal_aspect: false,
+                x_range: None,
+                log_y: false,
+                legend: Legend::default(),
             }],
         },
         dir,
     )
+    .map(|_| ())
 }
 
 fn table(s: &Study) -> String {

@@ -6,10 +6,14 @@
 //! written through [`out`]: a closed pipe (`amca model … | head -3`) ends the command
 //! quietly with success.
 
+mod compare;
 mod model;
 mod rt;
 mod track;
 mod sweep;
+mod plot;
+mod rundir;
+mod view;
 
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -102,6 +106,12 @@ enum Command {
     /// Track the target's centroid (spec 5.2) through image files; write CSV
     /// frame,file,u,v,area,status.
     Track(track::TrackArgs),
+    /// Draw the paper's figure set (SVG and PNG) for run folders, overlaid.
+    Plot(plot::PlotArgs),
+    /// Compare the figures of merit of run folders side by side, with differences.
+    Compare(compare::CompareArgs),
+    /// Write one self-contained HTML page to watch runs (or a sweep) in a browser.
+    View(view::ViewArgs),
 }
 
 /// A failure and its exit code.
@@ -175,6 +185,9 @@ fn main() -> ExitCode {
         Command::VirtualRobot(args) => rt::virtual_robot(&args),
         Command::Drive(args) => rt::drive(&args),
         Command::Track(args) => track::track(&args),
+        Command::Plot(args) => plot::plot(&args),
+        Command::Compare(args) => compare::compare(&args),
+        Command::View(args) => view::view(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
