@@ -35,11 +35,13 @@ mod record;
 mod scenario;
 mod simulator;
 pub mod sweep;
+pub mod verdict;
 
 pub use error::{ScenarioError, SimError};
 pub use record::{CsvRecorder, MAX_THETA, Recorder, Series, StepRecord, Summary, csv_header};
 pub use scenario::*;
 pub use simulator::{RunError, RunOutcome, Simulation, run, run_with_progress, true_parameters};
+pub use verdict::{Verdict, VerdictAccumulator, VerdictContext, VerdictCriteria};
 
 use std::io::{self, Write};
 use std::path::Path;

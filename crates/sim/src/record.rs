@@ -220,6 +220,9 @@ pub struct Summary {
     pub true_theta: Vec<f64>,
     /// Wall-clock time of the run, s (the only non-deterministic field).
     pub wall_time: f64,
+    /// The task verdict (reached, settled, saturation, chatter, drift, timing).
+    #[serde(default)]
+    pub verdict: crate::verdict::Verdict,
 }
 
 impl Summary {
@@ -243,6 +246,7 @@ pub(crate) struct SummaryAccumulator {
     last_over_1px: Option<f64>,
     max_abs_volts: [f64; 2],
     saturated_steps: u64,
+    verdict: Option<crate::verdict::VerdictAccumulator>,
 }
 
 impl SummaryAccumulator {
@@ -258,7 +262,17 @@ impl SummaryAccumulator {
             last_over_1px: None,
             max_abs_volts: [0.0; 2],
             saturated_steps: 0,
+            verdict: None,
         }
+    }
+
+    /// Also judges the run (the [`crate::Verdict`] of the summary).
+    pub(crate) fn with_verdict(mut self, ctx: crate::verdict::VerdictContext) -> Self {
+        self.verdict = Some(crate::verdict::VerdictAccumulator::new(
+            crate::verdict::VerdictCriteria::default(),
+            ctx,
+        ));
+        self
     }
 
     #[inline]
@@ -280,6 +294,9 @@ impl SummaryAccumulator {
         }
         self.steps += 1;
         self.last = Some(*s);
+        if let Some(v) = &mut self.verdict {
+            v.add(s);
+        }
     }
 
     pub(crate) fn finish(
@@ -319,6 +336,11 @@ impl SummaryAccumulator {
             final_theta_hat: last.map_or_else(Vec::new, |l| l.theta().to_vec()),
             true_theta,
             wall_time,
+            verdict: self
+                .verdict
+                .as_ref()
+                .map(|v| v.finish(failure.is_none()))
+                .unwrap_or_default(),
         }
     }
 }

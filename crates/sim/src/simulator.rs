@@ -568,7 +568,8 @@ pub fn run_with_progress(
     mut progress: impl FnMut(u64, u64),
 ) -> RunOutcome {
     let start = Instant::now();
-    let mut acc = SummaryAccumulator::new(sc.file.task.t_f, [sc.target[0], sc.target[1]]);
+    let mut acc = SummaryAccumulator::new(sc.file.task.t_f, [sc.target[0], sc.target[1]])
+        .with_verdict(crate::verdict::VerdictContext::of(sc));
     let mut error = None;
     match Simulation::new(sc) {
         Ok(mut sim) => {
