@@ -2,9 +2,11 @@
 //!
 //! This binary is the one error sink of the workspace: every command returns a
 //! `Result`, and `main` prints the error with its chain of causes on stderr and maps it
-//! to an exit code (0 success, 1 the simulation failed, 2 bad input).
+//! to an exit code (0 success, 1 the simulation failed, 2 bad input, 3 the task verdict
+//! failed under `run --strict`).
 
 mod model;
+mod tune;
 
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -36,7 +38,14 @@ enum Command {
         /// Override a scenario value by its TOML path, e.g. --set gains.k_p[0]=8.
         #[arg(long = "set", value_name = "PATH=VALUE")]
         set: Vec<String>,
+        /// Exit with code 3 when the task verdict fails (target missed, saturation,
+        /// chatter, θ̂ drift, inconsistent timing).
+        #[arg(long)]
+        strict: bool,
     },
+    /// Propose gains for the scenario's arm, amplifier, control period and camera rate
+    /// from the discrete-time margins; write the tuned scenario.
+    Tune(tune::TuneArgs),
     /// Validate a scenario and print it resolved (every default filled in).
     Check {
         /// The scenario file (TOML).
@@ -98,7 +107,13 @@ fn main() -> ExitCode {
         }
     };
     let result = match cli.command {
-        Command::Run { scenario, out, set } => run(&scenario, &out, &set),
+        Command::Run {
+            scenario,
+            out,
+            set,
+            strict,
+        } => run(&scenario, &out, &set, strict),
+        Command::Tune(args) => tune::tune(&args),
         Command::Check { scenario, set } => check(&scenario, &set),
         Command::Scenario => {
             print!("{}", sim::DEFAULT_SCENARIO_TOML);
@@ -125,8 +140,9 @@ fn load(path: &Path, set: &[String]) -> Result<sim::Scenario, Failure> {
     sim::Scenario::load(path, set).map_err(Failure::input)
 }
 
-fn run(path: &Path, out: &Path, set: &[String]) -> Result<(), Failure> {
+fn run(path: &Path, out: &Path, set: &[String], strict: bool) -> Result<(), Failure> {
     let scenario = load(path, set)?;
+    tune::check_timing(&scenario)?;
     let start = Instant::now();
     // A bar only on a terminal, and only once a run has taken more than a second.
     let bar = ProgressBar::with_draw_target(Some(scenario.steps), ProgressDrawTarget::hidden());
@@ -150,8 +166,9 @@ fn run(path: &Path, out: &Path, set: &[String]) -> Result<(), Failure> {
         out.join("run.csv").display(),
         out.join("summary.json").display()
     );
+    tune::print_verdict(&s.verdict);
     match outcome.error {
-        None => Ok(()),
+        None => tune::strict_verdict(&s.verdict, strict),
         Some(e) => Err(Failure::simulation(format!(
             "the simulation failed ({} of {} steps kept in run.csv): {e}",
             s.steps, scenario.steps
@@ -173,10 +190,14 @@ fn summary_table(s: &sim::Summary) -> String {
         "axis 1", "axis 2"
     );
     t += &format!("max |e| (px)                {}\n", pair(s.max_abs_error));
-    t += &format!(
-        "max |e| after t_f (px)      {}\n",
-        pair(s.max_abs_error_after_tf)
-    );
+    if s.verdict.failed.iter().any(|f| f == "timing") {
+        t += "max |e| after t_f (px)      n/a: the run ends before t_f\n";
+    } else {
+        t += &format!(
+            "max |e| after t_f (px)      {}\n",
+            pair(s.max_abs_error_after_tf)
+        );
+    }
     t += &format!("final |e| (px)              {}\n", pair(s.final_abs_error));
     t += &format!(
         "final |y - y_f| (px)        {}\n",
@@ -201,6 +222,7 @@ fn summary_table(s: &sim::Summary) -> String {
 
 fn check(path: &Path, set: &[String]) -> Result<(), Failure> {
     let scenario = load(path, set)?;
+    tune::check_timing(&scenario)?;
     let text = toml::to_string(&scenario.file).map_err(Failure::input)?;
     println!(
         "# {} is valid; resolved with every default:",
@@ -216,6 +238,7 @@ fn check(path: &Path, set: &[String]) -> Result<(), Failure> {
         scenario.steps,
         scenario.theta.as_slice()
     );
+    tune::print_margins(&scenario);
     Ok(())
 }
 

@@ -317,7 +317,7 @@ impl VerdictAccumulator {
             );
         }
         let bound = c.drift_ratio * ctx.theta_norm.max(ctx.theta_hat0_norm);
-        let drift = self.theta_norm_max > bound;
+        let drift = self.theta_norm_max.is_nan() || self.theta_norm_max > bound;
         if drift {
             fail(
                 "drift",

@@ -1,0 +1,188 @@
+//! `amca tune`, the margins `amca check` prints, and the task verdict of `amca run`.
+
+use crate::Failure;
+use sim::{ControllerKind, Mode, Scenario, Verdict};
+use std::path::{Path, PathBuf};
+
+/// Arguments of `amca tune`.
+#[derive(clap::Args)]
+pub struct TuneArgs {
+    /// The scenario file (TOML).
+    scenario: PathBuf,
+    /// Write the tuned scenario here (default: print it).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Override a scenario value by its TOML path before tuning.
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    set: Vec<String>,
+}
+
+/// The margins' view of a scenario: its true arm, camera, amplifier, rates and task, and
+/// the controller's camera belief and gains.
+pub fn design(sc: &Scenario) -> tuning::Design {
+    let f = &sc.file;
+    tuning::Design {
+        theta: sc.theta,
+        geometry: sc.geometry(),
+        camera: sc.camera,
+        alpha_lambda_hat: sc.controller.camera.alpha_lambda,
+        output: match f.controller.mode {
+            Mode::Torque => tuning::Output::Torque {
+                k_a_hat: f.amplifier.k_a_hat,
+            },
+            Mode::Voltage => tuning::Output::Voltage,
+        },
+        k_a: f.amplifier.k_a,
+        v_max: f.amplifier.v_max,
+        gains: sc.controller.gains,
+        period: sc.period(),
+        frame_rate: f.camera.frame_rate,
+        latency_frames: f.rates.latency_frames,
+        q0: sc.q0,
+        y0: sc.y0,
+        target: sc.target,
+        t_f: f.task.t_f,
+    }
+}
+
+/// Refuses a run without control steps (exit 2); warns when the run ends before the path.
+pub fn check_timing(sc: &Scenario) -> Result<(), Failure> {
+    let t = &sc.file.task;
+    if sc.steps == 0 {
+        return Err(Failure::input(format!(
+            "task.duration: {} s is shorter than half the control period ({} s): the run would take no control step",
+            t.duration,
+            sc.period()
+        )));
+    }
+    if t.duration < t.t_f {
+        eprintln!(
+            "warning: task.duration = {} s is shorter than task.t_f = {} s: the run ends before the path does, so the target cannot be judged",
+            t.duration, t.t_f
+        );
+    }
+    Ok(())
+}
+
+/// Prints the verdict line (stdout) and one warning per failed criterion (stderr).
+pub fn print_verdict(v: &Verdict) {
+    if v.pass {
+        println!(
+            "verdict                     pass (reached {:.3} px from y_f, settled at {} s)",
+            v.final_distance,
+            v.settling_time.map_or("-".into(), |t| format!("{t:.3}"))
+        );
+    } else {
+        println!(
+            "verdict                     FAILED: {}",
+            v.failed.join(", ")
+        );
+    }
+    for w in &v.warnings {
+        eprintln!("warning: {w}");
+    }
+}
+
+/// Exit code 3 under `--strict` when the verdict failed.
+pub fn strict_verdict(v: &Verdict, strict: bool) -> Result<(), Failure> {
+    if strict && !v.pass {
+        return Err(Failure {
+            code: 3,
+            error: format!("the task verdict failed ({})", v.failed.join(", ")).into(),
+        });
+    }
+    Ok(())
+}
+
+/// The margins of an AMCA scenario, or why there are none.
+fn scenario_margins(sc: &Scenario) -> Result<tuning::Margins, String> {
+    if sc.file.controller.kind == ControllerKind::PdGravity {
+        return Err("the margins are those of the AMCA law; this scenario runs pd-gravity".into());
+    }
+    tuning::margins(&design(sc)).map_err(|e| e.to_string())
+}
+
+/// Prints the margins as TOML comments after `amca check`'s resolved scenario, and one
+/// warning line (stderr) for each margin below its safe value.
+pub fn print_margins(sc: &Scenario) {
+    match scenario_margins(sc) {
+        Ok(m) => {
+            println!("\n# discrete-time margins over the task (docs/tuning.md):");
+            for line in m.table().lines() {
+                println!("#   {line}");
+            }
+            for w in m.warnings() {
+                eprintln!("warning: {w}");
+            }
+        }
+        Err(e) => eprintln!("warning: no margins: {e}"),
+    }
+}
+
+/// `amca tune`: proposes gains and writes the scenario with them.
+pub fn tune(args: &TuneArgs) -> Result<(), Failure> {
+    let sc = Scenario::load(&args.scenario, &args.set).map_err(Failure::input)?;
+    let before = scenario_margins(&sc).map_err(Failure::input)?;
+    let d = design(&sc);
+    let gains = tuning::tune(&d).map_err(Failure::input)?;
+    let mut file = sc.file.clone();
+    file.gains = gains;
+    let tuned = Scenario::try_from(file.clone()).map_err(Failure::input)?;
+    let after = scenario_margins(&tuned).map_err(Failure::input)?;
+    let text = tuned_text(&args.scenario, &file, &sc.file.gains, &before, &after)?;
+    for w in after.warnings() {
+        eprintln!("warning: {w}");
+    }
+    match &args.out {
+        None => print!("{text}"),
+        Some(path) => {
+            sim::write_atomic(path, text.as_bytes()).map_err(|e| Failure {
+                code: 4,
+                error: format!("cannot write {}: {e}", path.display()).into(),
+            })?;
+            println!("wrote {}", path.display());
+        }
+    }
+    Ok(())
+}
+
+fn tuned_text(
+    source: &Path,
+    file: &sim::ScenarioFile,
+    old: &tuning::Gains,
+    before: &tuning::Margins,
+    after: &tuning::Margins,
+) -> Result<String, Failure> {
+    let body = toml::to_string(file).map_err(Failure::input)?;
+    let g = &file.gains;
+    let mut t = format!(
+        "# Tuned by `amca tune` from {} (rules in docs/tuning.md).\n#\n",
+        source.display()
+    );
+    t += &format!(
+        "# gains      k_p {:?} -> {:?}\n#            lambda_y {:?} -> {:?}\n#            gamma {} -> {}\n#            k_gamma {:?} -> {:?}\n#            k_beta {:?}, k {} (unchanged)\n#\n",
+        old.k_p,
+        g.k_p,
+        old.lambda_y,
+        g.lambda_y,
+        old.gamma,
+        g.gamma,
+        old.k_gamma,
+        g.k_gamma,
+        g.k_beta,
+        g.k
+    );
+    for (title, m) in [("before", before), ("after", after)] {
+        t += &format!("# margins {title}:\n");
+        for line in m.table().lines() {
+            t += &format!("#   {line}\n");
+        }
+        for w in m.warnings() {
+            t += &format!("#   warning: {w}\n");
+        }
+        t += "#\n";
+    }
+    t += "\n";
+    t += &body;
+    Ok(t)
+}

@@ -1,0 +1,169 @@
+//! End-to-end tests of the verdict (`run --strict`), the margins (`check`) and `tune`.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn amca(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_amca"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn paper() -> String {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios/paper.toml")
+        .display()
+        .to_string()
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("amca-tune-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+/// The README's example of issue 18: a 100 Hz camera with K_p = 9 (ρ_h = 2.39).
+const BROKEN: [&str; 4] = ["--set", "camera.frame_rate=100", "--set", "gains.k_p=[9,9]"];
+
+#[test]
+fn a_broken_run_warns_and_strict_exits_3() {
+    let dir = tmp("broken");
+    let out = dir.to_str().unwrap();
+    let mut args = vec!["run", paper().leak() as &str, "--out", out];
+    args.extend(BROKEN);
+    let o = amca(&args);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let err = text(&o.stderr);
+    assert!(err.contains("warning: the command chatters"), "{err}");
+    assert!(err.contains("warning: the command saturated"), "{err}");
+    assert!(text(&o.stdout).contains("verdict                     FAILED: saturation, chatter"));
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["verdict"]["pass"], false);
+    assert_eq!(s["verdict"]["chatter"], true);
+    args.push("--strict");
+    let o = amca(&args);
+    assert_eq!(o.status.code(), Some(3), "{}", text(&o.stderr));
+    // The paper run passes, also under --strict.
+    let o = amca(&["run", &paper(), "--out", out, "--strict"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(text(&o.stdout).contains("verdict                     pass"));
+}
+
+#[test]
+fn inconsistent_timing_is_refused_or_warned() {
+    let dir = tmp("timing");
+    let out = dir.to_str().unwrap();
+    let o = amca(&[
+        "run",
+        &paper(),
+        "--out",
+        out,
+        "--set",
+        "task.duration=0.0004",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o.stderr).contains("no control step"),
+        "{}",
+        text(&o.stderr)
+    );
+    let o = amca(&[
+        "run",
+        &paper(),
+        "--out",
+        out,
+        "--set",
+        "task.duration=1",
+        "--strict",
+    ]);
+    assert_eq!(o.status.code(), Some(3));
+    let err = text(&o.stderr);
+    assert!(err.contains("shorter than task.t_f"), "{err}");
+    assert!(text(&o.stdout).contains("max |e| after t_f (px)      n/a"));
+}
+
+#[test]
+fn check_prints_the_margins_and_warns() {
+    let o = amca(&["check", &paper()]);
+    assert_eq!(o.status.code(), Some(0));
+    let out = text(&o.stdout);
+    assert!(
+        out.contains("#   ρ_h  control period            1.8596"),
+        "{out}"
+    );
+    assert!(text(&o.stderr).contains("warning: ρ_h = 1.860"));
+    // An arm the amplifiers cannot hold up: reported as infeasible, with the torque.
+    let o = amca(&[
+        "check",
+        &paper(),
+        "--set",
+        "robot.m1=60",
+        "--set",
+        "robot.m2=40",
+    ]);
+    assert_eq!(o.status.code(), Some(0));
+    assert!(
+        text(&o.stderr).contains("warning: infeasible: the task needs"),
+        "{}",
+        text(&o.stderr)
+    );
+}
+
+#[test]
+fn tune_keeps_the_paper_gains_close_and_fixes_a_light_arm() {
+    let dir = tmp("tune");
+    let f = dir.join("paper-tuned.toml");
+    let o = amca(&["tune", &paper(), "--out", f.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let t = std::fs::read_to_string(&f).unwrap();
+    assert!(t.contains("# margins before:") && t.contains("# margins after:"));
+    assert!(t.contains("k_p = [5.644, 5.644]"), "{t}");
+    assert!(
+        t.contains("gamma = 30.0") && t.contains("lambda_y = [5.0, 5.0]"),
+        "{t}"
+    );
+    // A tenth of the paper's masses and inertias: the paper's gains chatter, tuned pass.
+    let light = [
+        "--set",
+        "robot.m1=0.5",
+        "--set",
+        "robot.m2=0.32",
+        "--set",
+        "robot.i1=0.0045",
+        "--set",
+        "robot.i2=0.0035",
+        "--set",
+        "robot.jm1=0.03",
+        "--set",
+        "robot.jm2=0.015",
+    ];
+    let out = dir.join("run");
+    let mut args = vec![
+        "run",
+        paper().leak() as &str,
+        "--out",
+        out.to_str().unwrap(),
+        "--strict",
+    ];
+    args.extend(light);
+    assert_eq!(amca(&args).status.code(), Some(3));
+    let g = dir.join("light-tuned.toml");
+    let mut args = vec!["tune", paper().leak() as &str, "--out", g.to_str().unwrap()];
+    args.extend(light);
+    assert_eq!(amca(&args).status.code(), Some(0));
+    let o = amca(&[
+        "run",
+        g.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--strict",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+}
