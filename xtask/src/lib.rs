@@ -1,9 +1,11 @@
 //! Project automation behind `cargo xtask` (a plain workspace member, P3 of the style
 //! guide): `reproduce` reruns the paper's study, redraws its figures and checks its claims;
 //! `bench` runs the benchmarks briefly and prints their table; `studies` compares baselines and
-//! maps robustness (docs/baselines.md, docs/robustness.md).
+//! maps robustness (docs/baselines.md, docs/robustness.md); `tuning` validates the discrete-time margins
+//! and the gain rules (docs/tuning.md).
 
 pub mod bench;
 pub mod plot;
 pub mod reproduce;
 pub mod studies;
+pub mod tuning;

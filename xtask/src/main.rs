@@ -17,6 +17,10 @@ tasks:
   studies [--out DIR] [--jobs N]
       Baselines against AMCA, robustness sweeps and a 2 x 1000-run Monte Carlo; writes
       baselines.md, robustness.md and figures into DIR (default docs).
+  tuning [--out DIR] [--jobs N]
+      Validate the discrete-time margins against simulation (a sweep per margin) and run
+      the paper's and the tuned gains on a seeded family of 600 arms and camera rates;
+      writes tuning.md and figures into DIR (default docs).
   bench
       Run the criterion benches briefly (robot-model, amca, sim) and callgrind on one
       controller step (if valgrind is installed); print the table of docs/performance.md.
@@ -26,7 +30,8 @@ fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
         Some("reproduce") => reproduce_task(&args[1..]),
-        Some("studies") => studies_task(&args[1..]),
+        Some("studies") => studies_task(&args[1..], false),
+        Some("tuning") => studies_task(&args[1..], true),
         Some("bench") => match xtask::bench::run(&reproduce::workspace_root()) {
             Ok(table) => {
                 println!("\n{table}");
@@ -100,7 +105,7 @@ fn reproduce_task(args: &[String]) -> ExitCode {
     }
 }
 
-fn studies_task(args: &[String]) -> ExitCode {
+fn studies_task(args: &[String], tuning: bool) -> ExitCode {
     let mut out = reproduce::workspace_root().join("docs");
     let mut jobs = 0;
     let mut it = args.iter();
@@ -121,7 +126,12 @@ fn studies_task(args: &[String]) -> ExitCode {
         }
     }
     let start = std::time::Instant::now();
-    match xtask::studies::run(&out, jobs) {
+    let result = if tuning {
+        xtask::tuning::run(&out, jobs)
+    } else {
+        xtask::studies::run(&out, jobs)
+    };
+    match result {
         Ok(files) => {
             for f in files {
                 println!("wrote {}", f.display());

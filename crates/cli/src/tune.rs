@@ -42,6 +42,7 @@ pub fn design(sc: &Scenario) -> tuning::Design {
         y0: sc.y0,
         target: sc.target,
         t_f: f.task.t_f,
+        duration: f.task.duration,
     }
 }
 

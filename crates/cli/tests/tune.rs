@@ -126,7 +126,7 @@ fn tune_keeps_the_paper_gains_close_and_fixes_a_light_arm() {
     assert!(t.contains("# margins before:") && t.contains("# margins after:"));
     assert!(t.contains("k_p = [5.644, 5.644]"), "{t}");
     assert!(
-        t.contains("gamma = 30.0") && t.contains("lambda_y = [5.0, 5.0]"),
+        t.contains("gamma = 31.1") && t.contains("lambda_y = [5.0, 5.0]"),
         "{t}"
     );
     // A tenth of the paper's masses and inertias: the paper's gains chatter, tuned pass.

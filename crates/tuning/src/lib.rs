@@ -85,6 +85,8 @@ pub struct Design {
     pub target: Vector2<f64>,
     /// Duration of the quintic path, s.
     pub t_f: f64,
+    /// Duration of the run, s (the time the adaptation has to remove the gravity sag).
+    pub duration: f64,
 }
 
 impl Design {
@@ -116,6 +118,7 @@ impl Design {
             y0,
             target: y0 + Vector2::new(-50.0, 80.0),
             t_f: 3.0,
+            duration: 10.0,
         }
     }
 
@@ -325,6 +328,58 @@ pub fn adaptation_rate_at(d: &Design, p: &TaskPoint) -> f64 {
     d.gains.gamma * (r0 * r0 + i0 * i0).sqrt().max((r1 * r1 + i1 * i1).sqrt())
 }
 
+/// ‖Δy‖ at rest at q with θ̂ = 0 and σ = 0: the law's feedback alone holds gravity,
+/// −B K_p Jᵀ R Λ_y Δy = g(q), so Δy = −Λ_y⁻¹ R J⁻ᵀ (B K_p)⁻¹ g(q), px.
+pub fn gravity_sag(d: &Design, q: &Vector2<f64>) -> f64 {
+    let b = d.output_gain();
+    let g = robot_model::gravity_torque(&d.theta, q);
+    let u = Vector2::new(
+        g[0] / (b[0] * d.gains.k_p[0]),
+        g[1] / (b[1] * d.gains.k_p[1]),
+    );
+    let Some(j_inv_t) = d.geometry.jacobian(q).transpose().try_inverse() else {
+        return f64::INFINITY;
+    };
+    let v = d.camera.scaling.r_phi * (j_inv_t * u);
+    Vector2::new(v[0] / d.gains.lambda_y[0], v[1] / d.gains.lambda_y[1]).norm()
+}
+
+/// The gravity sag left after the run's duration of adaptation at task point `p`: with
+/// s_r fast, the torque error e = B Y θ̃ obeys ė = −γ B Y Yᵀ K_DP⁻¹ e from e(0) = −g (θ̂ = 0);
+/// the residual is the sag map of [`gravity_sag`] applied to e(duration), px.
+pub fn residual_sag(d: &Design, p: &TaskPoint) -> f64 {
+    let y = robot_model::regressor(
+        &p.q,
+        &Vector2::zeros(),
+        &Vector2::zeros(),
+        &Vector2::zeros(),
+    );
+    let b = Matrix2::from_diagonal(&d.output_gain());
+    let yyt = match d.output {
+        Output::Torque { .. } => y * y.transpose(),
+        Output::Voltage => {
+            let yv = robot_model::voltage_regressor(&y);
+            // In voltage mode the regressor acts in volts: e = K_a Y_v θ̃_v.
+            yv * yv.transpose()
+        }
+    };
+    let Some(k_inv) = k_dp(d, &p.q).try_inverse() else {
+        return f64::INFINITY;
+    };
+    let m = b * yyt * k_inv * (d.gains.gamma * d.duration);
+    let e = (-m).exp() * robot_model::gravity_torque(&d.theta, &p.q);
+    let b_vec = d.output_gain();
+    let u = Vector2::new(
+        e[0] / (b_vec[0] * d.gains.k_p[0]),
+        e[1] / (b_vec[1] * d.gains.k_p[1]),
+    );
+    let Some(j_inv_t) = d.geometry.jacobian(&p.q).transpose().try_inverse() else {
+        return f64::INFINITY;
+    };
+    let v = d.camera.scaling.r_phi * (j_inv_t * u);
+    Vector2::new(v[0] / d.gains.lambda_y[0], v[1] / d.gains.lambda_y[1]).norm()
+}
+
 /// The critical gain a(d) of x_{n+1} = x_n − a x_{n−d}: 2 sin(π / (2 (2d + 1))) (exact for
 /// integer d ≥ 0; used with the fractional effective delay of the inner loop).
 pub fn critical_gain(delay_frames: f64) -> f64 {
@@ -413,6 +468,20 @@ pub struct Margins {
     pub rho_a: Margin,
     /// ρ_σ = K_γ K_β T / a(d): the camera hold against the sliding-term loop.
     pub rho_sigma: Margin,
+    /// ρ_v = max_i (V_path,i + V_kick,i) / V_max: the voltage the path needs plus the kick
+    /// of each frame update (Δs = Λ_y ẏ_d T) against the amplifier limit.
+    pub rho_v: Margin,
+    /// max over the path of the voltage the path's torque needs, per joint, V.
+    pub path_volts: [f64; 2],
+    /// max over the path of the frame-update kick K_p |Jᵀ R Λ_y ẏ_d T|, per joint, V.
+    pub kick_volts: [f64; 2],
+    /// ‖Δy‖ the arm sags at y_f with θ̂ = 0: Λ_y⁻¹ R J⁻ᵀ (B K_p)⁻¹ g(q_f), px.
+    pub gravity_sag: f64,
+    /// The adaptation's rate at y_f, r_a(q_f), 1/s.
+    pub adaptation_rate_final: f64,
+    /// The sag left at the end of the run by the quasi-static adaptation at y_f,
+    /// ‖Λ_y⁻¹ R J⁻ᵀ (B K_p)⁻¹ exp(−γ B Y Yᵀ K_DP⁻¹ · duration) g(q_f)‖, px.
+    pub residual: f64,
     /// The slowest s_r-loop rate ω_s = min Re eig(H⁻¹ K_DP) over the task, 1/s.
     pub omega_s: f64,
     /// The effective delay of the image loop d = L + 1/(ω_s T), frames.
@@ -426,6 +495,10 @@ pub struct Margins {
 pub const RHO_H_SAFE: f64 = 1.5;
 /// ρ_y, ρ_a, ρ_σ warn above this (half the critical gain: 6 dB gain margin).
 pub const RHO_CAMERA_SAFE: f64 = 0.5;
+/// ρ_v warns above this (20 % of V_max kept for the adaptive transient and disturbances).
+pub const RHO_V_SAFE: f64 = 0.8;
+/// The predicted residual sag warns above this, px (the verdict's 1 px tolerance).
+pub const RESIDUAL_SAFE: f64 = 1.0;
 
 impl Margins {
     /// One line per margin outside its safe value, in plain words.
@@ -462,6 +535,11 @@ impl Margins {
                 &self.rho_sigma,
                 "the camera is too slow for K_γ K_β (lower gains.k_gamma)",
             ),
+            (
+                "ρ_v",
+                &self.rho_v,
+                "the frame updates kick the command into saturation (lower gains.lambda_y or gains.k_p)",
+            ),
         ] {
             if !m.is_safe() {
                 w.push(format!(
@@ -469,6 +547,12 @@ impl Margins {
                     m.value, m.at_tau, m.safe, m.limit
                 ));
             }
+        }
+        if self.residual > RESIDUAL_SAFE {
+            w.push(format!(
+                "the adaptation is too slow to remove the gravity sag ({:.2} px with θ̂ = 0) within the run: {:.2} px predicted at the end (raise gains.gamma)",
+                self.gravity_sag, self.residual
+            ));
         }
         w
     }
@@ -482,6 +566,7 @@ impl Margins {
             ("ρ_y  camera hold / Λ_y", &self.rho_y),
             ("ρ_a  camera hold / Γ", &self.rho_a),
             ("ρ_σ  camera hold / K_γ K_β", &self.rho_sigma),
+            ("ρ_v  voltage + frame kick", &self.rho_v),
         ] {
             t += &format!(
                 "{name:<28} {:>8.4} {:>10.2} {:>11.4} {:>7} {:>7}{}\n",
@@ -507,6 +592,14 @@ impl Margins {
             }
         );
         t += &format!(
+            "voltage path / kick (V)      {:>8.3} {:>8.3} / {:.3} {:.3}\n",
+            self.path_volts[0], self.path_volts[1], self.kick_volts[0], self.kick_volts[1]
+        );
+        t += &format!(
+            "gravity sag, residual (px)   {:>8.3} {:>8.3}   (adaptation rate at y_f {:.4} 1/s)\n",
+            self.gravity_sag, self.residual, self.adaptation_rate_final
+        );
+        t += &format!(
             "s_r-loop rate ω_s (1/s)      {:>8.2}   effective image-loop delay {:.3} frames",
             self.omega_s, self.delay_frames
         );
@@ -529,7 +622,18 @@ pub fn margins(d: &Design) -> Result<Margins, Error> {
     check_positive("t_f", d.t_f)?;
     check_positive("v_max", d.v_max)?;
     check_positive("alpha_lambda_hat", d.alpha_lambda_hat)?;
+    check_positive("duration", d.duration)?;
     let points = task_points(d)?;
+    let t = d.frame_period();
+    let g = &d.gains;
+    let law_to_volts = match d.output {
+        Output::Torque { k_a_hat } => Vector2::new(1.0 / k_a_hat[0], 1.0 / k_a_hat[1]),
+        Output::Voltage => Vector2::new(1.0, 1.0),
+    };
+    let cam = &d.camera.scaling;
+    let mut rho_v = Margin::new(1.0, RHO_V_SAFE);
+    let mut path_volts = [0.0f64; 2];
+    let mut kick_volts = [0.0f64; 2];
     let mut rho_h = Margin::new(2.0, RHO_H_SAFE);
     let mut omega_s = f64::INFINITY;
     let mut r_a = Vec::with_capacity(points.len());
@@ -544,14 +648,26 @@ pub fn margins(d: &Design) -> Result<Margins, Error> {
         omega_s = omega_s.min(slowest);
         r_a.push((p.tau, adaptation_rate_at(d, p)));
         let tau = robot_model::inverse_dynamics(&d.theta, &p.q, &p.qd, &p.qd, &p.qdd);
+        // The frame kick: s jumps by Λ_y ẏ_d T at each new frame, the law by
+        // −K_p Jᵀ R Λ_y ẏ_d T (spec (22) with s_y = s − s_d + K_γ σ).
+        let j = d.geometry.jacobian(&p.q);
+        let y_dot = cam.image_velocity(&(j * p.qd));
+        let ds = Vector2::new(g.lambda_y[0] * y_dot[0], g.lambda_y[1] * y_dot[1]) * t;
+        let kick_law = j.transpose() * (cam.r_phi * ds);
+        let mut worst: f64 = 0.0;
         for i in 0..2 {
             if tau[i].abs() > feas.required_torque[i] {
                 feas.required_torque[i] = tau[i].abs();
                 feas.at_tau[i] = p.tau;
             }
+            let v_path = tau[i].abs() / d.k_a[i];
+            let v_kick = (g.k_p[i] * kick_law[i] * law_to_volts[i]).abs();
+            path_volts[i] = path_volts[i].max(v_path);
+            kick_volts[i] = kick_volts[i].max(v_kick);
+            worst = worst.max((v_path + v_kick) / d.v_max);
         }
+        rho_v.add(p.tau, worst);
     }
-    let t = d.frame_period();
     let delay = f64::from(d.latency_frames)
         + if omega_s > 0.0 {
             1.0 / (omega_s * t)
@@ -559,22 +675,31 @@ pub fn margins(d: &Design) -> Result<Margins, Error> {
             f64::INFINITY
         };
     let a = critical_gain(delay);
-    let g = &d.gains;
     let mut rho_y = Margin::new(1.0, RHO_CAMERA_SAFE);
     let mut rho_a = Margin::new(1.0, RHO_CAMERA_SAFE);
     let mut rho_sigma = Margin::new(1.0, RHO_CAMERA_SAFE);
     let lambda = g.lambda_y[0].max(g.lambda_y[1]);
     let sliding = (g.k_gamma[0] * g.k_beta[0]).max(g.k_gamma[1] * g.k_beta[1]);
+    let adaptation_rate_final = r_a.last().map_or(0.0, |x| x.1);
     for (tau, r) in r_a {
         rho_y.add(tau, lambda * t / a);
         rho_a.add(tau, r * t / a);
         rho_sigma.add(tau, sliding * t / a);
     }
+    let (gravity_sag, residual) = points
+        .last()
+        .map_or((0.0, 0.0), |p| (gravity_sag(d, &p.q), residual_sag(d, p)));
     Ok(Margins {
         rho_h,
         rho_y,
         rho_a,
         rho_sigma,
+        rho_v,
+        path_volts,
+        kick_volts,
+        gravity_sag,
+        adaptation_rate_final,
+        residual,
         omega_s,
         delay_frames: delay,
         feasibility: feas,
@@ -592,6 +717,10 @@ pub struct TuneTargets {
     pub rho_a: f64,
     /// The s_r loop must be this many times faster than Λ_y (ω_s ≥ ratio · Λ_y).
     pub separation: f64,
+    /// ρ_v the tuned Λ_y may reach at most.
+    pub rho_v: f64,
+    /// The predicted residual sag the tuned Γ aims at, px.
+    pub residual: f64,
 }
 
 impl Default for TuneTargets {
@@ -601,6 +730,8 @@ impl Default for TuneTargets {
             rho_y: 0.25,
             rho_a: 0.25,
             separation: 5.0,
+            rho_v: RHO_V_SAFE,
+            residual: 0.7,
         }
     }
 }
@@ -615,9 +746,12 @@ pub fn tune(d: &Design) -> Result<Gains, Error> {
 /// paper's):
 ///
 /// 1. K_p ← c K_p with c such that ρ_h = ρ_h* (bisection: ρ_h increases with c);
-/// 2. Λ_y ← min(Λ_y, ρ_y* a(d) / T, ω_s / separation);
-/// 3. Γ ← Γ · λ_H / λ_H,paper (the adaptation speed relative to the size of θ), then
-///    capped so ρ_a ≤ ρ_a*;
+/// 2. Λ_y ← min(Λ_y, ρ_y* a(d) / T, ω_s / separation); then, if the frame kick does not
+///    fit in ρ_v* V_max beside the path's voltage, Λ_y ← c Λ_y with the c that makes it
+///    fit (c ≥ 0.1);
+/// 3. Γ ← Γ · λ_H / λ_H,paper (the adaptation speed relative to the size of θ), raised
+///    until the predicted residual gravity sag at the end of the run is ≤ the target,
+///    then capped so ρ_a ≤ ρ_a*;
 /// 4. K_γ scaled with Λ_y (the σ term keeps its weight against the position term); K_β
 ///    and k unchanged.
 pub fn tune_with(d: &Design, targets: &TuneTargets) -> Result<Gains, Error> {
@@ -647,21 +781,67 @@ pub fn tune_with(d: &Design, targets: &TuneTargets) -> Result<Gains, Error> {
     // exceeds it; then a token K_p of 1e-6 of the original is kept).
     let c = lo.max(1e-6);
     out.gains.k_p = [base.k_p[0] * c, base.k_p[1] * c];
-    // 2. Λ_y: within the camera hold and below the inner loop.
+    // 2. Λ_y within the camera hold and below the inner loop; then the frame kick (∝ K_p Λ_y)
+    //    inside the voltage the path leaves: Λ_y scaled by the c that makes it fit.
     let m = margins(&out)?;
     let t = out.frame_period();
     let a = critical_gain(m.delay_frames);
     let lambda_cap = (targets.rho_y * a / t).min(m.omega_s / targets.separation);
     let scale_y = |l: f64| l.min(lambda_cap).max(1e-3);
     out.gains.lambda_y = [scale_y(base.lambda_y[0]), scale_y(base.lambda_y[1])];
+    let m = margins(&out)?;
+    let mut c: f64 = 1.0;
+    for i in 0..2 {
+        if m.kick_volts[i] > 0.0 {
+            let room = targets.rho_v * out.v_max - m.path_volts[i];
+            c = c.min(room / m.kick_volts[i]);
+        }
+    }
+    // Never below a tenth: past that the path's own voltage is the problem, not the kick.
+    let c = c.clamp(0.1, 1.0);
+    // Λ_y takes all of c: cutting K_p instead (kick and sag both ∝ K_p Λ_y) was measured
+    // worse on the family of arms (docs/tuning.md): the softer s_r loop saturates during
+    // the adaptive transient.
+    out.gains.lambda_y = [out.gains.lambda_y[0] * c, out.gains.lambda_y[1] * c];
     let ly = out.gains.lambda_y[0] / base.lambda_y[0];
     // 4. K_γ with Λ_y.
     out.gains.k_gamma = [base.k_gamma[0] * ly, base.k_gamma[1] * ly];
-    // 3. Γ with the inertia scale, then capped by ρ_a.
+    // 3. Γ with the inertia scale; raised until the gravity sag is adapted away within the
+    //    run (residual ≤ target), then capped so ρ_a ≤ ρ_a*.
     let (_, big_h) = robot_model::inertia_bounds(&d.theta);
     let (_, big_h_paper) =
         robot_model::inertia_bounds(&robot_model::PhysicalParams::default().base_parameters());
     out.gains.gamma = base.gamma * (big_h / big_h_paper);
+    // The residual decreases with γ: bisect on γ between the scaled value and the ρ_a cap.
+    let m = margins(&out)?;
+    let gamma0 = out.gains.gamma;
+    let cap = if m.rho_a.value > 0.0 {
+        gamma0 * targets.rho_a / m.rho_a.value
+    } else {
+        gamma0
+    };
+    if m.residual > targets.residual && cap > gamma0 {
+        let residual_at = |gamma: f64| -> Result<f64, Error> {
+            let mut x = out;
+            x.gains.gamma = gamma;
+            Ok(margins(&x)?.residual)
+        };
+        let (mut lo, mut hi) = (gamma0, cap);
+        if residual_at(hi)? > targets.residual {
+            lo = hi;
+        } else {
+            for _ in 0..50 {
+                let mid = (lo * hi).sqrt();
+                if residual_at(mid)? > targets.residual {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            lo = hi;
+        }
+        out.gains.gamma = lo;
+    }
     let m = margins(&out)?;
     if m.rho_a.value > targets.rho_a {
         out.gains.gamma *= targets.rho_a / m.rho_a.value;
@@ -791,6 +971,7 @@ mod tests {
             m1.rho_h.value
         );
         assert!(m1.warnings().is_empty(), "{:?}", m1.warnings());
+        assert!(m1.residual <= 0.4 + 1e-3, "{}", m1.residual);
         // K_p only as much lower as ρ_h's worst value asks.
         let ratio = g.k_p[0] / d.gains.k_p[0];
         assert!(
@@ -799,7 +980,12 @@ mod tests {
         );
         assert_eq!(g.k_p[0], 5.644);
         assert_eq!(g.lambda_y, d.gains.lambda_y);
-        assert_eq!(g.gamma, d.gains.gamma);
+        // Γ raised a little so the (lower-K_p) arm still adapts its sag away in 10 s.
+        assert!(
+            g.gamma >= d.gains.gamma && g.gamma < 1.5 * d.gains.gamma,
+            "{}",
+            g.gamma
+        );
     }
 
     #[test]
