@@ -19,30 +19,30 @@ pub const FAMILY: usize = 600;
 pub const SEED: u64 = 18;
 
 /// The margins' view of a scenario (the same as `amca tune`'s).
-pub fn design(sc: &Scenario) -> tuning::Design {
-    let f = &sc.file;
+pub fn design(file: &sim::ScenarioFile, sc: &Scenario) -> tuning::Design {
+    let cfg = sc.controller_config();
     tuning::Design {
-        theta: sc.theta,
+        theta: *sc.theta(),
         geometry: sc.geometry(),
-        camera: sc.camera,
-        alpha_lambda_hat: sc.controller.camera.alpha_lambda,
-        output: match f.controller.mode {
+        camera: *sc.camera(),
+        alpha_lambda_hat: cfg.camera.alpha_lambda,
+        output: match file.controller.mode {
             Mode::Torque => tuning::Output::Torque {
-                k_a_hat: f.amplifier.k_a_hat,
+                k_a_hat: cfg.k_a_hat,
             },
             Mode::Voltage => tuning::Output::Voltage,
         },
-        k_a: f.amplifier.k_a,
-        v_max: f.amplifier.v_max,
-        gains: sc.controller.gains,
+        k_a: [sc.k_a()[0], sc.k_a()[1]],
+        v_max: sc.v_max(),
+        gains: cfg.gains,
         period: sc.period(),
-        frame_rate: f.camera.frame_rate,
-        latency_frames: f.rates.latency_frames,
-        q0: sc.q0,
-        y0: sc.y0,
-        target: sc.target,
-        t_f: f.task.t_f,
-        duration: f.task.duration,
+        frame_rate: sc.frame_rate(),
+        latency_frames: sc.latency_frames(),
+        q0: sc.q0(),
+        y0: sc.y0(),
+        target: sc.target(),
+        t_f: sc.t_f(),
+        duration: sc.duration(),
     }
 }
 
@@ -76,9 +76,16 @@ impl Point {
     }
 }
 
+/// The resolved file and the scenario of the default task with `overrides`.
+pub fn scenario(overrides: &[String]) -> Result<(sim::ScenarioFile, Scenario), String> {
+    let file = sim::ScenarioFile::from_toml_with("", overrides).map_err(|e| e.to_string())?;
+    let sc = Scenario::build(&file).map_err(|e| e.to_string())?;
+    Ok((file, sc))
+}
+
 fn simulate(overrides: &[String]) -> Result<(tuning::Margins, Verdict), String> {
-    let sc = Scenario::from_toml_with("", overrides).map_err(|e| e.to_string())?;
-    let m = tuning::margins(&design(&sc)).map_err(|e| e.to_string())?;
+    let (file, sc) = scenario(overrides)?;
+    let m = tuning::margins(&design(&file, &sc)).map_err(|e| e.to_string())?;
     let outcome = sim::run(&sc, &mut ());
     Ok((m, outcome.summary.verdict))
 }
@@ -443,11 +450,11 @@ type Row<'a> = (
 /// Runs arm `i` with the paper's and the tuned gains.
 pub fn family_member(i: usize) -> ArmResult {
     let a = arm(i);
-    let sc = match Scenario::from_toml_with("", &a.overrides) {
-        Ok(sc) => sc,
-        Err(e) => return ArmResult::Invalid(e.to_string()),
+    let (file, sc) = match scenario(&a.overrides) {
+        Ok(x) => x,
+        Err(e) => return ArmResult::Invalid(e),
     };
-    let d = design(&sc);
+    let d = design(&file, &sc);
     let before = match tuning::margins(&d) {
         Ok(m) => m,
         Err(e) => return ArmResult::Invalid(e.to_string()),
@@ -461,11 +468,11 @@ pub fn family_member(i: usize) -> ArmResult {
     };
     let mut o = a.overrides.clone();
     o.extend(gains_overrides(&gains));
-    let tuned_sc = match Scenario::from_toml_with("", &o) {
-        Ok(sc) => sc,
-        Err(e) => return ArmResult::Invalid(e.to_string()),
+    let (tuned_file, tuned_sc) = match scenario(&o) {
+        Ok(x) => x,
+        Err(e) => return ArmResult::Invalid(e),
     };
-    let after = match tuning::margins(&design(&tuned_sc)) {
+    let after = match tuning::margins(&design(&tuned_file, &tuned_sc)) {
         Ok(m) => m,
         Err(e) => return ArmResult::Invalid(e.to_string()),
     };

@@ -19,47 +19,47 @@ pub struct TuneArgs {
 
 /// The margins' view of a scenario: its true arm, camera, amplifier, rates and task, and
 /// the controller's camera belief and gains.
-pub fn design(sc: &Scenario) -> tuning::Design {
-    let f = &sc.file;
+pub fn design(file: &sim::ScenarioFile, sc: &Scenario) -> tuning::Design {
+    let cfg = sc.controller_config();
     tuning::Design {
-        theta: sc.theta,
+        theta: *sc.theta(),
         geometry: sc.geometry(),
-        camera: sc.camera,
-        alpha_lambda_hat: sc.controller.camera.alpha_lambda,
-        output: match f.controller.mode {
+        camera: *sc.camera(),
+        alpha_lambda_hat: cfg.camera.alpha_lambda,
+        output: match file.controller.mode {
             Mode::Torque => tuning::Output::Torque {
-                k_a_hat: f.amplifier.k_a_hat,
+                k_a_hat: cfg.k_a_hat,
             },
             Mode::Voltage => tuning::Output::Voltage,
         },
-        k_a: f.amplifier.k_a,
-        v_max: f.amplifier.v_max,
-        gains: sc.controller.gains,
+        k_a: [sc.k_a()[0], sc.k_a()[1]],
+        v_max: sc.v_max(),
+        gains: cfg.gains,
         period: sc.period(),
-        frame_rate: f.camera.frame_rate,
-        latency_frames: f.rates.latency_frames,
-        q0: sc.q0,
-        y0: sc.y0,
-        target: sc.target,
-        t_f: f.task.t_f,
-        duration: f.task.duration,
+        frame_rate: sc.frame_rate(),
+        latency_frames: sc.latency_frames(),
+        q0: sc.q0(),
+        y0: sc.y0(),
+        target: sc.target(),
+        t_f: sc.t_f(),
+        duration: sc.duration(),
     }
 }
 
 /// Refuses a run without control steps (exit 2); warns when the run ends before the path.
 pub fn check_timing(sc: &Scenario) -> Result<(), Failure> {
-    let t = &sc.file.task;
-    if sc.steps == 0 {
+    if sc.steps() == 0 {
         return Err(Failure::input(format!(
             "task.duration: {} s is shorter than half the control period ({} s): the run would take no control step",
-            t.duration,
+            sc.duration(),
             sc.period()
         )));
     }
-    if t.duration < t.t_f {
+    if sc.duration() < sc.t_f() {
         eprintln!(
             "warning: task.duration = {} s is shorter than task.t_f = {} s: the run ends before the path does, so the target cannot be judged",
-            t.duration, t.t_f
+            sc.duration(),
+            sc.t_f()
         );
     }
     Ok(())
@@ -96,17 +96,17 @@ pub fn strict_verdict(v: &Verdict, strict: bool) -> Result<(), Failure> {
 }
 
 /// The margins of an AMCA scenario, or why there are none.
-fn scenario_margins(sc: &Scenario) -> Result<tuning::Margins, String> {
-    if sc.file.controller.kind == ControllerKind::PdGravity {
+fn scenario_margins(file: &sim::ScenarioFile, sc: &Scenario) -> Result<tuning::Margins, String> {
+    if sc.controller_kind() == ControllerKind::PdGravity {
         return Err("the margins are those of the AMCA law; this scenario runs pd-gravity".into());
     }
-    tuning::margins(&design(sc)).map_err(|e| e.to_string())
+    tuning::margins(&design(file, sc)).map_err(|e| e.to_string())
 }
 
 /// Prints the margins as TOML comments after `amca check`'s resolved scenario, and one
 /// warning line (stderr) for each margin below its safe value.
-pub fn print_margins(sc: &Scenario) {
-    match scenario_margins(sc) {
+pub fn print_margins(file: &sim::ScenarioFile, sc: &Scenario) {
+    match scenario_margins(file, sc) {
         Ok(m) => {
             println!("\n# discrete-time margins over the task (docs/tuning.md):");
             for line in m.table().lines() {
@@ -122,15 +122,14 @@ pub fn print_margins(sc: &Scenario) {
 
 /// `amca tune`: proposes gains and writes the scenario with them.
 pub fn tune(args: &TuneArgs) -> Result<(), Failure> {
-    let sc = Scenario::load(&args.scenario, &args.set).map_err(Failure::input)?;
-    let before = scenario_margins(&sc).map_err(Failure::input)?;
-    let d = design(&sc);
-    let gains = tuning::tune(&d).map_err(Failure::input)?;
-    let mut file = sc.file.clone();
+    let (original, sc) = Scenario::load_file(&args.scenario, &args.set).map_err(Failure::input)?;
+    let before = scenario_margins(&original, &sc).map_err(Failure::input)?;
+    let gains = tuning::tune(&design(&original, &sc)).map_err(Failure::input)?;
+    let mut file = original.clone();
     file.gains = gains;
-    let tuned = Scenario::try_from(file.clone()).map_err(Failure::input)?;
-    let after = scenario_margins(&tuned).map_err(Failure::input)?;
-    let text = tuned_text(&args.scenario, &file, &sc.file.gains, &before, &after)?;
+    let tuned = Scenario::build(&file).map_err(Failure::input)?;
+    let after = scenario_margins(&file, &tuned).map_err(Failure::input)?;
+    let text = tuned_text(&args.scenario, &file, &original.gains, &before, &after)?;
     for w in after.warnings() {
         eprintln!("warning: {w}");
     }

@@ -70,7 +70,7 @@ fn inconsistent_timing_is_refused_or_warned() {
     ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(
-        text(&o.stderr).contains("no control step"),
+        text(&o.stderr).contains("task.duration"),
         "{}",
         text(&o.stderr)
     );

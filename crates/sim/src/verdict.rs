@@ -88,14 +88,15 @@ impl VerdictContext {
     /// The context of a scenario.
     pub fn of(sc: &crate::Scenario) -> Self {
         let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let target = sc.target();
         Self {
-            target: [sc.target[0], sc.target[1]],
-            t_f: sc.file.task.t_f,
-            duration: sc.file.task.duration,
+            target: [target[0], target[1]],
+            t_f: sc.t_f(),
+            duration: sc.duration(),
             period: sc.period(),
-            v_max: sc.controller.v_max,
-            theta_norm: norm(&crate::true_parameters(sc)),
-            theta_hat0_norm: norm(&sc.theta_hat0),
+            v_max: sc.v_max(),
+            theta_norm: norm(&sc.true_parameters()),
+            theta_hat0_norm: norm(sc.theta_hat0()),
         }
     }
 }

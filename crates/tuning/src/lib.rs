@@ -971,7 +971,11 @@ mod tests {
             m1.rho_h.value
         );
         assert!(m1.warnings().is_empty(), "{:?}", m1.warnings());
-        assert!(m1.residual <= 0.4 + 1e-3, "{}", m1.residual);
+        assert!(
+            m1.residual <= TuneTargets::default().residual + 1e-3,
+            "{}",
+            m1.residual
+        );
         // K_p only as much lower as ρ_h's worst value asks.
         let ratio = g.k_p[0] / d.gains.k_p[0];
         assert!(
