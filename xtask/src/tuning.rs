@@ -203,11 +203,11 @@ fn sweeps() -> Vec<Sweep> {
             limit: 1.0,
             safe: tuning::RHO_CAMERA_SAFE,
             curves: vec![
-                ("33 Hz".into(), vec![], geometric(0.5, 500.0, 25)),
+                ("33 Hz".into(), vec![], geometric(0.5, 5000.0, 25)),
                 (
                     "15 Hz".into(),
                     s(&["camera.frame_rate=15"]),
-                    geometric(0.5, 500.0, 25),
+                    geometric(0.5, 5000.0, 25),
                 ),
             ],
             vary: |b| vec![format!("gains.k_beta=[{b}, {b}]")],
@@ -216,16 +216,13 @@ fn sweeps() -> Vec<Sweep> {
     ]
 }
 
-/// Where a curve stops working: the first value (in sweep order) from which every later
-/// point fails, as (margin there, the last working margin before it).
-fn first_failure(points: &[Point], margin: fn(&tuning::Margins) -> f64) -> Option<(f64, f64)> {
-    let last_ok = points.iter().rposition(Point::works);
-    match last_ok {
-        Some(i) if i + 1 < points.len() => {
-            Some((margin(&points[i + 1].margins), margin(&points[i].margins)))
-        }
-        None if !points.is_empty() => Some((margin(&points[0].margins), f64::NAN)),
-        _ => None,
+/// Where a curve stops working: the index of the first point from which every later point
+/// fails (None when the last point works).
+fn first_failure(points: &[Point]) -> Option<usize> {
+    match points.iter().rposition(Point::works) {
+        Some(i) if i + 1 < points.len() => Some(i + 1),
+        Some(_) => None,
+        None => Some(0),
     }
 }
 
@@ -341,18 +338,29 @@ fn sweep_section(sw: &Sweep, curves: &[Vec<Point>], fig_dir: &Path) -> Result<St
     )?;
     let _ = writeln!(
         md,
-        "\n### {}: {} swept\n\n![{}](figures/{name}.svg)\n\n*Top: ΔV sign changes per control step (solid) and saturated fraction (dashed) against the predicted {}; dotted: the theoretical limit {} and the safe value {}. Bottom: 1 where the run's verdict is clean.* ([PNG](figures/{name}.png))\n\n| curve | {} range | predicted limit | last working | first failing (from there on) |\n|---|---|---|---|---|",
+        "\n### {}: {} swept\n\n![{}](figures/{name}.svg)\n\n*Top: ΔV sign changes per control step (solid) and saturated fraction (dashed) against the predicted {}; dotted: the theoretical limit {} and the safe value {}. Bottom: 1 where the run's verdict is clean.* ([PNG](figures/{name}.png))\n\n| curve | {} range | predicted limit | last working | first failing (from there on) | there: ρ_v, failed criteria |\n|---|---|---|---|---|---|",
         sw.margin_name, sw.what, sw.id, sw.margin_name, sw.limit, sw.safe, sw.what
     );
     for ((label, _, values), pts) in sw.curves.iter().zip(curves) {
-        let ff = first_failure(pts, sw.margin);
-        let (first, last) = match ff {
-            Some((f, l)) => (format!("{f:.3}"), format!("{l:.3}")),
-            None => ("none in range".into(), "all".into()),
+        let (first, last, why) = match first_failure(pts) {
+            Some(i) => (
+                format!("{:.3}", (sw.margin)(&pts[i].margins)),
+                if i > 0 {
+                    format!("{:.3}", (sw.margin)(&pts[i - 1].margins))
+                } else {
+                    "none".into()
+                },
+                format!(
+                    "{:.2}, {}",
+                    pts[i].margins.rho_v.value,
+                    pts[i].verdict.failed.join(", ")
+                ),
+            ),
+            None => ("none in range".into(), "all".into(), "-".into()),
         };
         let _ = writeln!(
             md,
-            "| {label} | {}–{} | {} | {last} | {first} |",
+            "| {label} | {}–{} | {} | {last} | {first} | {why} |",
             tuning::round_down(values[0], 3),
             tuning::round_down(values[values.len() - 1], 3),
             sw.limit

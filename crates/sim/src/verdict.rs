@@ -19,7 +19,7 @@
 //! not on the tracking error e = y − y_d of the held frame. The thresholds are justified
 //! from the paper run in `docs/tuning.md` ("The verdict"): there ΔV changes sign (with
 //! |ΔV| > 0.5 V) on 7.7 % and 9.3 % of the steps and max ‖θ̂‖ = 0.52 ‖θ‖, against 68–100 %
-//! and 64–670 ‖θ‖ in the broken runs of issue 18.
+//! and 64–430 ‖θ‖ in the broken runs of issue 18.
 //!
 //! ```
 //! let scenario = sim::Scenario::from_toml("").unwrap(); // the paper run
