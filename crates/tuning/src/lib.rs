@@ -721,6 +721,9 @@ pub struct TuneTargets {
     pub rho_v: f64,
     /// The predicted residual sag the tuned Γ aims at, px.
     pub residual: f64,
+    /// The frame-kick rule lowers Λ_y no further than this, 1/s (below it the position
+    /// loop is too slow to settle within the run).
+    pub lambda_min: f64,
 }
 
 impl Default for TuneTargets {
@@ -732,6 +735,7 @@ impl Default for TuneTargets {
             separation: 5.0,
             rho_v: RHO_V_SAFE,
             residual: 0.7,
+            lambda_min: 1.0,
         }
     }
 }
@@ -747,8 +751,9 @@ pub fn tune(d: &Design) -> Result<Gains, Error> {
 ///
 /// 1. K_p ← c K_p with c such that ρ_h = ρ_h* (bisection: ρ_h increases with c);
 /// 2. Λ_y ← min(Λ_y, ρ_y* a(d) / T, ω_s / separation); then, if the frame kick does not
-///    fit in ρ_v* V_max beside the path's voltage, Λ_y ← c Λ_y with the c that makes it
-///    fit (c ≥ 0.1);
+///    fit in ρ_v* V_max beside the path's voltage, Λ_y ← max(c Λ_y, min(Λ_y, λ_min)) with
+///    the c (≥ 0.1) that makes it fit (a few brief kick saturations are better than a
+///    position loop too slow to settle);
 /// 3. Γ ← Γ · λ_H / λ_H,paper (the adaptation speed relative to the size of θ), raised
 ///    until the predicted residual gravity sag at the end of the run is ≤ the target,
 ///    then capped so ρ_a ≤ ρ_a*;
@@ -802,7 +807,8 @@ pub fn tune_with(d: &Design, targets: &TuneTargets) -> Result<Gains, Error> {
     // Λ_y takes all of c: cutting K_p instead (kick and sag both ∝ K_p Λ_y) was measured
     // worse on the family of arms (docs/tuning.md): the softer s_r loop saturates during
     // the adaptive transient.
-    out.gains.lambda_y = [out.gains.lambda_y[0] * c, out.gains.lambda_y[1] * c];
+    let floor = |l: f64| (l * c).max(l.min(targets.lambda_min));
+    out.gains.lambda_y = [floor(out.gains.lambda_y[0]), floor(out.gains.lambda_y[1])];
     let ly = out.gains.lambda_y[0] / base.lambda_y[0];
     // 4. K_γ with Λ_y.
     out.gains.k_gamma = [base.k_gamma[0] * ly, base.k_gamma[1] * ly];

@@ -151,3 +151,43 @@ fn the_stability_boundary_is_where_rho_h_says() {
     assert!(!diverges(k_at(1.9)), "ρ_h = 1.9 must decay");
     assert!(diverges(k_at(2.1)), "ρ_h = 2.1 must grow");
 }
+
+#[test]
+fn rho_v_predicts_the_paper_runs_peak_voltage_and_the_residual_bounds_its_final_error() {
+    let d = Design::paper();
+    let m = tuning::margins(&d).unwrap();
+    let outcome = sim::run(&sim::Scenario::from_toml("").unwrap(), &mut ());
+    let s = &outcome.summary;
+    // Joint 2 (the worst joint of ρ_v): the frame kick plus the path's voltage, 7.71 V
+    // predicted, 7.70 V simulated.
+    let predicted_2 = m.rho_v.value * d.v_max;
+    assert!(
+        (predicted_2 - s.max_abs_volts[1]).abs() < 0.1,
+        "{predicted_2} vs {:?}",
+        s.max_abs_volts
+    );
+    // Joint 1 is underestimated (4.8 V predicted, 8.0 V simulated): the kick's response
+    // through the coupled, ringing s_r loop is not in the first-step model (docs/tuning.md).
+    assert!(m.path_volts[0] + m.kick_volts[0] < s.max_abs_volts[0]);
+    // With an ideal camera (a frame every step) the kick vanishes: the peak is the path's.
+    let ideal = sim::run(
+        &sim::Scenario::from_toml_with("", &["camera.frame_rate=1000".into()]).unwrap(),
+        &mut (),
+    );
+    let v = ideal.summary.max_abs_volts;
+    for (i, (v, p)) in v.iter().zip(m.path_volts).enumerate() {
+        assert!(*v < p + 0.5, "{i}: {v} vs {p}");
+    }
+    // The quasi-static residual sag is an upper bound (the σ term also integrates it away).
+    let final_distance = s.verdict.final_distance;
+    assert!(
+        final_distance <= m.residual,
+        "{final_distance} vs {}",
+        m.residual
+    );
+    assert!(
+        final_distance > 0.25 * m.residual,
+        "{final_distance} vs {}",
+        m.residual
+    );
+}
