@@ -11,3 +11,4 @@ pub mod reproduce;
 pub mod studies;
 pub mod suites;
 pub mod tuning;
+pub mod vision;

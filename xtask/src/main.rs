@@ -21,6 +21,9 @@ tasks:
       Validate the discrete-time margins against simulation (a sweep per margin) and run
       the paper's and the tuned gains on a seeded family of 600 arms and camera rates;
       writes tuning.md and figures into DIR (default docs).
+  vision [--out DIR]
+      Centroid error of the vision crate's tracker against radius, read noise, bit depth and
+      exposure (binary and intensity weights); writes vision.md and figures into DIR (default docs).
   test [--install] [SUITE...]
       Every test suite: the Rust tests (cargo test --workspace), then tests/python,
       tests/slurm and tests/browser (their run.sh). A suite whose system components are
@@ -38,6 +41,7 @@ fn main() -> ExitCode {
         Some("reproduce") => reproduce_task(&args[1..]),
         Some("studies") => studies_task(&args[1..], false),
         Some("tuning") => studies_task(&args[1..], true),
+        Some("vision") => vision_task(&args[1..]),
         Some("test") => test_task(&args[1..]),
         Some("bench") => match xtask::bench::run(&reproduce::workspace_root()) {
             Ok(table) => {
@@ -175,6 +179,29 @@ fn studies_task(args: &[String], tuning: bool) -> ExitCode {
                 println!("wrote {}", f.display());
             }
             println!("({:.1} s)", start.elapsed().as_secs_f64());
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+fn vision_task(args: &[String]) -> ExitCode {
+    let out = match args {
+        [] => reproduce::workspace_root().join("docs"),
+        [flag, dir] if flag == "--out" => PathBuf::from(dir),
+        _ => {
+            eprintln!("error: usage: cargo xtask vision [--out DIR]\n\n{TASKS}");
+            return ExitCode::from(2);
+        }
+    };
+    match xtask::vision::run(&out) {
+        Ok(files) => {
+            for f in files {
+                println!("wrote {}", f.display());
+            }
             ExitCode::SUCCESS
         }
         Err(e) => {

@@ -6,6 +6,8 @@
 //! failed under `run --strict`).
 
 mod model;
+mod rt;
+mod track;
 mod tune;
 
 use clap::{Parser, Subcommand};
@@ -70,6 +72,15 @@ enum Command {
         #[arg(long, default_value_t = 0)]
         jobs: usize,
     },
+    /// Serve a scenario's true plant and camera in real time over UDP (the robot side of
+    /// `amca drive`; protocol in docs/deploy.md), with optional fault injection.
+    VirtualRobot(rt::VirtualRobotArgs),
+    /// Drive a robot over UDP with the scenario's controller in real time; write run.csv and
+    /// summary.json (with timing) to --out. Exit code 5 on a safety stop.
+    Drive(rt::DriveArgs),
+    /// Track the target's centroid (spec 5.2) through image files; write CSV
+    /// frame,file,u,v,area,status.
+    Track(track::TrackArgs),
 }
 
 /// A failure and its exit code.
@@ -121,6 +132,9 @@ fn main() -> ExitCode {
         }
         Command::Model(args) => model::model(&args),
         Command::Sweep { sweep, out, jobs } => sweep_cmd(&sweep, &out, jobs),
+        Command::VirtualRobot(args) => rt::virtual_robot(&args),
+        Command::Drive(args) => rt::drive(&args),
+        Command::Track(args) => track::track(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
