@@ -3,10 +3,12 @@
 //! `bench` runs the benchmarks briefly and prints their table; `studies` compares baselines and
 //! maps robustness (docs/baselines.md, docs/robustness.md); `test` runs every test suite
 //! (Rust, Python, Slurm, browser). Figures are drawn by the `figures` crate, the same code
-//! as `amca plot`.
+//! as `amca plot`; `tuning` validates the discrete-time margins and the gain
+//! rules (docs/tuning.md).
 
 pub mod bench;
 pub mod reproduce;
 pub mod studies;
 pub mod suites;
+pub mod tuning;
 pub mod vision;

@@ -2,17 +2,18 @@
 //!
 //! This binary is the one error sink of the workspace: every command returns a
 //! `Result`, and `main` prints the error with its chain of causes on stderr and maps it
-//! to an exit code, the same table for every verb ([`EXIT_CODES`]). Standard output is
+//! to an exit code (3: the task verdict failed under `run --strict`), the same table for every verb ([`EXIT_CODES`]). Standard output is
 //! written through [`out`]: a closed pipe (`amca model … | head -3`) ends the command
 //! quietly with success.
 
 mod compare;
 mod model;
-mod rt;
-mod track;
-mod sweep;
 mod plot;
+mod rt;
 mod rundir;
+mod sweep;
+mod track;
+mod tune;
 mod view;
 
 use clap::{Parser, Subcommand};
@@ -79,7 +80,14 @@ enum Command {
         /// Write run.csv even if it is estimated above 2 GB (else: raise record.decimation).
         #[arg(long)]
         allow_large_output: bool,
+        /// Exit with code 3 when the task verdict fails (target missed, saturation,
+        /// chatter, θ̂ drift, inconsistent timing).
+        #[arg(long)]
+        strict: bool,
     },
+    /// Propose gains for the scenario's arm, amplifier, control period and camera rate
+    /// from the discrete-time margins; write the tuned scenario.
+    Tune(tune::TuneArgs),
     /// Validate a scenario and print it resolved (every default filled in).
     Check {
         /// The scenario file (TOML).
@@ -176,7 +184,9 @@ fn main() -> ExitCode {
             out,
             set,
             allow_large_output,
-        } => run(&scenario, &out, &set, allow_large_output),
+            strict,
+        } => run(&scenario, &out, &set, allow_large_output, strict),
+        Command::Tune(args) => tune::tune(&args),
         Command::Check { scenario, set } => check(&scenario, &set),
         Command::Scenario => out(sim::DEFAULT_SCENARIO_TOML),
         Command::Model(args) => model::model(&args),
@@ -235,8 +245,15 @@ fn looks_like_a_sweep(path: &Path) -> bool {
         })
 }
 
-fn run(path: &Path, out_dir: &Path, set: &[String], allow_large: bool) -> Result<(), Failure> {
+fn run(
+    path: &Path,
+    out_dir: &Path,
+    set: &[String],
+    allow_large: bool,
+    strict: bool,
+) -> Result<(), Failure> {
     let (file, scenario) = load(path, set)?;
+    tune::check_timing(&scenario)?;
     let options = sim::RunOptions {
         allow_large_output: allow_large,
         file: Some(&file),
@@ -269,8 +286,9 @@ fn run(path: &Path, out_dir: &Path, set: &[String], allow_large: bool) -> Result
         out_dir.join("summary.json").display(),
         out_dir.join("scenario.toml").display()
     ))?;
+    tune::print_verdict(&s.verdict);
     match outcome.error {
-        None => Ok(()),
+        None => tune::strict_verdict(&s.verdict, strict),
         Some(e) => Err(Failure::simulation(format!(
             "the simulation failed ({} of {} steps kept in run.csv): {e}",
             s.steps,
@@ -293,10 +311,14 @@ fn summary_table(s: &sim::Summary) -> String {
         "axis 1", "axis 2"
     );
     t += &format!("max |e| (px)                {}\n", pair(s.max_abs_error));
-    t += &format!(
-        "max |e| after t_f (px)      {}\n",
-        pair(s.max_abs_error_after_tf)
-    );
+    if s.verdict.failed.iter().any(|f| f == "timing") {
+        t += "max |e| after t_f (px)      n/a: the run ends before t_f\n";
+    } else {
+        t += &format!(
+            "max |e| after t_f (px)      {}\n",
+            pair(s.max_abs_error_after_tf)
+        );
+    }
     t += &format!("final |e| (px)              {}\n", pair(s.final_abs_error));
     t += &format!(
         "final |y - y_f| (px)        {}\n",
@@ -327,6 +349,7 @@ fn check(path: &Path, set: &[String]) -> Result<(), Failure> {
             "the scenario is valid but its first control step fails: {e}"
         ))
     })?;
+    tune::check_timing(&scenario)?;
     let text = sim::resolved::to_commented_toml(&file);
     let theta: Vec<String> = scenario.theta().iter().map(|v| significant(*v)).collect();
     out(&format!(
@@ -338,7 +361,9 @@ fn check(path: &Path, set: &[String]) -> Result<(), Failure> {
         scenario.target()[1],
         scenario.steps(),
         theta.join(", ")
-    ))
+    ))?;
+    tune::print_margins(&file, &scenario);
+    Ok(())
 }
 
 /// `x` to 12 significant digits, shortest form: 0.16104000000000002 prints 0.16104.

@@ -44,6 +44,7 @@ mod scenario;
 pub mod shortest;
 mod simulator;
 pub mod sweep;
+pub mod verdict;
 
 pub use camera::{FramePipeline, GeometricPipeline, TrueImage};
 pub use error::{FailureCause, ScenarioError, SimError};
@@ -60,6 +61,7 @@ pub use record::{
 pub use report::{Issue, Report};
 pub use scenario::*;
 pub use simulator::{RunError, RunOutcome, Simulation, run, run_with_progress};
+pub use verdict::{Verdict, VerdictAccumulator, VerdictContext, VerdictCriteria};
 
 use std::io;
 use std::path::Path;

@@ -225,7 +225,8 @@ pub fn run_with_progress(
 ) -> RunOutcome {
     let start = Instant::now();
     let target = sc.target();
-    let mut acc = SummaryAccumulator::new(sc.t_f(), [target[0], target[1]]);
+    let mut acc = SummaryAccumulator::new(sc.t_f(), [target[0], target[1]])
+        .with_verdict(crate::verdict::VerdictContext::of(sc));
     let mut error = None;
     match Simulation::new(sc) {
         Ok(mut sim) => {
