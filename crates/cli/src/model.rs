@@ -3,7 +3,7 @@
 use crate::Failure;
 use clap::Args;
 use nalgebra::{Matrix2, Vector2};
-use robot_model::*;
+use robot_model::PhysicalParams;
 use serde_json::json;
 use std::path::PathBuf;
 
@@ -64,23 +64,28 @@ pub fn model(args: &ModelArgs) -> Result<(), Failure> {
         }
         None => PhysicalParams::default(),
     };
-    let theta = params.base_parameters();
-    let (q, qd) = (args.q, args.qd);
-    let v = args.v.unwrap_or(qd);
-    let a = args.a.unwrap_or_else(Vector2::zeros);
-    let h = mass_matrix(&theta, &q);
-    let c = coriolis_matrix(&theta, &q, &qd);
-    let g = gravity_torque(&theta, &q);
-    let d = friction_matrix(&theta);
-    let hd = mass_matrix_dot(&theta, &q, &qd);
-    let j = params.geometry().jacobian(&q);
-    let y = regressor(&q, &qd, &v, &a);
+    let m = sim::model::evaluate(&params, args.q, args.qd, args.v, args.a);
+    let sim::model::ModelAt {
+        q,
+        qd,
+        v,
+        a,
+        h,
+        c,
+        g,
+        d,
+        h_dot: hd,
+        j,
+        theta,
+        y,
+        y_theta: yt,
+    } = m;
     if args.json {
         let value = json!({
             "q": [q[0], q[1]], "qd": [qd[0], qd[1]], "v": [v[0], v[1]], "a": [a[0], a[1]],
             "H": rows(&h), "C": rows(&c), "g": [g[0], g[1]], "D": rows(&d), "Hdot": rows(&hd),
             "J": rows(&j), "theta": theta.as_slice(), "Y": rows(&y),
-            "Y_theta": [(y * theta)[0], (y * theta)[1]],
+            "Y_theta": [yt[0], yt[1]],
         });
         println!(
             "{}",
@@ -112,7 +117,6 @@ pub fn model(args: &ModelArgs) -> Result<(), Failure> {
         let row: Vec<String> = (0..8).map(|k| format!("{:>10.5}", y[(i, k)])).collect();
         println!("Y[{}]  {}", i + 1, row.join(" "));
     }
-    let yt = y * theta;
     println!(
         "Yθ    [{:>12.6} {:>12.6}]  (= H a + C v + D v + g)",
         yt[0], yt[1]

@@ -30,6 +30,7 @@
 //! ```
 
 mod error;
+pub mod model;
 pub mod overrides;
 mod record;
 mod scenario;

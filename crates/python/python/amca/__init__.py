@@ -1,0 +1,244 @@
+"""AMCA adaptive visual servoing from Python: the simulator, the arm model and the controller.
+
+The numbers come from the project's Rust crates (the ``amca._amca`` native module); this
+package only shapes arguments and results. Quick start::
+
+    import amca
+    run = amca.run("scenarios/paper.toml")          # or TOML text, or a dict
+    print(run.summary["final_abs_error"])          # summary.json as a dict
+    t, e1 = run["t"], run["e1"]                    # run.csv columns as numpy arrays
+    m = amca.model(q=[0.3, -0.2], qd=[0.1, 0.0])   # H, C, g, D, Hdot, J, theta, Y, ...
+
+Functions and classes:
+
+* :func:`run` -- simulate a scenario (the GIL is released); returns a :class:`Run`.
+* :func:`model` -- the arm model at one state (the keys of ``amca model --json``).
+* :func:`sweep` -- run a sweep file in parallel; the rows of ``runs.csv``.
+* :class:`Controller` -- the scenario's control law and desired path, one measurement at a
+  time, to drive a real robot or another simulator from Python.
+* :class:`ScenarioError` -- bad input (a :class:`ValueError`); the message names every
+  invalid TOML path.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from typing import Any, Dict, Iterator, List, Mapping, Optional, Sequence, Union
+
+import numpy as np
+
+from . import _amca
+from ._amca import ScenarioError
+
+__all__ = [
+    "DEFAULT_SCENARIO_TOML",
+    "Run",
+    "ScenarioError",
+    "model",
+    "run",
+    "sweep",
+]
+
+#: The default scenario (the spec's reference task) as commented TOML, as ``amca scenario``
+#: prints it. An empty scenario means exactly this.
+DEFAULT_SCENARIO_TOML: str = _amca.DEFAULT_SCENARIO_TOML
+
+ScenarioLike = Union[str, "os.PathLike[str]", Mapping[str, Any], None]
+Overrides = Union[Mapping[str, Any], Sequence[str], None]
+
+
+def _scenario_arg(scenario: ScenarioLike) -> Any:
+    if isinstance(scenario, os.PathLike):
+        return os.fspath(scenario)
+    return scenario
+
+
+class Run:
+    """One simulated run: the columns of ``run.csv`` and the content of ``summary.json``.
+
+    ``run[name]`` is a read-only 1-D ``numpy.ndarray`` (float64) per ``run.csv`` column,
+    with the CLI's column names (``t, q1, q2, qd1, qd2, y1, y2, yd1, yd2, e1, e2, u1, u2,
+    tau1, tau2, theta1..thetaN, yt1, yt2``) and exactly the values the CLI writes (bit for
+    bit). ``run.columns`` lists the names in file order, ``run.summary`` is the summary
+    dict, ``run.ok`` tells whether the run finished, ``run.error`` is the failure message
+    of a diverged run (whose partial record is kept, as the CLI keeps it in run.csv).
+    """
+
+    __slots__ = ("_columns", "_data", "summary", "error")
+
+    def __init__(
+        self,
+        columns: List[str],
+        arrays: List[np.ndarray],
+        summary: Dict[str, Any],
+        error: Optional[str],
+    ) -> None:
+        self._columns = list(columns)
+        self._data = dict(zip(columns, arrays))
+        for a in arrays:
+            a.flags.writeable = False
+        #: The summary.json content (``status``, ``failure``, ``max_abs_error``, ...).
+        self.summary: Dict[str, Any] = summary
+        #: Why the run stopped early (None when it finished).
+        self.error: Optional[str] = error
+
+    @property
+    def columns(self) -> List[str]:
+        """The ``run.csv`` column names, in file order."""
+        return list(self._columns)
+
+    @property
+    def ok(self) -> bool:
+        """Whether the run finished (``summary["status"] == "ok"``)."""
+        return self.summary.get("status") == "ok"
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        try:
+            return self._data[name]
+        except KeyError:
+            raise KeyError(
+                f"{name!r} is not a column of this run; columns: {', '.join(self._columns)}"
+            ) from None
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._data
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._columns)
+
+    def __len__(self) -> int:
+        """The number of recorded rows."""
+        return len(self._data[self._columns[0]]) if self._columns else 0
+
+    def to_dict(self) -> Dict[str, np.ndarray]:
+        """The columns as a dict name -> array (the arrays are shared, not copied)."""
+        return {c: self._data[c] for c in self._columns}
+
+    def to_pandas(self) -> Any:
+        """The run as a ``pandas.DataFrame`` with the ``run.csv`` columns (needs pandas)."""
+        try:
+            import pandas as pd
+        except ImportError as e:  # pragma: no cover - depends on the environment
+            raise ImportError("Run.to_pandas() needs pandas: pip install pandas") from e
+        return pd.DataFrame(self.to_dict(), columns=self._columns)
+
+    def __repr__(self) -> str:
+        status = self.summary.get("status")
+        return f"<amca.Run {status}: {len(self)} rows x {len(self._columns)} columns>"
+
+
+def run(scenario: ScenarioLike = None, overrides: Overrides = None) -> Run:
+    """Simulate a scenario and return its record as numpy arrays.
+
+    Parameters
+    ----------
+    scenario:
+        A path to a scenario file (``str`` or ``os.PathLike``), scenario TOML text, a dict
+        with the scenario file's layout (``{"gains": {"k_p": [8, 8]}, "seed": 3}``; values
+        left out take the defaults), or None for the default scenario (the spec's
+        reference task). A one-line string that names an existing file or ends in
+        ``.toml`` is a path; any other string is TOML text.
+    overrides:
+        Values to change by TOML path, as ``amca run --set``: a dict such as
+        ``{"gains.k_p[0]": 8, "controller.mode": "voltage", "task.target": [480, 450]}``
+        (a ``str`` value is taken verbatim as the ``--set`` text, as on the command line;
+        other values are written as TOML literals), or a list of ``"path=value"`` strings.
+
+    Returns
+    -------
+    Run
+        ``run["e1"]``, ``run.columns``, ``run.summary``, ``run.to_pandas()``. A run that
+        diverges is not an exception: its partial record is returned, with
+        ``summary["status"] == "failed"`` and the cause in ``summary["failure"]``.
+
+    Raises
+    ------
+    ScenarioError
+        The scenario cannot be read, is not valid TOML, has an unknown key, or has values
+        out of range; the message names each invalid TOML path (``e.issues`` lists them).
+
+    The simulation runs in Rust with the GIL released, so other Python threads keep
+    running; it is deterministic for a scenario and seed.
+    """
+    columns, arrays, summary, error = _amca.run(_scenario_arg(scenario), overrides)
+    return Run(columns, arrays, json.loads(summary), error)
+
+
+def model(
+    q: Sequence[float],
+    qd: Sequence[float],
+    v: Optional[Sequence[float]] = None,
+    a: Optional[Sequence[float]] = None,
+    scenario: ScenarioLike = None,
+) -> Dict[str, np.ndarray]:
+    """The two-link arm's model at one state, as ``amca model --json`` prints it.
+
+    Parameters
+    ----------
+    q, qd:
+        Joint positions (rad) and velocities (rad/s), two numbers each.
+    v, a:
+        The ``v`` and ``a`` of the regressor ``Y(q, qd, v, a)``; default ``qd`` and 0.
+    scenario:
+        Take the robot (payload included) from this scenario (path, TOML text or dict)
+        instead of the default arm.
+
+    Returns
+    -------
+    dict
+        numpy arrays under the keys of ``amca model --json``: ``q, qd, v, a`` (2,), ``H``
+        inertia, ``C`` Coriolis, ``D`` friction, ``Hdot``, ``J`` arm Jacobian (2, 2), ``g``
+        gravity torque (2,), ``theta`` base parameters (8,), ``Y`` regressor (2, 8) and
+        ``Y_theta = Y @ theta = H a + C v + D v + g`` (2,).
+
+    Raises
+    ------
+    ValueError
+        ``q``, ``qd``, ``v`` or ``a`` is not two finite numbers (the message names it).
+    ScenarioError
+        The scenario cannot be loaded.
+    """
+    return _amca.model(q, qd, v, a, _scenario_arg(scenario))
+
+
+def sweep(
+    path: Union[str, "os.PathLike[str]"],
+    jobs: Optional[int] = None,
+    as_frame: Optional[bool] = None,
+) -> Any:
+    """Run a sweep file (``amca sweep``) in parallel; the rows of ``runs.csv``.
+
+    Parameters
+    ----------
+    path:
+        The sweep file (TOML; its ``scenario`` is read relative to it).
+    jobs:
+        Worker threads (None or 0 = all cores). The results do not depend on it.
+    as_frame:
+        True: return a ``pandas.DataFrame``; False: a list of dicts; None (default): a
+        DataFrame when pandas is installed, else the list.
+
+    Returns
+    -------
+    list of dict, or pandas.DataFrame
+        One row per run, in run order, keyed by the ``runs.csv`` columns: ``run``, the
+        variant and the varied TOML paths, ``status``, ``failure_cause`` (None when it
+        finished), ``failure_time``, ``max_e1``, ..., ``claims_hold`` (missing numbers are
+        NaN). A ``pandas.DataFrame`` with those columns when pandas is installed.
+
+    Raises
+    ------
+    ScenarioError
+        The sweep or its base scenario cannot be loaded.
+    """
+    rows = _amca.sweep(os.fspath(path), jobs)
+    if as_frame is False:
+        return rows
+    try:
+        import pandas as pd
+    except ImportError:
+        if as_frame:
+            raise ImportError("sweep(as_frame=True) needs pandas: pip install pandas") from None
+        return rows
+    return pd.DataFrame(rows)

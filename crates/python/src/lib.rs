@@ -1,0 +1,456 @@
+//! # amca-python: the `amca` Python package's native module (`amca._amca`)
+//!
+//! PyO3 + numpy bindings of the workspace: [`run`] simulates a scenario with the GIL
+//! released and hands every `run.csv` column to numpy as a `Vec<f64>` moved into the
+//! array (no per-element copy); [`model`] evaluates the arm model at one state; [`sweep`]
+//! runs a sweep file in parallel. The Python-facing API (the `Run` class, argument
+//! handling, docstrings) lives in `python/amca/__init__.py`; this module is its engine and
+//! is not meant to be imported directly.
+//!
+//! The core crates do not depend on PyO3: this crate is the only one that links Python.
+//!
+//! ```text
+//! >>> import amca
+//! >>> run = amca.run("scenarios/paper.toml")
+//! >>> run["e1"][-1], run.summary["status"]
+//! ```
+
+use nalgebra::Vector2;
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray1};
+use pyo3::exceptions::{PyOSError, PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+use sim::{Recorder, Scenario, StepRecord};
+use std::io;
+use std::path::{Path, PathBuf};
+
+pyo3::create_exception!(
+    amca,
+    ScenarioError,
+    PyValueError,
+    "A scenario (or sweep) that cannot be loaded: unreadable, not TOML, an unknown key, or \
+     values out of range. The message names every invalid TOML path, as the CLI does; \
+     `issues` is the list of (path, reason) pairs when values are out of range."
+);
+
+/// Converts a sim scenario error into `amca.ScenarioError`, with `issues` set.
+fn scenario_error(py: Python<'_>, e: &sim::ScenarioError) -> PyErr {
+    let err = ScenarioError::new_err(e.to_string());
+    let issues: Vec<(String, String)> = match e {
+        sim::ScenarioError::Invalid(list) => list
+            .iter()
+            .map(|i| (i.path.clone(), i.reason.clone()))
+            .collect(),
+        _ => Vec::new(),
+    };
+    if let Err(set) = err.value(py).setattr("issues", issues) {
+        return set;
+    }
+    err
+}
+
+/// A Python value (None excluded) as a TOML value: bool, int, float, str, sequences,
+/// dicts, and anything with `tolist()` (numpy arrays and scalars).
+fn to_toml(v: &Bound<'_, PyAny>, path: &str) -> PyResult<toml::Value> {
+    use toml::Value;
+    if v.is_instance_of::<PyBool>() {
+        return Ok(Value::Boolean(v.extract()?));
+    }
+    if v.is_instance_of::<PyInt>() {
+        let i: i64 = v.extract().map_err(|_| {
+            ScenarioError::new_err(format!("{path}: integer out of the 64-bit range"))
+        })?;
+        return Ok(Value::Integer(i));
+    }
+    if v.is_instance_of::<PyFloat>() {
+        return Ok(Value::Float(v.extract()?));
+    }
+    if let Ok(s) = v.cast::<PyString>() {
+        return Ok(Value::String(s.extract::<String>()?));
+    }
+    if let Ok(d) = v.cast::<PyDict>() {
+        return Ok(Value::Table(to_table(d, path)?));
+    }
+    if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
+        let mut out = Vec::new();
+        for (i, item) in v.try_iter()?.enumerate() {
+            out.push(to_toml(&item?, &format!("{path}[{i}]"))?);
+        }
+        return Ok(Value::Array(out));
+    }
+    if v.hasattr("tolist")? {
+        let plain = v.call_method0("tolist")?;
+        if !plain.is(v) {
+            return to_toml(&plain, path);
+        }
+    }
+    Err(ScenarioError::new_err(format!(
+        "{path}: cannot be written as TOML (a {})",
+        v.get_type().name()?
+    )))
+}
+
+/// A Python dict (string keys) as a TOML table.
+fn to_table(d: &Bound<'_, PyDict>, path: &str) -> PyResult<toml::Table> {
+    let mut t = toml::Table::new();
+    for (k, v) in d.iter() {
+        let key: String = k
+            .extract()
+            .map_err(|_| ScenarioError::new_err(format!("{path}: keys must be strings")))?;
+        let sub = if path.is_empty() {
+            key.clone()
+        } else {
+            format!("{path}.{key}")
+        };
+        if v.is_none() {
+            continue; // None = the default
+        }
+        t.insert(key, to_toml(&v, &sub)?);
+    }
+    Ok(t)
+}
+
+/// `overrides` as `--set` strings: a dict TOML path → value (a str is taken verbatim as
+/// the `--set` text, anything else is written as a TOML literal), or a sequence of
+/// `"path=value"` strings.
+fn override_specs(overrides: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<String>> {
+    let Some(o) = overrides else {
+        return Ok(Vec::new());
+    };
+    if o.is_none() {
+        return Ok(Vec::new());
+    }
+    let mut out = Vec::new();
+    if let Ok(d) = o.cast::<PyDict>() {
+        for (k, v) in d.iter() {
+            let path: String = k
+                .extract()
+                .map_err(|_| ScenarioError::new_err("overrides: keys must be TOML paths (str)"))?;
+            let value = match v.cast::<PyString>() {
+                Ok(s) => s.extract::<String>()?,
+                Err(_) => to_toml(&v, &path)?.to_string(),
+            };
+            out.push(format!("{path}={value}"));
+        }
+        return Ok(out);
+    }
+    if o.is_instance_of::<PyString>() {
+        return Err(PyTypeError::new_err(
+            "overrides: expected a dict of TOML path -> value or a list of \"path=value\" strings",
+        ));
+    }
+    for item in o.try_iter()? {
+        out.push(item?.extract().map_err(|_| {
+            PyTypeError::new_err("overrides: a sequence must hold \"path=value\" strings")
+        })?);
+    }
+    Ok(out)
+}
+
+/// Loads a scenario from a path (str or os.PathLike), TOML text or a dict, with overrides.
+fn load_scenario(
+    py: Python<'_>,
+    scenario: Option<&Bound<'_, PyAny>>,
+    overrides: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Scenario> {
+    let set = override_specs(overrides)?;
+    let result = match scenario {
+        None => Scenario::from_toml_with("", &set),
+        Some(s) if s.is_none() => Scenario::from_toml_with("", &set),
+        Some(s) => {
+            if let Ok(d) = s.cast::<PyDict>() {
+                let table = to_table(d, "")?;
+                let text = toml::to_string(&table).map_err(|e| {
+                    ScenarioError::new_err(format!("the dict cannot be written as TOML: {e}"))
+                })?;
+                Scenario::from_toml_with(&text, &set)
+            } else if let Ok(text) = s.cast::<PyString>() {
+                let text: String = text.extract()?;
+                let text = text.as_str();
+                if looks_like_path(text) {
+                    Scenario::load(Path::new(text), &set)
+                } else {
+                    Scenario::from_toml_with(text, &set)
+                }
+            } else if let Ok(path) = s.extract::<PathBuf>() {
+                Scenario::load(&path, &set)
+            } else {
+                return Err(PyTypeError::new_err(format!(
+                    "scenario: expected a path, TOML text or a dict, got a {}",
+                    s.get_type().name()?
+                )));
+            }
+        }
+    };
+    result.map_err(|e| scenario_error(py, &e))
+}
+
+/// A string names a file (rather than holding TOML) when it is one line, names an
+/// existing file, or ends in `.toml` (then a missing file is reported as such).
+fn looks_like_path(text: &str) -> bool {
+    let one_line = !text.contains('\n');
+    one_line
+        && !text.trim().is_empty()
+        && (Path::new(text).is_file() || text.trim_end().ends_with(".toml"))
+}
+
+/// Records every `decimation`-th step straight into one `Vec<f64>` per `run.csv` column.
+struct Columns {
+    cols: Vec<Vec<f64>>,
+    n_theta: usize,
+    decimation: u64,
+    seen: u64,
+}
+
+impl Columns {
+    fn new(n_theta: usize, decimation: u32, capacity: usize) -> Self {
+        let n = 17 + n_theta;
+        Self {
+            cols: (0..n).map(|_| Vec::with_capacity(capacity)).collect(),
+            n_theta,
+            decimation: u64::from(decimation.max(1)),
+            seen: 0,
+        }
+    }
+}
+
+impl Recorder for Columns {
+    #[inline]
+    fn record(&mut self, s: &StepRecord) -> io::Result<()> {
+        if self.seen.is_multiple_of(self.decimation) {
+            // The order of sim::csv_header.
+            let fixed = [
+                s.t, s.q[0], s.q[1], s.qd[0], s.qd[1], s.y[0], s.y[1], s.y_d[0], s.y_d[1], s.e[0],
+                s.e[1], s.u[0], s.u[1], s.tau[0], s.tau[1],
+            ];
+            for (c, v) in self.cols.iter_mut().zip(fixed) {
+                c.push(v);
+            }
+            for (i, th) in s.theta().iter().enumerate() {
+                self.cols[15 + i].push(*th);
+            }
+            let n = self.n_theta;
+            self.cols[15 + n].push(s.y_true[0]);
+            self.cols[16 + n].push(s.y_true[1]);
+        }
+        self.seen += 1;
+        Ok(())
+    }
+}
+
+/// What [`run`] returns: column names, one array per column, the summary as JSON and the
+/// failure message of a diverged run.
+type RunParts<'py> = (
+    Vec<String>,
+    Vec<Bound<'py, PyArray1<f64>>>,
+    String,
+    Option<String>,
+);
+
+/// Runs a scenario (GIL released). Returns (columns, arrays, summary JSON, error or None).
+#[pyfunction]
+#[pyo3(signature = (scenario=None, overrides=None))]
+fn run<'py>(
+    py: Python<'py>,
+    scenario: Option<&Bound<'py, PyAny>>,
+    overrides: Option<&Bound<'py, PyAny>>,
+) -> PyResult<RunParts<'py>> {
+    let sc = load_scenario(py, scenario, overrides)?;
+    let n_theta = sc.theta_hat0.len();
+    let decimation = sc.file.record.decimation;
+    let capacity = usize::try_from(sc.steps / u64::from(decimation.max(1)) + 1).unwrap_or(0);
+    let (cols, outcome) = py.detach(|| {
+        let mut rec = Columns::new(n_theta, decimation, capacity);
+        let outcome = sim::run(&sc, &mut rec);
+        (rec.cols, outcome)
+    });
+    let names: Vec<String> = sim::csv_header(n_theta)
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let arrays = cols.into_iter().map(|c| c.into_pyarray(py)).collect();
+    let summary = serde_json::to_string(&outcome.summary)
+        .map_err(|e| PyValueError::new_err(format!("summary: {e}")))?;
+    Ok((names, arrays, summary, outcome.error.map(|e| e.to_string())))
+}
+
+/// A 2-vector from a float sequence or array; a ValueError naming `what` otherwise.
+fn pair(v: &Bound<'_, PyAny>, what: &str) -> PyResult<Vector2<f64>> {
+    let xs: Vec<f64> = v
+        .extract()
+        .or_else(|_| v.call_method0("tolist").and_then(|l| l.extract()))
+        .map_err(|_| PyValueError::new_err(format!("{what}: expected two numbers")))?;
+    if xs.len() != 2 {
+        return Err(PyValueError::new_err(format!(
+            "{what}: expected two numbers, got {}",
+            xs.len()
+        )));
+    }
+    if !xs.iter().all(|x| x.is_finite()) {
+        return Err(PyValueError::new_err(format!(
+            "{what}: expected finite numbers, got {xs:?}"
+        )));
+    }
+    Ok(Vector2::new(xs[0], xs[1]))
+}
+
+/// A (R × C) matrix as a C-ordered numpy array, moved (not copied per element).
+fn matrix<'py, const R: usize, const C: usize>(
+    py: Python<'py>,
+    m: &nalgebra::SMatrix<f64, R, C>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let data: Vec<f64> = (0..R)
+        .flat_map(|i| (0..C).map(move |j| m[(i, j)]))
+        .collect();
+    let a =
+        Array2::from_shape_vec((R, C), data).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    Ok(a.into_pyarray(py).into_any())
+}
+
+/// The arm model at one state; a dict keyed as `amca model --json`.
+#[pyfunction]
+#[pyo3(signature = (q, qd, v=None, a=None, scenario=None))]
+fn model<'py>(
+    py: Python<'py>,
+    q: &Bound<'py, PyAny>,
+    qd: &Bound<'py, PyAny>,
+    v: Option<&Bound<'py, PyAny>>,
+    a: Option<&Bound<'py, PyAny>>,
+    scenario: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let q = pair(q, "q")?;
+    let qd = pair(qd, "qd")?;
+    let v = v
+        .filter(|x| !x.is_none())
+        .map(|x| pair(x, "v"))
+        .transpose()?;
+    let a = a
+        .filter(|x| !x.is_none())
+        .map(|x| pair(x, "a"))
+        .transpose()?;
+    let params = match scenario.filter(|s| !s.is_none()) {
+        Some(s) => load_scenario(py, Some(s), None)?.plant,
+        None => robot_model::PhysicalParams::default(),
+    };
+    let m = sim::model::evaluate(&params, q, qd, v, a);
+    let vec = |x: &[f64]| PyArray1::from_slice(py, x).into_any();
+    let d = PyDict::new(py);
+    d.set_item("q", vec(m.q.as_slice()))?;
+    d.set_item("qd", vec(m.qd.as_slice()))?;
+    d.set_item("v", vec(m.v.as_slice()))?;
+    d.set_item("a", vec(m.a.as_slice()))?;
+    d.set_item("H", matrix(py, &m.h)?)?;
+    d.set_item("C", matrix(py, &m.c)?)?;
+    d.set_item("g", vec(m.g.as_slice()))?;
+    d.set_item("D", matrix(py, &m.d)?)?;
+    d.set_item("Hdot", matrix(py, &m.h_dot)?)?;
+    d.set_item("J", matrix(py, &m.j)?)?;
+    d.set_item("theta", vec(m.theta.as_slice()))?;
+    d.set_item("Y", matrix(py, &m.y)?)?;
+    d.set_item("Y_theta", vec(m.y_theta.as_slice()))?;
+    Ok(d)
+}
+
+/// A TOML value of a sweep point as a Python object.
+fn from_toml<'py>(py: Python<'py>, v: &toml::Value) -> PyResult<Bound<'py, PyAny>> {
+    use toml::Value;
+    Ok(match v {
+        Value::String(s) => s.into_pyobject(py)?.into_any(),
+        Value::Integer(i) => i.into_pyobject(py)?.into_any(),
+        Value::Float(f) => f.into_pyobject(py)?.into_any(),
+        Value::Boolean(b) => PyBool::new(py, *b).to_owned().into_any(),
+        Value::Datetime(d) => d.to_string().into_pyobject(py)?.into_any(),
+        Value::Array(a) => {
+            let items = a
+                .iter()
+                .map(|x| from_toml(py, x))
+                .collect::<PyResult<Vec<_>>>()?;
+            PyList::new(py, items)?.into_any()
+        }
+        Value::Table(t) => {
+            let d = PyDict::new(py);
+            for (k, x) in t {
+                d.set_item(k, from_toml(py, x)?)?;
+            }
+            d.into_any()
+        }
+    })
+}
+
+/// Runs a sweep file (GIL released); one dict per run, keyed as the `runs.csv` columns.
+#[pyfunction]
+#[pyo3(signature = (path, jobs=None))]
+fn sweep<'py>(
+    py: Python<'py>,
+    path: PathBuf,
+    jobs: Option<usize>,
+) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    let sw = sim::sweep::Sweep::load(&path).map_err(|e| scenario_error(py, &e))?;
+    let header = sim::sweep::csv_header(&sw);
+    let columns: Vec<&str> = header.split(',').collect();
+    let named_variants = sw.variants.iter().any(|v| !v.name.is_empty());
+    let rows = py.detach(|| {
+        let mut rows = Vec::new();
+        sim::sweep::run_sweep(&sw, jobs.unwrap_or(0), |r| {
+            let claims = r.claims_hold();
+            rows.push((r.clone(), claims));
+            Ok(())
+        })
+        .map(|()| rows)
+    });
+    let rows = rows.map_err(|e| PyOSError::new_err(format!("sweep: {e}")))?;
+    let mut out = Vec::with_capacity(rows.len());
+    for (row, claims) in rows {
+        let d = PyDict::new(py);
+        let mut col = columns.iter();
+        let mut next = || col.next().copied().unwrap_or("?");
+        d.set_item(next(), row.index)?;
+        if named_variants {
+            d.set_item(next(), &row.variant)?;
+        }
+        for v in &row.values {
+            d.set_item(next(), from_toml(py, v)?)?;
+        }
+        let opt = |x: Option<f64>| x.unwrap_or(f64::NAN);
+        match &row.result {
+            Ok(s) => {
+                d.set_item(next(), &s.status)?;
+                d.set_item(next(), s.failure_cause.clone())?;
+                d.set_item(next(), opt(s.failure_time))?;
+                d.set_item(next(), s.max_abs_error[0])?;
+                d.set_item(next(), s.max_abs_error[1])?;
+                d.set_item(next(), s.final_abs_error[0])?;
+                d.set_item(next(), s.final_abs_error[1])?;
+                d.set_item(next(), s.rms_error)?;
+                d.set_item(next(), opt(s.settling_time_1px))?;
+                d.set_item(next(), s.max_abs_volts[0])?;
+                d.set_item(next(), s.max_abs_volts[1])?;
+                d.set_item(next(), s.saturated_fraction)?;
+                d.set_item(next(), s.final_position_error[0])?;
+                d.set_item(next(), s.final_position_error[1])?;
+            }
+            Err(e) => {
+                d.set_item(next(), "invalid")?;
+                d.set_item(next(), e)?;
+                for _ in 0..13 {
+                    d.set_item(next(), f64::NAN)?;
+                }
+            }
+        }
+        d.set_item(next(), claims)?;
+        out.push(d);
+    }
+    Ok(out)
+}
+
+/// The native module `amca._amca`.
+#[pymodule]
+fn _amca(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("ScenarioError", m.py().get_type::<ScenarioError>())?;
+    m.add("DEFAULT_SCENARIO_TOML", sim::DEFAULT_SCENARIO_TOML)?;
+    m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_function(wrap_pyfunction!(model, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep, m)?)?;
+    Ok(())
+}
