@@ -444,6 +444,21 @@ fn sweep<'py>(
     Ok(out)
 }
 
+/// The scenario resolved with every default filled in (as `amca check` prints it), as a
+/// dict of the scenario file's layout.
+#[pyfunction]
+#[pyo3(signature = (scenario=None, overrides=None))]
+fn check<'py>(
+    py: Python<'py>,
+    scenario: Option<&Bound<'py, PyAny>>,
+    overrides: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let sc = load_scenario(py, scenario, overrides)?;
+    let table = toml::Table::try_from(&sc.file)
+        .map_err(|e| PyValueError::new_err(format!("the resolved scenario: {e}")))?;
+    from_toml(py, &toml::Value::Table(table))
+}
+
 /// The native module `amca._amca`.
 #[pymodule]
 fn _amca(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -452,5 +467,6 @@ fn _amca(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(model, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(check, m)?)?;
     Ok(())
 }

@@ -35,6 +35,7 @@ __all__ = [
     "DEFAULT_SCENARIO_TOML",
     "Run",
     "ScenarioError",
+    "check",
     "model",
     "run",
     "sweep",
@@ -200,6 +201,21 @@ def model(
         The scenario cannot be loaded.
     """
     return _amca.model(q, qd, v, a, _scenario_arg(scenario))
+
+
+def check(scenario: ScenarioLike = None, overrides: Overrides = None) -> Dict[str, Any]:
+    """Validate a scenario and return it resolved, every default filled in (``amca check``).
+
+    ``scenario`` and ``overrides`` are as for :func:`run`. The result is a dict with the
+    scenario file's layout (``{"seed": 0, "controller": {...}, "gains": {...}, ...}``); it
+    can be edited and passed back to :func:`run`.
+
+    Raises
+    ------
+    ScenarioError
+        As :func:`run`: the message names each invalid TOML path.
+    """
+    return _amca.check(_scenario_arg(scenario), overrides)
 
 
 def sweep(

@@ -1,0 +1,47 @@
+"""Bad input raises amca.ScenarioError naming each invalid TOML path, as the CLI does."""
+
+import subprocess
+
+import pytest
+
+import amca
+
+
+def test_every_invalid_path_is_named(cli, tmp_path):
+    bad = {"gains": {"k_p": [-1.0, 2.0], "gamma": -3.0}, "rates": {"control_period": 0.0}}
+    with pytest.raises(amca.ScenarioError) as info:
+        amca.run(bad)
+    e = info.value
+    assert isinstance(e, ValueError)
+    msg = str(e)
+    for path in ("gains.k_p[0]", "gains.gamma", "rates.control_period"):
+        assert path in msg
+    assert {p for p, _ in e.issues} >= {"gains.k_p[0]", "gains.gamma", "rates.control_period"}
+    # The CLI says the same.
+    path = tmp_path / "bad.toml"
+    path.write_text("[gains]\nk_p = [-1.0, 2.0]\ngamma = -3.0\n[rates]\ncontrol_period = 0.0\n")
+    proc = subprocess.run([str(cli), "check", str(path)], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2
+    with pytest.raises(amca.ScenarioError) as from_file:
+        amca.run(path)
+    assert str(from_file.value) in proc.stderr
+
+
+def test_unknown_keys_and_bad_overrides_are_named():
+    with pytest.raises(amca.ScenarioError, match="unknown field `foo`"):
+        amca.run("[gains]\nfoo = 1\n")
+    with pytest.raises(amca.ScenarioError, match=r"gains\.k_p\[5\]"):
+        amca.run(None, {"gains.k_p[5]": 3})
+    with pytest.raises(amca.ScenarioError, match="nothere.toml"):
+        amca.run("nothere.toml")
+    with pytest.raises(amca.ScenarioError, match=r"task\.q0\[0\]"):
+        amca.check({"task": {"q0": [object(), 1.0]}})
+    with pytest.raises(TypeError):
+        amca.run(3.5)
+
+
+def test_check_resolves_every_default():
+    resolved = amca.check(None, {"gains.k_p[0]": 8})
+    assert resolved["gains"]["k_p"] == [8.0, 7.0]
+    assert resolved["rates"]["control_period"] == 0.001
+    assert amca.check(resolved) == resolved
