@@ -459,6 +459,32 @@ fn check<'py>(
     from_toml(py, &toml::Value::Table(table))
 }
 
+/// For the performance comparison (docs/performance.md): the wall time, in seconds, of the
+/// Rust in-memory run of a loaded scenario (`sim::run` into `sim::Series`, every step
+/// recorded, as the `sim` criterion bench), `repeats` times, GIL released.
+#[pyfunction]
+#[pyo3(signature = (scenario=None, overrides=None, repeats=1))]
+fn _rust_run_seconds<'py>(
+    py: Python<'py>,
+    scenario: Option<&Bound<'py, PyAny>>,
+    overrides: Option<&Bound<'py, PyAny>>,
+    repeats: usize,
+) -> PyResult<Vec<f64>> {
+    let sc = load_scenario(py, scenario, overrides)?;
+    let capacity = usize::try_from(sc.steps).unwrap_or(0);
+    Ok(py.detach(|| {
+        (0..repeats.min(10_000))
+            .map(|_| {
+                let start = std::time::Instant::now();
+                let mut series = sim::Series::new(1, capacity);
+                let out = sim::run(&sc, &mut series);
+                std::hint::black_box((series.rows.len(), out.summary.steps));
+                start.elapsed().as_secs_f64()
+            })
+            .collect()
+    }))
+}
+
 /// The native module `amca._amca`.
 #[pymodule]
 fn _amca(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -468,5 +494,6 @@ fn _amca(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(model, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_function(wrap_pyfunction!(check, m)?)?;
+    m.add_function(wrap_pyfunction!(_rust_run_seconds, m)?)?;
     Ok(())
 }
