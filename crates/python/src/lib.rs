@@ -21,9 +21,11 @@ use numpy::{IntoPyArray, PyArray1};
 use pyo3::exceptions::{PyOSError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
-use sim::{Recorder, Scenario, StepRecord};
+use sim::{Recorder, Scenario, ScenarioFile, StepRecord};
 use std::io;
 use std::path::{Path, PathBuf};
+
+mod servo;
 
 pyo3::create_exception!(
     amca,
@@ -148,33 +150,38 @@ fn override_specs(overrides: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<String>>
     Ok(out)
 }
 
-/// Loads a scenario from a path (str or os.PathLike), TOML text or a dict, with overrides.
-fn load_scenario(
+/// Loads a scenario from a path (str or os.PathLike), TOML text or a dict, with overrides;
+/// returns the resolved file (every default filled in) and the validated scenario.
+pub(crate) fn load_scenario(
     py: Python<'_>,
     scenario: Option<&Bound<'_, PyAny>>,
     overrides: Option<&Bound<'_, PyAny>>,
-) -> PyResult<Scenario> {
+) -> PyResult<(ScenarioFile, Scenario)> {
     let set = override_specs(overrides)?;
+    let from_text = |text: &str| -> Result<(ScenarioFile, Scenario), sim::ScenarioError> {
+        let file = ScenarioFile::from_toml_with(text, &set)?;
+        let sc = Scenario::build(&file)?;
+        Ok((file, sc))
+    };
     let result = match scenario {
-        None => Scenario::from_toml_with("", &set),
-        Some(s) if s.is_none() => Scenario::from_toml_with("", &set),
+        None => from_text(""),
+        Some(s) if s.is_none() => from_text(""),
         Some(s) => {
             if let Ok(d) = s.cast::<PyDict>() {
                 let table = to_table(d, "")?;
                 let text = toml::to_string(&table).map_err(|e| {
                     ScenarioError::new_err(format!("the dict cannot be written as TOML: {e}"))
                 })?;
-                Scenario::from_toml_with(&text, &set)
+                from_text(&text)
             } else if let Ok(text) = s.cast::<PyString>() {
                 let text: String = text.extract()?;
-                let text = text.as_str();
-                if looks_like_path(text) {
-                    Scenario::load(Path::new(text), &set)
+                if looks_like_path(&text) {
+                    Scenario::load_file(Path::new(&text), &set)
                 } else {
-                    Scenario::from_toml_with(text, &set)
+                    from_text(&text)
                 }
             } else if let Ok(path) = s.extract::<PathBuf>() {
-                Scenario::load(&path, &set)
+                Scenario::load_file(&path, &set)
             } else {
                 return Err(PyTypeError::new_err(format!(
                     "scenario: expected a path, TOML text or a dict, got a {}",
@@ -256,10 +263,10 @@ fn run<'py>(
     scenario: Option<&Bound<'py, PyAny>>,
     overrides: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<RunParts<'py>> {
-    let sc = load_scenario(py, scenario, overrides)?;
-    let n_theta = sc.theta_hat0.len();
-    let decimation = sc.file.record.decimation;
-    let capacity = usize::try_from(sc.steps / u64::from(decimation.max(1)) + 1).unwrap_or(0);
+    let sc = load_scenario(py, scenario, overrides)?.1;
+    let n_theta = sc.n_theta();
+    let decimation = sc.decimation();
+    let capacity = usize::try_from(sc.steps() / u64::from(decimation.max(1)) + 1).unwrap_or(0);
     let (cols, outcome) = py.detach(|| {
         let mut rec = Columns::new(n_theta, decimation, capacity);
         let outcome = sim::run(&sc, &mut rec);
@@ -330,7 +337,10 @@ fn model<'py>(
         .map(|x| pair(x, "a"))
         .transpose()?;
     let params = match scenario.filter(|s| !s.is_none()) {
-        Some(s) => load_scenario(py, Some(s), None)?.plant,
+        Some(s) => load_scenario(py, Some(s), None)?
+            .1
+            .physical_params()
+            .to_owned(),
         None => robot_model::PhysicalParams::default(),
     };
     let m = sim::model::evaluate(&params, q, qd, v, a);
@@ -415,8 +425,8 @@ fn sweep<'py>(
         let opt = |x: Option<f64>| x.unwrap_or(f64::NAN);
         match &row.result {
             Ok(s) => {
-                d.set_item(next(), &s.status)?;
-                d.set_item(next(), s.failure_cause.clone())?;
+                d.set_item(next(), s.status.as_str())?;
+                d.set_item(next(), s.failure_cause.map(|c| c.as_str()))?;
                 d.set_item(next(), opt(s.failure_time))?;
                 d.set_item(next(), s.max_abs_error[0])?;
                 d.set_item(next(), s.max_abs_error[1])?;
@@ -453,8 +463,8 @@ fn check<'py>(
     scenario: Option<&Bound<'py, PyAny>>,
     overrides: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let sc = load_scenario(py, scenario, overrides)?;
-    let table = toml::Table::try_from(&sc.file)
+    let (file, _) = load_scenario(py, scenario, overrides)?;
+    let table = toml::Table::try_from(&file)
         .map_err(|e| PyValueError::new_err(format!("the resolved scenario: {e}")))?;
     from_toml(py, &toml::Value::Table(table))
 }
@@ -470,8 +480,8 @@ fn _rust_run_seconds<'py>(
     overrides: Option<&Bound<'py, PyAny>>,
     repeats: usize,
 ) -> PyResult<Vec<f64>> {
-    let sc = load_scenario(py, scenario, overrides)?;
-    let capacity = usize::try_from(sc.steps).unwrap_or(0);
+    let sc = load_scenario(py, scenario, overrides)?.1;
+    let capacity = usize::try_from(sc.steps()).unwrap_or(0);
     Ok(py.detach(|| {
         (0..repeats.min(10_000))
             .map(|_| {
@@ -490,6 +500,9 @@ fn _rust_run_seconds<'py>(
 fn _amca(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ScenarioError", m.py().get_type::<ScenarioError>())?;
     m.add("DEFAULT_SCENARIO_TOML", sim::DEFAULT_SCENARIO_TOML)?;
+    m.add_class::<servo::Controller>()?;
+    m.add_class::<servo::Step>()?;
+    m.add_class::<servo::Plant>()?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(model, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;

@@ -15,7 +15,10 @@ Functions and classes:
 * :func:`model` -- the arm model at one state (the keys of ``amca model --json``).
 * :func:`sweep` -- run a sweep file in parallel; the rows of ``runs.csv``.
 * :class:`Controller` -- the scenario's control law and desired path, one measurement at a
-  time, to drive a real robot or another simulator from Python.
+  time, to drive a real robot or another simulator from Python; ``step(t, q, qd, y,
+  frame_time)`` returns a :class:`Step` (the volts to apply and every signal).
+* :class:`Plant` -- the scenario's true arm, amplifiers and camera, integrated as the
+  simulator does (to close the loop around :class:`Controller` in Python).
 * :class:`ScenarioError` -- bad input (a :class:`ValueError`); the message names every
   invalid TOML path.
 """
@@ -29,11 +32,14 @@ from typing import Any, Dict, Iterator, List, Mapping, Optional, Sequence, Union
 import numpy as np
 
 from . import _amca
-from ._amca import ScenarioError
+from ._amca import Controller, Plant, ScenarioError, Step
 
 __all__ = [
     "DEFAULT_SCENARIO_TOML",
+    "Controller",
+    "Plant",
     "Run",
+    "Step",
     "ScenarioError",
     "check",
     "model",
