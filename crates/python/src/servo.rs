@@ -6,22 +6,40 @@
 use crate::{ScenarioError, load_scenario};
 use amca::Measurement;
 use nalgebra::Vector2;
-use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1};
+use numpy::{PyArray1, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyKeyError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyList, PyTuple};
 use std::sync::{Arc, Mutex, MutexGuard};
 
-/// Two floats from a float64 numpy array (fast path) or any sequence of two numbers.
+/// Two floats from a float64 numpy array, a tuple or list of two floats (fast paths), or
+/// any sequence of two numbers.
 #[inline]
 fn two(v: &Bound<'_, PyAny>, what: &str) -> PyResult<Vector2<f64>> {
     if let Ok(a) = v.cast::<PyArray1<f64>>() {
-        let r: PyReadonlyArray1<'_, f64> = a.readonly();
-        if let Ok(s) = r.as_slice()
-            && s.len() == 2
+        // Element reads without taking a numpy borrow (a borrow costs more than the law).
+        if a.len() == 2
+            && let (Some(x), Some(y)) = (a.get_owned([0]), a.get_owned([1]))
         {
-            return Ok(Vector2::new(s[0], s[1]));
+            return Ok(Vector2::new(x, y));
         }
+    } else if let Ok(t) = v.cast::<PyTuple>() {
+        if t.len() == 2
+            && let (Ok(x), Ok(y)) = (
+                t.get_borrowed_item(0).and_then(|i| i.extract::<f64>()),
+                t.get_borrowed_item(1).and_then(|i| i.extract::<f64>()),
+            )
+        {
+            return Ok(Vector2::new(x, y));
+        }
+    } else if let Ok(l) = v.cast::<PyList>()
+        && l.len() == 2
+        && let (Ok(x), Ok(y)) = (
+            l.get_item(0).and_then(|i| i.extract::<f64>()),
+            l.get_item(1).and_then(|i| i.extract::<f64>()),
+        )
+    {
+        return Ok(Vector2::new(x, y));
     }
     let [a, b]: [f64; 2] = v
         .extract()
@@ -32,10 +50,22 @@ fn two(v: &Bound<'_, PyAny>, what: &str) -> PyResult<Vector2<f64>> {
 /// Where each signal sits in a step's flat value buffer: (name, start, len).
 type Layout = Arc<Vec<(&'static str, usize, usize)>>;
 
-/// The law's controller for one scenario, driven one measurement at a time.
+/// The scenario's control law, its state and the desired path, one measurement at a time:
+/// to drive a real robot, MuJoCo or PyBullet with the law the simulator runs.
 ///
-/// `Controller(scenario, overrides=None)`; `step(t, q, qd, y, frame_time)` returns an
-/// [`Step`]; `reset()`; `state`, `theta_hat`, `period`.
+/// `Controller(scenario=None, overrides=None)` takes a scenario as `amca.run` does (path,
+/// TOML text or dict; the law, gains, camera belief and task come from it).
+/// `step(t, q, qd, y, frame_time)` returns an `amca.Step` (`.volts` to apply, and every
+/// signal of the law by name); `reset()` starts over; `state`, `theta_hat` and `period`
+/// are readable. Call `step` once per control period h with the newest frame held:
+///
+///     ctl = amca.Controller("scenarios/paper.toml")
+///     out = ctl.step(t, q, qd, y, frame_time)
+///     apply(out.volts)            # V, saturated at amplifier.v_max
+///     out["s"], out.theta_hat     # the sliding surface, the estimate after the update
+///
+/// The first step's y starts the desired path (a quintic to the scenario's target over
+/// task.t_f). Bad input raises amca.ScenarioError.
 #[pyclass(module = "amca", name = "Controller")]
 pub struct Controller {
     // A Mutex makes the class Sync (Python objects may be shared between threads); the
@@ -80,8 +110,8 @@ impl Controller {
     /// t: time of this control instant (s); q, qd: joint positions (rad) and velocities
     /// (rad/s) from the encoders; y: the latest image feature (px), held between frames;
     /// frame_time: when that frame was captured (s, ≤ t). The desired path starts at the
-    /// first step's y. Raises ValueError on bad input (non-finite values, a singular arm
-    /// configuration), naming it; the state is then unchanged.
+    /// first step's y. Raises ValueError on bad input (not two numbers, non-finite values,
+    /// a singular arm configuration), naming it; the law's state is then not advanced.
     #[pyo3(signature = (t, q, qd, y, frame_time))]
     fn step(
         &mut self,
