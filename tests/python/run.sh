@@ -14,7 +14,7 @@ cd "$(dirname "$0")/../.."
 SUITE=python
 INSTALL=0
 [[ "${1:-}" == "--install" ]] && INSTALL=1
-VENV=target/python-venv
+VENV=${AMCA_PYTHON_VENV:-target/python-venv}  # override for a second, fresh venv
 PY=${PYTHON:-python3}
 PACKAGES=(maturin pytest pytest-timeout numpy matplotlib pandas)
 
