@@ -9,3 +9,4 @@ pub mod plot;
 pub mod reproduce;
 pub mod studies;
 pub mod suites;
+pub mod vision;
