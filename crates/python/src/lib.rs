@@ -399,7 +399,7 @@ fn sweep<'py>(
     let sw = sim::sweep::Sweep::load(&path).map_err(|e| scenario_error(py, &e))?;
     let header = sim::sweep::csv_header(&sw);
     let columns: Vec<&str> = header.split(',').collect();
-    let named_variants = sw.variants.iter().any(|v| !v.name.is_empty());
+    let named_variants = sw.variants().iter().any(|v| !v.name.is_empty());
     let rows = py.detach(|| {
         let mut rows = Vec::new();
         sim::sweep::run_sweep(&sw, jobs.unwrap_or(0), |r| {
