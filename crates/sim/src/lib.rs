@@ -34,6 +34,7 @@ mod error;
 mod image_pipeline;
 pub mod input;
 mod laws;
+pub mod model;
 pub mod output;
 pub mod overrides;
 mod plant;
