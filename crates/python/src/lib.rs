@@ -1,8 +1,8 @@
 //! # amca-python: the `amca` Python package's native module (`amca._amca`)
 //!
-//! PyO3 + numpy bindings of the workspace: [`run`] simulates a scenario with the GIL
+//! PyO3 + numpy bindings of the workspace: `run` simulates a scenario with the GIL
 //! released and hands every `run.csv` column to numpy as a `Vec<f64>` moved into the
-//! array (no per-element copy); [`model`] evaluates the arm model at one state; [`sweep`]
+//! array (no per-element copy); `model` evaluates the arm model at one state; `sweep`
 //! runs a sweep file in parallel. The Python-facing API (the `Run` class, argument
 //! handling, docstrings) lives in `python/amca/__init__.py`; this module is its engine and
 //! is not meant to be imported directly.
@@ -212,7 +212,7 @@ struct Columns {
 
 impl Columns {
     fn new(n_theta: usize, decimation: u32, capacity: usize) -> Self {
-        let n = 17 + n_theta;
+        let n = 20 + n_theta;
         Self {
             cols: (0..n).map(|_| Vec::with_capacity(capacity)).collect(),
             n_theta,
@@ -240,6 +240,10 @@ impl Recorder for Columns {
             let n = self.n_theta;
             self.cols[15 + n].push(s.y_true[0]);
             self.cols[16 + n].push(s.y_true[1]);
+            let flag = |b: bool| if b { 1.0 } else { 0.0 };
+            self.cols[17 + n].push(flag(s.saturated[0]));
+            self.cols[18 + n].push(flag(s.saturated[1]));
+            self.cols[19 + n].push(flag(s.new_frame));
         }
         self.seen += 1;
         Ok(())

@@ -66,7 +66,7 @@ class Run:
 
     ``run[name]`` is a read-only 1-D ``numpy.ndarray`` (float64) per ``run.csv`` column,
     with the CLI's column names (``t, q1, q2, qd1, qd2, y1, y2, yd1, yd2, e1, e2, u1, u2,
-    tau1, tau2, theta1..thetaN, yt1, yt2``) and exactly the values the CLI writes (bit for
+    tau1, tau2, theta1..thetaN, yt1, yt2, sat1, sat2, frame``; flags as 0.0/1.0) and exactly the values the CLI writes (bit for
     bit). ``run.columns`` lists the names in file order, ``run.summary`` is the summary
     dict, ``run.ok`` tells whether the run finished, ``run.error`` is the failure message
     of a diverged run (whose partial record is kept, as the CLI keeps it in run.csv).
