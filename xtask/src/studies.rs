@@ -583,7 +583,7 @@ pub fn robustness(fig_dir: &Path, best: &'static Contender, jobs: usize) -> Resu
             axis.title,
             axis.id,
             unit,
-            contenders
+            drawn
                 .iter()
                 .map(|c| format!(
                     "`{0}` final (px) | `{0}` max \\|V\\| (V) | `{0}` saturated",
@@ -591,7 +591,7 @@ pub fn robustness(fig_dir: &Path, best: &'static Contender, jobs: usize) -> Resu
                 ))
                 .collect::<Vec<_>>()
                 .join(" | "),
-            "---|---|---|".repeat(contenders.len())
+            "---|---|---|".repeat(drawn.len())
         );
         for (k, v) in axis.values.iter().enumerate() {
             let mark = |p: &Point| if p.holds() { "" } else { " ✗" };
