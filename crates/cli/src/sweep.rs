@@ -6,7 +6,7 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use sim::sweep::{self, RunOptions, Shard, Sweep, SweepError, SweepOptions};
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// The sweep file format, for `amca sweep --help`.
@@ -109,7 +109,17 @@ pub fn sweep(args: &SweepArgs) -> Result<(), Failure> {
         set: args.set.clone(),
         max_runs: args.max_runs,
     };
-    let sweep = Sweep::load_with(&args.sweep, &options).map_err(Failure::input)?;
+    let sweep = Sweep::load_with(&args.sweep, &options).map_err(|e| {
+        if matches!(e, sim::ScenarioError::Parse { .. }) && looks_like_a_scenario(&args.sweep) {
+            Failure::input(format!(
+                "{} looks like a scenario file (it has scenario sections such as [controller], [gains] or [task]): run it with `amca run {}`, or name it as `base` in a sweep file\n{e}",
+                args.sweep.display(),
+                args.sweep.display()
+            ))
+        } else {
+            Failure::input(e)
+        }
+    })?;
     let threads = sweep::threads(args.jobs);
     if args.jobs > threads {
         eprintln!(
@@ -175,4 +185,24 @@ pub fn merge(args: &MergeArgs) -> Result<(), Failure> {
         args.out.display()
     );
     Ok(())
+}
+
+/// Whether `path` is TOML whose top level has sections only a scenario file has.
+fn looks_like_a_scenario(path: &Path) -> bool {
+    sim::input::read_file(path)
+        .ok()
+        .and_then(|t| t.parse::<toml::Table>().ok())
+        .is_some_and(|t| {
+            [
+                "controller",
+                "gains",
+                "robot",
+                "camera",
+                "task",
+                "rates",
+                "amplifier",
+            ]
+            .iter()
+            .any(|k| t.contains_key(*k))
+        })
 }

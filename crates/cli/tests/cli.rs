@@ -333,6 +333,18 @@ fn messages_name_one_path_a_line_and_print_once() {
         &repo().join("sweeps/baselines.toml").display().to_string(),
     ]));
     assert!(e.contains("looks like a sweep file"), "{e}");
+    let o = amca(&[
+        "sweep",
+        &repo().join("scenarios/paper.toml").display().to_string(),
+        "--out",
+        dir.join("wrong-kind").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("looks like a scenario file"),
+        "{}",
+        stderr(&o)
+    );
     let long = "a.".repeat(52_000) + "a=1";
     let o = amca(&["check", f.to_str().unwrap(), "--set", &long]);
     assert_eq!(o.status.code(), Some(2));
