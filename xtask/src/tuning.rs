@@ -6,7 +6,7 @@ use figures::{Figure, Legend, Line, Panel, Stroke, colors, render};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
-use sim::{Mode, Scenario, Verdict};
+use sim::{Scenario, Verdict};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -17,34 +17,6 @@ const DERIVATION: &str = include_str!("tuning_derivation.md");
 pub const FAMILY: usize = 600;
 /// Seed of the family study.
 pub const SEED: u64 = 18;
-
-/// The margins' view of a scenario (the same as `amca tune`'s).
-pub fn design(file: &sim::ScenarioFile, sc: &Scenario) -> tuning::Design {
-    let cfg = sc.controller_config();
-    tuning::Design {
-        theta: *sc.theta(),
-        geometry: sc.geometry(),
-        camera: *sc.camera(),
-        alpha_lambda_hat: cfg.camera.alpha_lambda,
-        output: match file.controller.mode {
-            Mode::Torque => tuning::Output::Torque {
-                k_a_hat: cfg.k_a_hat,
-            },
-            Mode::Voltage => tuning::Output::Voltage,
-        },
-        k_a: [sc.k_a()[0], sc.k_a()[1]],
-        v_max: sc.v_max(),
-        gains: cfg.gains,
-        period: sc.period(),
-        frame_rate: sc.frame_rate(),
-        latency_frames: sc.latency_frames(),
-        q0: sc.q0(),
-        y0: sc.y0(),
-        target: sc.target(),
-        t_f: sc.t_f(),
-        duration: sc.duration(),
-    }
-}
 
 /// `--set` overrides writing `g` into a scenario.
 pub fn gains_overrides(g: &tuning::Gains) -> Vec<String> {
@@ -84,8 +56,8 @@ pub fn scenario(overrides: &[String]) -> Result<(sim::ScenarioFile, Scenario), S
 }
 
 fn simulate(overrides: &[String]) -> Result<(tuning::Margins, Verdict), String> {
-    let (file, sc) = scenario(overrides)?;
-    let m = tuning::margins(&design(&file, &sc)).map_err(|e| e.to_string())?;
+    let (_, sc) = scenario(overrides)?;
+    let m = tuning::margins(&tuning::design(&sc)).map_err(|e| e.to_string())?;
     let outcome = sim::run(&sc, &mut ());
     Ok((m, outcome.summary.verdict))
 }
@@ -464,11 +436,11 @@ type Row<'a> = (
 /// Runs arm `i` with the paper's and the tuned gains.
 pub fn family_member(i: usize) -> ArmResult {
     let a = arm(i);
-    let (file, sc) = match scenario(&a.overrides) {
+    let (_, sc) = match scenario(&a.overrides) {
         Ok(x) => x,
         Err(e) => return ArmResult::Invalid(e),
     };
-    let d = design(&file, &sc);
+    let d = tuning::design(&sc);
     let before = match tuning::margins(&d) {
         Ok(m) => m,
         Err(e) => return ArmResult::Invalid(e.to_string()),
@@ -482,11 +454,11 @@ pub fn family_member(i: usize) -> ArmResult {
     };
     let mut o = a.overrides.clone();
     o.extend(gains_overrides(&gains));
-    let (tuned_file, tuned_sc) = match scenario(&o) {
+    let (_, tuned_sc) = match scenario(&o) {
         Ok(x) => x,
         Err(e) => return ArmResult::Invalid(e),
     };
-    let after = match tuning::margins(&design(&tuned_file, &tuned_sc)) {
+    let after = match tuning::margins(&tuning::design(&tuned_sc)) {
         Ok(m) => m,
         Err(e) => return ArmResult::Invalid(e.to_string()),
     };

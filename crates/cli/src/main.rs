@@ -362,7 +362,7 @@ fn check(path: &Path, set: &[String]) -> Result<(), Failure> {
         scenario.steps(),
         theta.join(", ")
     ))?;
-    tune::print_margins(&file, &scenario);
+    tune::print_margins(&scenario);
     Ok(())
 }
 

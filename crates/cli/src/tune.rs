@@ -1,7 +1,7 @@
 //! `amca tune`, the margins `amca check` prints, and the task verdict of `amca run`.
 
 use crate::Failure;
-use sim::{ControllerKind, Mode, Scenario, Verdict};
+use sim::{ControllerKind, Scenario, Verdict};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `amca tune`.
@@ -15,35 +15,6 @@ pub struct TuneArgs {
     /// Override a scenario value by its TOML path before tuning.
     #[arg(long = "set", value_name = "PATH=VALUE")]
     set: Vec<String>,
-}
-
-/// The margins' view of a scenario: its true arm, camera, amplifier, rates and task, and
-/// the controller's camera belief and gains.
-pub fn design(file: &sim::ScenarioFile, sc: &Scenario) -> tuning::Design {
-    let cfg = sc.controller_config();
-    tuning::Design {
-        theta: *sc.theta(),
-        geometry: sc.geometry(),
-        camera: *sc.camera(),
-        alpha_lambda_hat: cfg.camera.alpha_lambda,
-        output: match file.controller.mode {
-            Mode::Torque => tuning::Output::Torque {
-                k_a_hat: cfg.k_a_hat,
-            },
-            Mode::Voltage => tuning::Output::Voltage,
-        },
-        k_a: [sc.k_a()[0], sc.k_a()[1]],
-        v_max: sc.v_max(),
-        gains: cfg.gains,
-        period: sc.period(),
-        frame_rate: sc.frame_rate(),
-        latency_frames: sc.latency_frames(),
-        q0: sc.q0(),
-        y0: sc.y0(),
-        target: sc.target(),
-        t_f: sc.t_f(),
-        duration: sc.duration(),
-    }
 }
 
 /// Refuses a run without control steps (exit 2); warns when the run ends before the path.
@@ -96,17 +67,23 @@ pub fn strict_verdict(v: &Verdict, strict: bool) -> Result<(), Failure> {
 }
 
 /// The margins of an AMCA scenario, or why there are none.
-fn scenario_margins(file: &sim::ScenarioFile, sc: &Scenario) -> Result<tuning::Margins, String> {
-    if sc.controller_kind() == ControllerKind::PdGravity {
-        return Err("the margins are those of the AMCA law; this scenario runs pd-gravity".into());
+fn scenario_margins(sc: &Scenario) -> Result<tuning::Margins, String> {
+    if matches!(
+        sc.controller_kind(),
+        ControllerKind::PdGravity | ControllerKind::Ibvs
+    ) {
+        return Err(format!(
+            "the margins are those of the AMCA law; this scenario runs {:?}",
+            sc.controller_kind()
+        ));
     }
-    tuning::margins(&design(file, sc)).map_err(|e| e.to_string())
+    tuning::margins(&tuning::design(sc)).map_err(|e| e.to_string())
 }
 
 /// Prints the margins as TOML comments after `amca check`'s resolved scenario, and one
 /// warning line (stderr) for each margin below its safe value.
-pub fn print_margins(file: &sim::ScenarioFile, sc: &Scenario) {
-    match scenario_margins(file, sc) {
+pub fn print_margins(sc: &Scenario) {
+    match scenario_margins(sc) {
         Ok(m) => {
             println!("\n# discrete-time margins over the task (docs/tuning.md):");
             for line in m.table().lines() {
@@ -123,12 +100,12 @@ pub fn print_margins(file: &sim::ScenarioFile, sc: &Scenario) {
 /// `amca tune`: proposes gains and writes the scenario with them.
 pub fn tune(args: &TuneArgs) -> Result<(), Failure> {
     let (original, sc) = Scenario::load_file(&args.scenario, &args.set).map_err(Failure::input)?;
-    let before = scenario_margins(&original, &sc).map_err(Failure::input)?;
-    let gains = tuning::tune(&design(&original, &sc)).map_err(Failure::input)?;
+    let before = scenario_margins(&sc).map_err(Failure::input)?;
+    let gains = tuning::tune(&tuning::design(&sc)).map_err(Failure::input)?;
     let mut file = original.clone();
     file.gains = gains;
     let tuned = Scenario::build(&file).map_err(Failure::input)?;
-    let after = scenario_margins(&file, &tuned).map_err(Failure::input)?;
+    let after = scenario_margins(&tuned).map_err(Failure::input)?;
     let text = tuned_text(&args.scenario, &file, &original.gains, &before, &after)?;
     for w in after.warnings() {
         eprintln!("warning: {w}");

@@ -300,6 +300,11 @@ impl LawSpec {
         self.kind
     }
 
+    /// Torque or voltage output.
+    pub(crate) fn mode(&self) -> Mode {
+        self.mode
+    }
+
     /// The law's configuration.
     pub(crate) fn config(&self) -> &amca::Config {
         &self.config

@@ -403,6 +403,11 @@ impl Scenario {
         self.law.kind()
     }
 
+    /// Torque or voltage output (spec 2.1).
+    pub fn mode(&self) -> crate::Mode {
+        self.law.mode()
+    }
+
     /// The law's configuration (gains, camera belief, amplifier belief, options).
     pub fn controller_config(&self) -> &amca::Config {
         self.law.config()

@@ -35,6 +35,9 @@
 //! ```
 
 pub use amca::Gains;
+pub use scenario::design;
+
+mod scenario;
 use camera_model::Camera;
 use nalgebra::{Matrix2, Vector2};
 use robot_model::{Geometry, Theta};
