@@ -21,7 +21,7 @@ fn expected_series(name: &str) -> usize {
 
 #[test]
 fn reproduction_writes_every_file_and_the_claims_match_the_summaries() {
-    let out = std::env::temp_dir().join(format!("amca-reproduce-{}", std::process::id()));
+    let out = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("amca-reproduce");
     let _ = std::fs::remove_dir_all(&out);
     let rep = reproduce(&Options::new(out.clone())).unwrap();
     for f in &rep.files {
@@ -95,7 +95,7 @@ fn the_committed_report_is_current() {
     // table must match what the code computes now.
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
     let committed = std::fs::read_to_string(root.join("docs/reproduction.md")).unwrap();
-    let out = std::env::temp_dir().join(format!("amca-reproduce-docs-{}", std::process::id()));
+    let out = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("amca-reproduce-docs");
     let mut opts = Options::new(out.clone());
     opts.report_name = "reproduction.md".into();
     opts.write_runs = false;

@@ -211,7 +211,7 @@ fn voltage_mode_and_baselines_run() {
 
 #[test]
 fn run_to_dir_writes_csv_and_summary_atomically() {
-    let dir = std::env::temp_dir().join(format!("amca-sim-test-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("amca-sim-test");
     let sc = scenario(&["record.decimation=100"]);
     let out = run_to_dir(&sc, &dir).unwrap();
     assert!(out.is_ok());

@@ -43,7 +43,7 @@ fn deep_files_are_refused_before_parsing() {
 
 #[test]
 fn files_above_16_mib_are_refused_before_reading() {
-    let dir = std::env::temp_dir().join(format!("amca-big-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("amca-big");
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("big.toml");
     let f = std::fs::File::create(&path).unwrap();

@@ -6,7 +6,7 @@ use sim::{RunOptions, Scenario, ScenarioFile, run_to_dir_with};
 use std::path::{Path, PathBuf};
 
 fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("amca-out-{name}-{}", std::process::id()));
+    let d = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("amca-out-{name}"));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
@@ -150,7 +150,7 @@ fn a_failed_write_leaves_no_temporary_and_a_killed_one_is_cleaned_up() {
 
 #[test]
 fn an_output_above_the_limit_is_refused_before_anything_is_written() {
-    let dir = std::env::temp_dir().join(format!("amca-out-large-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("amca-out-large");
     let _ = std::fs::remove_dir_all(&dir);
     let sc = Scenario::from_toml_with(
         "",

@@ -347,7 +347,7 @@ fn read_csv(path: &Path) -> Vec<Vec<String>> {
 }
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("amca-sweep-{}-{name}", std::process::id()));
+    let d = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("amca-sweep-{name}"));
     let _ = std::fs::remove_dir_all(&d);
     d
 }

@@ -6,7 +6,7 @@ use vision::Image;
 use vision::io::{read_image, write_pgm, write_png};
 
 fn dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("vision-io-{name}-{}", std::process::id()));
+    let d = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("vision-io-{name}"));
     std::fs::create_dir_all(&d).unwrap();
     d
 }
