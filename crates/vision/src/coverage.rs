@@ -71,3 +71,92 @@ pub fn pixel_coverage(cx: f64, cy: f64, r: f64, i: f64, j: f64) -> f64 {
     let a = signed(x1, y1, r) - signed(x0, y1, r) - signed(x1, y0, r) + signed(x0, y0, r);
     a.clamp(0.0, 1.0)
 }
+
+/// What the area formula needs of one pixel edge at signed offset `d` from the disc's
+/// centre: m = min(|d|, ρ), h(m), c = √(ρ² − m²) and h(c). A row of pixels shares its
+/// column edges and a column its row edges, so a frame evaluates the transcendental
+/// functions once per edge instead of eight times per edge pixel.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub(crate) struct Edge {
+    d: f64,
+    m: f64,
+    h: f64,
+    c: f64,
+    hc: f64,
+}
+
+impl Edge {
+    /// The edge at signed offset `d` from the centre of a disc of radius `r`.
+    #[inline]
+    pub(crate) fn new(d: f64, r: f64) -> Self {
+        let m = d.abs().min(r);
+        let c = (r * r - m * m).max(0.0).sqrt();
+        Self {
+            d,
+            m,
+            h: h(m, r),
+            c,
+            hc: h(c, r),
+        }
+    }
+}
+
+/// [`quadrant`] from tabulated edges: the same operations on the same values.
+#[inline]
+fn quadrant_edges(x: &Edge, y: &Edge, r2: f64) -> f64 {
+    if x.m * x.m + y.m * y.m <= r2 {
+        return x.m * y.m;
+    }
+    y.m * y.c + x.h - y.hc
+}
+
+/// [`signed`] from tabulated edges.
+#[inline]
+fn signed_edges(x: &Edge, y: &Edge, r2: f64) -> f64 {
+    let s = quadrant_edges(x, y, r2);
+    if (x.d < 0.0) != (y.d < 0.0) { -s } else { s }
+}
+
+/// [`pixel_coverage`] of the pixel between column edges `x0`, `x1` and row edges `y0`, `y1`
+/// (made by [`Edge::new`] for the same disc): bit for bit the same value.
+#[inline]
+pub(crate) fn pixel_coverage_edges(x0: &Edge, x1: &Edge, y0: &Edge, y1: &Edge, r: f64) -> f64 {
+    let r2 = r * r;
+    let nx = x0.d.max(-x1.d).max(0.0);
+    let ny = y0.d.max(-y1.d).max(0.0);
+    if nx * nx + ny * ny >= r2 {
+        return 0.0;
+    }
+    let fx = x0.d.abs().max(x1.d.abs());
+    let fy = y0.d.abs().max(y1.d.abs());
+    if fx * fx + fy * fy <= r2 {
+        return 1.0;
+    }
+    let a = signed_edges(x1, y1, r2) - signed_edges(x0, y1, r2) - signed_edges(x1, y0, r2)
+        + signed_edges(x0, y0, r2);
+    a.clamp(0.0, 1.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 4096, ..ProptestConfig::default() })]
+        /// The tabulated form is the direct one, bit for bit (edge pixels included).
+        #[test]
+        fn tabulated_edges_give_the_same_bits(
+            cx in -50.0f64..50.0, cy in -50.0f64..50.0, r in 0.3f64..30.0,
+            di in -32i32..32, dj in -32i32..32,
+        ) {
+            let (i, j) = ((cx.round() as i32 + di) as f64, (cy.round() as i32 + dj) as f64);
+            let direct = pixel_coverage(cx, cy, r, i, j);
+            let e = |d: f64| Edge::new(d, r);
+            let tab = pixel_coverage_edges(
+                &e(i - 0.5 - cx), &e(i + 0.5 - cx), &e(j - 0.5 - cy), &e(j + 0.5 - cy), r,
+            );
+            prop_assert_eq!(direct.to_bits(), tab.to_bits());
+        }
+    }
+}

@@ -2,7 +2,7 @@
 //! defocus, shot and read noise, clipping and rounding.
 
 use crate::Error;
-use crate::coverage::pixel_coverage;
+use crate::coverage::{Edge, pixel_coverage_edges};
 use crate::image::{Image, Roi, max_level};
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::{RngCore, SeedableRng};
@@ -152,6 +152,9 @@ pub struct Renderer {
     kernel: Vec<f64>,
     coverage: Vec<f64>,
     scratch: Vec<f64>,
+    /// One sample's column and row edges (see [`Edge`]).
+    edges_u: Vec<Edge>,
+    edges_v: Vec<Edge>,
     /// A noisy background pixel's level for each 16-bit draw (empty without noise).
     background: Vec<u16>,
     rng: ChaCha8Rng,
@@ -338,6 +341,8 @@ impl Renderer {
             kernel,
             coverage: vec![0.0; n],
             scratch: if k > 0 { vec![0.0; n] } else { Vec::new() },
+            edges_u: vec![Edge::default(); config.width as usize + 2 * k + 2],
+            edges_v: vec![Edge::default(); config.height as usize + 2 * k + 2],
             background: background_levels(&config),
             rng: ChaCha8Rng::seed_from_u64(config.seed),
         })
@@ -449,11 +454,23 @@ impl Renderer {
             let q1 = ((cx + r + 0.5).ceil() as i64 + 1).min(i1);
             let p0 = ((cy - r - 0.5).floor() as i64).max(j0);
             let p1 = ((cy + r + 0.5).ceil() as i64 + 1).min(j1);
-            for j in p0..p1 {
-                let row = (j - j0) as usize * w.width;
-                for i in q0..q1 {
-                    let a = pixel_coverage(cx, cy, r, i as f64, j as f64);
-                    cov[row + (i - i0) as usize] += weight * a;
+            if q1 <= q0 || p1 <= p0 {
+                continue;
+            }
+            // edges i ± ½ and j ± ½ of this sample's pixels, as pixel_coverage forms them
+            let eu = &mut self.edges_u[..(q1 - q0) as usize + 1];
+            for (e, i) in eu.iter_mut().zip(q0..) {
+                *e = Edge::new(i as f64 - 0.5 - cx, r);
+            }
+            let ev = &mut self.edges_v[..(p1 - p0) as usize + 1];
+            for (e, j) in ev.iter_mut().zip(p0..) {
+                *e = Edge::new(j as f64 - 0.5 - cy, r);
+            }
+            for (jj, ey) in ev.windows(2).enumerate() {
+                let row = (p0 - j0) as usize * w.width + jj * w.width + (q0 - i0) as usize;
+                for (ii, ex) in eu.windows(2).enumerate() {
+                    let a = pixel_coverage_edges(&ex[0], &ex[1], &ey[0], &ey[1], r);
+                    cov[row + ii] += weight * a;
                 }
             }
         }

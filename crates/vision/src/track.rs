@@ -412,12 +412,54 @@ impl Tracker {
         }
     }
 
+    /// The region of interest the next [`track`](Self::track) reads first: the last blob's
+    /// bounding box grown by the margin (the whole image before a start).
+    pub fn region_of_interest(&self) -> Roi {
+        match self.last {
+            Some(b) => b
+                .bbox
+                .grow_within(self.config.margin, self.width, self.height),
+            None => Roi::new(0, 0, self.width, self.height),
+        }
+    }
+
     /// Finds the target whose component contains `seed` = (u, v) px, or the component
     /// nearest to it, anywhere in the image. No area or shape check.
     pub fn start(&mut self, image: &Image, seed: [f64; 2]) -> Result<Blob, TrackError> {
         self.check_size(image)?;
         let full = image.full();
-        let blob = self.locate(image, full, full, seed, None)?;
+        let blob = self.locate(image, full, full, seed, None, true)?;
+        self.last = Some(blob);
+        Ok(blob)
+    }
+
+    /// [`start`](Self::start) reading only `region` (the caller may have rendered only it):
+    /// the component nearest `seed` inside `region`, refused with
+    /// [`TrackError::LeftRegion`] when there is none or it reaches the region's edge.
+    /// Where it succeeds with a fixed threshold it finds what `start` would from the same
+    /// pixels (Otsu's threshold comes from `region`'s histogram instead of the image's).
+    pub fn start_within(
+        &mut self,
+        image: &Image,
+        region: Roi,
+        seed: [f64; 2],
+    ) -> Result<Blob, TrackError> {
+        self.check_size(image)?;
+        let region = region.clip(self.width, self.height);
+        let blob = self.locate(image, region, region, seed, None, false)?;
+        self.last = Some(blob);
+        Ok(blob)
+    }
+
+    /// [`track`](Self::track) reading only the [region of
+    /// interest](Self::region_of_interest) (the caller may have rendered only it): no wider
+    /// search; a target not wholly inside it is [`TrackError::LeftRegion`], and no pixel
+    /// outside it is read. Where it succeeds it finds what `track` would.
+    pub fn track_roi(&mut self, image: &Image) -> Result<Blob, TrackError> {
+        self.check_size(image)?;
+        let prev = self.last.ok_or(TrackError::NotStarted)?;
+        let roi = self.region_of_interest();
+        let blob = self.locate(image, roi, roi, prev.centroid, Some(&prev), false)?;
         self.last = Some(blob);
         Ok(blob)
     }
@@ -467,7 +509,7 @@ impl Tracker {
             None => image.full(),
             Some(s) => roi.grow_within(s, self.width, self.height),
         };
-        let blob = self.locate(image, roi, wide, prev.centroid, Some(&prev))?;
+        let blob = self.locate(image, roi, wide, prev.centroid, Some(&prev), true)?;
         self.last = Some(blob);
         Ok(blob)
     }
@@ -515,6 +557,7 @@ impl Tracker {
         wide: Roi,
         point: [f64; 2],
         prev: Option<&Blob>,
+        classify: bool,
     ) -> Result<Blob, TrackError> {
         let mut window = roi;
         let mut recovered = false;
@@ -523,6 +566,10 @@ impl Tracker {
             window = wide;
             found = self.seed_in(image, window, point);
             recovered = true;
+        }
+        if found.is_none() && !classify {
+            // only `window` may be read: the caller widens the search
+            return Err(TrackError::LeftRegion { region: window });
         }
         let Some((mut band, mut seed)) = found else {
             let full = image.full();
