@@ -12,3 +12,4 @@ pub mod studies;
 pub mod suites;
 pub mod tuning;
 pub mod vision;
+pub mod vision_loop;

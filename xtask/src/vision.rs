@@ -406,11 +406,18 @@ pub fn run(out: &Path) -> Result<Vec<PathBuf>, String> {
             table(s)
         );
     }
+    md += &crate::vision_loop::section(&fig_dir)?;
     md += "## Using it\n\n\
         - In code: `vision::Renderer` and `vision::Tracker`, or `vision::Pipeline` (render the region \
         the tracker reads, then track; a loss is a `vision::TrackError`: left-image, left-region, \
         area-changed, shape-changed, nothing-above-threshold); in the simulator, `sim::ImagePipeline` \
         is that pipeline as a `FramePipeline` (a loss stops the run as `target-lost`).\n\
+        - In a scenario: `camera.pipeline = \"image\"` with the `[target]` (r_t, I_t, I_b) and `[image]` \
+        (bits, exposure, defocus, gain, read noise, threshold, weights, margins, tolerances) sections; \
+        `amca scenario` prints them with their defaults, `scenarios/paper-image.toml` is an example.\n\
+        - `amca render SCENARIO --frames DIR [--every N]` runs the scenario and writes the frames its \
+        camera saw as PNG, with `frames.csv` (frame, t, file, true and measured centroid) and the run \
+        in `DIR/run`; `amca track` on those PNGs finds the loop's centroids again.\n\
         - On files: `amca track FRAME... [--seed U,V] [--weights binary|intensity] [--threshold T] [--out FILE]` \
         writes `frame,file,u,v,area,status`.\n\
         - Halo: with intensity weights and motion blur or defocus, use `halo` ≈ 2 + |ẏ| T_e/2 + 3σ_b px \

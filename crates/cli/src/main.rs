@@ -9,6 +9,7 @@
 mod compare;
 mod model;
 mod plot;
+mod render;
 mod rt;
 mod rundir;
 mod sweep;
@@ -114,6 +115,9 @@ enum Command {
     /// Track the target's centroid (spec 5.2) through image files; write CSV
     /// frame,file,u,v,area,status.
     Track(track::TrackArgs),
+    /// Run a scenario and write the frames its camera saw as PNG (with frames.csv: the
+    /// true and the measured centroid of each), and the run.
+    Render(render::RenderArgs),
     /// Draw the paper's figure set (SVG and PNG) for run folders, overlaid.
     Plot(plot::PlotArgs),
     /// Compare the figures of merit of run folders side by side, with differences.
@@ -195,6 +199,7 @@ fn main() -> ExitCode {
         Command::VirtualRobot(args) => rt::virtual_robot(&args),
         Command::Drive(args) => rt::drive(&args),
         Command::Track(args) => track::track(&args),
+        Command::Render(args) => render::render(&args),
         Command::Plot(args) => plot::plot(&args),
         Command::Compare(args) => compare::compare(&args),
         Command::View(args) => view::view(&args),

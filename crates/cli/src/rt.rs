@@ -149,7 +149,8 @@ pub fn virtual_robot(a: &VirtualRobotArgs) -> Result<(), Failure> {
         l.scenario.period() * 1e3,
         l.scenario.frame_rate()
     );
-    let report = ::rt::virtual_robot::serve(&l.scenario, &socket, l.pipeline(), &config)
+    let pipeline = l.pipeline().map_err(Failure::simulation)?;
+    let report = ::rt::virtual_robot::serve(&l.scenario, &socket, pipeline, &config)
         .map_err(Failure::simulation)?;
     let json = serde_json::to_string_pretty(&report).map_err(Failure::simulation)?;
     println!("{json}");

@@ -189,12 +189,9 @@ impl Loaded {
         })
     }
 
-    /// The scenario's camera pipeline (geometric: its pixel noise, rounding and seed).
-    pub fn pipeline(&self) -> Box<dyn sim::FramePipeline> {
-        Box::new(sim::GeometricPipeline::new(
-            self.file.noise.pixel_sigma,
-            self.file.noise.pixel_quantization,
-            self.file.seed,
-        ))
+    /// The scenario's camera pipeline (`camera.pipeline`: geometric, or rendered frames
+    /// tracked by the image pipeline).
+    pub fn pipeline(&self) -> Result<Box<dyn sim::FramePipeline>, sim::SimError> {
+        self.scenario.frame_pipeline()
     }
 }

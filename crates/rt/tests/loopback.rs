@@ -38,7 +38,7 @@ fn robot(
     let socket = UdpSocket::bind("127.0.0.1:0").expect("bind");
     let addr = socket.local_addr().expect("addr");
     let sc = l.scenario.clone();
-    let pipeline = l.pipeline();
+    let pipeline = l.pipeline().expect("the pipeline builds");
     let config = RobotConfig {
         faults,
         idle_timeout: Duration::from_secs(1),

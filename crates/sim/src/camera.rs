@@ -117,3 +117,83 @@ impl CameraClock {
         self.frames[(idx % RING as u64) as usize]
     }
 }
+
+/// One frame as the camera captured it: what `amca render` needs to draw it again.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrameRecord {
+    /// The frame index n.
+    pub frame: u64,
+    /// Its capture time t_n, s.
+    pub t: f64,
+    /// The true image of the target at t_n.
+    pub truth: TrueImage,
+    /// The feature the pipeline measured (`None`: the frame failed, e.g. the target was lost).
+    pub measured: Option<Vector2<f64>>,
+}
+
+/// A shared log of every `every`-th frame a run's camera captures (frames 0, N, 2N, …; the
+/// last frame is also kept), filled by [`FrameLog::wrap`]ped pipelines; at most `max`
+/// frames are kept (the caller bounds it before the run, from the scenario's duration).
+#[derive(Debug, Clone)]
+pub struct FrameLog {
+    every: u64,
+    max: usize,
+    frames: std::sync::Arc<std::sync::Mutex<Vec<FrameRecord>>>,
+}
+
+impl FrameLog {
+    /// A log of every `every`-th frame (at least 1), holding at most `max` frames.
+    pub fn new(every: u64, max: usize) -> Self {
+        Self {
+            every: every.max(1),
+            max,
+            frames: std::sync::Arc::default(),
+        }
+    }
+
+    /// `pipeline`, logging the frames it measures into this log.
+    pub fn wrap(&self, pipeline: Box<dyn FramePipeline>) -> Box<dyn FramePipeline> {
+        Box::new(Logged {
+            inner: pipeline,
+            log: self.clone(),
+        })
+    }
+
+    /// The frames logged so far.
+    pub fn frames(&self) -> Vec<FrameRecord> {
+        self.frames.lock().map(|f| f.clone()).unwrap_or_default()
+    }
+
+    fn push(&self, r: FrameRecord) {
+        if let Ok(mut f) = self.frames.lock() {
+            // keep the latest frame at the end even when it is not an every-th one
+            if let Some(last) = f.last()
+                && last.frame % self.every != 0
+            {
+                f.pop();
+            }
+            if f.len() < self.max {
+                f.push(r);
+            }
+        }
+    }
+}
+
+#[derive(Debug)]
+struct Logged {
+    inner: Box<dyn FramePipeline>,
+    log: FrameLog,
+}
+
+impl FramePipeline for Logged {
+    fn measure(&mut self, frame: u64, t: f64, truth: &TrueImage) -> Result<Vector2<f64>, SimError> {
+        let y = self.inner.measure(frame, t, truth);
+        self.log.push(FrameRecord {
+            frame,
+            t,
+            truth: *truth,
+            measured: y.as_ref().ok().copied(),
+        });
+        y
+    }
+}

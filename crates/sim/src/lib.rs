@@ -46,8 +46,9 @@ pub mod shortest;
 mod simulator;
 pub mod sweep;
 pub mod verdict;
+mod vision_sections;
 
-pub use camera::{FramePipeline, GeometricPipeline, TrueImage};
+pub use camera::{FrameLog, FramePipeline, FrameRecord, GeometricPipeline, TrueImage};
 pub use error::{FailureCause, ScenarioError, SimError};
 pub use image_pipeline::ImagePipeline;
 pub use laws::{
@@ -61,8 +62,12 @@ pub use record::{
 };
 pub use report::{Issue, Report};
 pub use scenario::*;
-pub use simulator::{RunError, RunOutcome, Simulation, run, run_with_progress};
+pub use simulator::{RunError, RunOutcome, Simulation, run, run_logged, run_with_progress};
 pub use verdict::{Verdict, VerdictAccumulator, VerdictContext, VerdictCriteria};
+pub use vision_sections::{
+    CameraSection, ImageSection, ImageSettings, MIN_TARGET_RADIUS_PX, PipelineKind, TargetSection,
+    ThresholdSpec, WeightsSpec,
+};
 
 use std::io;
 use std::path::Path;
@@ -73,7 +78,7 @@ pub const MAX_LATENCY_FRAMES: u32 = 15;
 pub use output::{OutputError, write_atomic};
 
 /// Options of [`run_to_dir_with`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy)]
 pub struct RunOptions<'a> {
     /// Write `run.csv` even when its estimate is above `max_output_bytes`.
     pub allow_large_output: bool,
@@ -82,6 +87,8 @@ pub struct RunOptions<'a> {
     /// The resolved file the scenario was built from (`Scenario::load_file`): written as
     /// `scenario.toml`, commented ([`resolved`]), with the other files.
     pub file: Option<&'a ScenarioFile>,
+    /// Log the camera's frames here (`amca render`).
+    pub frame_log: Option<&'a FrameLog>,
 }
 
 impl Default for RunOptions<'_> {
@@ -90,6 +97,7 @@ impl Default for RunOptions<'_> {
             allow_large_output: false,
             max_output_bytes: output::MAX_OUTPUT_BYTES,
             file: None,
+            frame_log: None,
         }
     }
 }
@@ -155,7 +163,7 @@ pub fn run_to_dir_with(
     };
     let csv = out.create("run.csv")?;
     let mut rec = CsvRecorder::new(csv, scenario.n_theta(), scenario.decimation());
-    let outcome = run_with_progress(scenario, &mut rec, progress);
+    let outcome = run_logged(scenario, &mut rec, progress, options.frame_log);
     let outcome = match outcome.error {
         Some(RunError::Io(e)) => return Err(io_at("run.csv")(e)),
         error => RunOutcome { error, ..outcome },

@@ -1,15 +1,19 @@
 //! Scenario files: the raw TOML form ([`ScenarioFile`], one-to-one with the file) and the
 //! validated experiment ([`Scenario`]) built from it once, at load.
 
-use crate::camera::{CameraClock, GeometricPipeline};
+use crate::camera::{CameraClock, FramePipeline, GeometricPipeline};
+use crate::image_pipeline::ImagePipeline;
 use crate::laws::{
     ControllerSection, DynServo, LawContext, LawInLoop, LawSpec, LoopBuilder, PdGains, ServoBuilder,
 };
 use crate::plant::{Scheme, TruePlant};
 use crate::report::{Issue, Report};
+use crate::vision_sections::{
+    CameraSection, ImageSection, ImageSettings, PipelineKind, TargetSection, build_image_settings,
+};
 use crate::{ScenarioError, SimError};
 use amca::Gains;
-use camera_model::{Calibration, Camera, CameraParams};
+use camera_model::{Calibration, Camera};
 use nalgebra::Vector2;
 use robot_model::{PhysicalParams, Theta, TwoLinkPlant};
 use serde::{Deserialize, Serialize};
@@ -243,7 +247,9 @@ pub struct ScenarioFile {
     pub pd_gains: PdGains,
     pub ibvs_gains: crate::laws::IbvsGains,
     pub robot: RobotSection,
-    pub camera: CameraParams,
+    pub camera: CameraSection,
+    pub target: TargetSection,
+    pub image: ImageSection,
     pub calibration: Calibration,
     pub amplifier: AmplifierSection,
     pub task: TaskSection,
@@ -296,6 +302,8 @@ pub struct Scenario {
     latency_frames: u32,
     pixel_sigma: f64,
     pixel_quantization: bool,
+    pipeline: PipelineKind,
+    image: Option<ImageSettings>,
     encoder_resolution: f64,
     q0: Vector2<f64>,
     qd0: Vector2<f64>,
@@ -534,17 +542,46 @@ impl Scenario {
         }
     }
 
-    /// The camera clock with this scenario's pipeline.
-    pub(crate) fn camera_clock(&self) -> CameraClock {
-        CameraClock::new(
-            self.frame_rate,
-            self.latency_frames,
-            Box::new(GeometricPipeline::new(
+    /// Which camera pipeline measures the frames (`camera.pipeline`).
+    pub fn pipeline_kind(&self) -> PipelineKind {
+        self.pipeline
+    }
+
+    /// The renderer's and tracker's settings from `[target]` and `[image]` (the seed is the
+    /// scenario's, ρ = α_λ r_t of the true camera); `None` when those sections are invalid
+    /// for this camera (only possible with the geometric pipeline, which does not use them).
+    pub fn image_settings(&self) -> Option<&ImageSettings> {
+        self.image.as_ref()
+    }
+
+    /// A fresh camera pipeline of this scenario (the first frame is frame 0): the geometric
+    /// one, or the image pipeline of `[target]` and `[image]` (its frame buffers are
+    /// allocated here, once).
+    pub fn frame_pipeline(&self) -> Result<Box<dyn FramePipeline>, SimError> {
+        Ok(match (self.pipeline, &self.image) {
+            (PipelineKind::Image, Some(settings)) => Box::new(
+                ImagePipeline::new(settings.render, settings.track).map_err(|_| {
+                    SimError::Unsupported {
+                        what: "the image pipeline's settings (validated at load)",
+                    }
+                })?,
+            ),
+            (PipelineKind::Image, None) => {
+                return Err(SimError::Unsupported {
+                    what: "the image pipeline without valid [target] and [image] settings",
+                });
+            }
+            (PipelineKind::Geometric, _) => Box::new(GeometricPipeline::new(
                 self.pixel_sigma,
                 self.pixel_quantization,
                 self.seed,
             )),
-        )
+        })
+    }
+
+    /// The camera clock with `pipeline` (this scenario's rate and latency).
+    pub(crate) fn camera_clock_with(&self, pipeline: Box<dyn FramePipeline>) -> CameraClock {
+        CameraClock::new(self.frame_rate, self.latency_frames, pipeline)
     }
 
     /// The first control step at t = 0, as a run would take it: whatever fails at t = 0
@@ -807,6 +844,46 @@ fn build(f: &ScenarioFile, r: &mut Report) -> Option<Scenario> {
     if f.record.decimation == 0 {
         r.section("record").bad("decimation", "must be at least 1");
     }
+
+    // camera.pipeline, [target], [image]: checked whenever the pipeline is the image one;
+    // with the geometric pipeline they are still built when valid (for `amca render`).
+    let alpha_lambda = camera.as_ref().map(|c| c.scaling.alpha_lambda);
+    let image_camera = alpha_lambda
+        .filter(|a| a.is_finite())
+        .map(|a| (&f.camera.params, a));
+    let pipeline = f.camera.pipeline;
+    let image = if pipeline == PipelineKind::Image {
+        let image = build_image_settings(&f.target, &f.image, image_camera, f.seed, r);
+        let mut rn = r.section("noise");
+        if f.noise.pixel_sigma != 0.0 {
+            rn.bad(
+                "pixel_sigma",
+                "applies to the geometric pipeline: with camera.pipeline = \"image\" the sensor's noise is image.read_noise and image.gain",
+            );
+        }
+        if f.noise.pixel_quantization {
+            rn.bad(
+                "pixel_quantization",
+                "applies to the geometric pipeline: with camera.pipeline = \"image\" the tracker's centroid is sub-pixel",
+            );
+        }
+        if image.is_none() && r.count() == 0 {
+            r.section("camera").bad(
+                "pipeline",
+                "the image pipeline needs a valid camera, [target] and [image]",
+            );
+        }
+        image
+    } else {
+        let mut scratch = Vec::new();
+        build_image_settings(
+            &f.target,
+            &f.image,
+            image_camera,
+            f.seed,
+            &mut Report::root(&mut scratch),
+        )
+    };
     r.section("limits")
         .positive("max_joint_speed", f.limits.max_joint_speed);
 
@@ -894,6 +971,8 @@ fn build(f: &ScenarioFile, r: &mut Report) -> Option<Scenario> {
         latency_frames: rt.latency_frames,
         pixel_sigma: f.noise.pixel_sigma,
         pixel_quantization: f.noise.pixel_quantization,
+        pipeline,
+        image,
         encoder_resolution: f.noise.encoder_resolution,
         q0,
         qd0,

@@ -2,7 +2,7 @@
 //! plant integrated under a held command.
 
 use crate::SimError;
-use crate::camera::{CameraClock, TrueImage};
+use crate::camera::{CameraClock, FramePipeline, TrueImage};
 use crate::laws::LawInLoop;
 use crate::plant::JointState;
 use crate::record::{Recorder, StepRecord, Summary, SummaryAccumulator};
@@ -29,8 +29,18 @@ pub struct Simulation<'a> {
 }
 
 impl<'a> Simulation<'a> {
-    /// A simulation at t = 0 with the scenario's initial state.
+    /// A simulation at t = 0 with the scenario's initial state and camera pipeline.
     pub fn new(sc: &'a Scenario) -> Result<Self, SimError> {
+        Self::with_pipeline(sc, sc.frame_pipeline()?)
+    }
+
+    /// A simulation at t = 0 whose frames are measured by `pipeline` (on the scenario's
+    /// camera clock: its rate and latency) instead of the scenario's own: a seam for other
+    /// cameras, and for observing the frames (`amca render` wraps the scenario's).
+    pub fn with_pipeline(
+        sc: &'a Scenario,
+        pipeline: Box<dyn FramePipeline>,
+    ) -> Result<Self, SimError> {
         Ok(Self {
             sc,
             k: 0,
@@ -40,7 +50,7 @@ impl<'a> Simulation<'a> {
             },
             law: sc.law_in_loop()?,
             task: Task::new(sc.target(), sc.t_f()),
-            camera: sc.camera_clock(),
+            camera: sc.camera_clock_with(pipeline),
         })
     }
 
@@ -221,14 +231,31 @@ pub fn run(sc: &Scenario, rec: &mut impl Recorder) -> RunOutcome {
 pub fn run_with_progress(
     sc: &Scenario,
     rec: &mut impl Recorder,
+    progress: impl FnMut(u64, u64),
+) -> RunOutcome {
+    run_logged(sc, rec, progress, None)
+}
+
+/// [`run_with_progress`], logging the camera's frames into `log` when given.
+pub fn run_logged(
+    sc: &Scenario,
+    rec: &mut impl Recorder,
     mut progress: impl FnMut(u64, u64),
+    log: Option<&crate::FrameLog>,
 ) -> RunOutcome {
     let start = Instant::now();
     let target = sc.target();
     let mut acc = SummaryAccumulator::new(sc.t_f(), [target[0], target[1]])
         .with_verdict(crate::verdict::VerdictContext::of(sc));
     let mut error = None;
-    match Simulation::new(sc) {
+    let sim = sc.frame_pipeline().and_then(|p| {
+        let p = match log {
+            Some(log) => log.wrap(p),
+            None => p,
+        };
+        Simulation::with_pipeline(sc, p)
+    });
+    match sim {
         Ok(mut sim) => {
             while !sim.is_done() {
                 match sim.step() {
