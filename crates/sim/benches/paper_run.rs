@@ -22,6 +22,14 @@ fn paper(c: &mut Criterion) {
             out
         })
     });
+    // The same task through the image pipeline (spec 5: a 2 cm disc, sensor noise, 5 ms
+    // exposure): every frame rendered in the tracker's region of interest and tracked.
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper-image.toml");
+    let image = Scenario::load(&path, &[]).unwrap();
+    g.bench_function("paper-image run (image pipeline), no recording", |b| {
+        b.iter(|| run(black_box(&image), &mut ()))
+    });
     g.finish();
 }
 

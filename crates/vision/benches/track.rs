@@ -3,7 +3,7 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
-use vision::{RenderConfig, Renderer, Tracker, TrackerConfig, Weights};
+use vision::{Pipeline, RenderConfig, Renderer, Tracker, TrackerConfig, Weights};
 
 fn setup(radius: f64, read_noise: f64) -> (Renderer, vision::Image) {
     let config = RenderConfig {
@@ -67,5 +67,34 @@ fn bench(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, bench);
+/// What the simulator's image pipeline does per frame: render the region of interest of a
+/// moving disc and track it (`vision::Pipeline::measure`).
+fn pipeline(c: &mut Criterion) {
+    for (radius, noise) in [(5.695, 3.0), (11.39, 3.0), (20.0, 3.0)] {
+        let config = RenderConfig {
+            radius,
+            read_noise: noise,
+            gain: 20.0,
+            seed: 7,
+            ..RenderConfig::default()
+        };
+        let mut p = Pipeline::new(config, TrackerConfig::default()).unwrap();
+        p.measure(0, [512.3, 498.6], [0.0; 2]).unwrap();
+        let mut n = 0u64;
+        c.bench_function(
+            &format!("vision/pipeline measure rho={radius} sigma_r={noise} g_e=20"),
+            |b| {
+                b.iter(|| {
+                    n += 1;
+                    // a slow circle: the disc stays in its region of interest
+                    let a = n as f64 * 1e-3;
+                    let y = [512.3 + 3.0 * a.cos(), 498.6 + 3.0 * a.sin()];
+                    black_box(p.measure(n, y, [0.0; 2]).unwrap())
+                })
+            },
+        );
+    }
+}
+
+criterion_group!(benches, bench, pipeline);
 criterion_main!(benches);

@@ -157,6 +157,8 @@ pub struct Renderer {
     edges_v: Vec<Edge>,
     /// A noisy background pixel's level for each 16-bit draw (empty without noise).
     background: Vec<u16>,
+    /// The same for a pixel wholly inside the target (coverage 1).
+    inside: Vec<u16>,
     rng: ChaCha8Rng,
 }
 
@@ -228,19 +230,28 @@ pub fn inverse_normal_cdf(p: f64) -> f64 {
     x - u / (1.0 + 0.5 * x * u)
 }
 
-/// The background level a noisy pixel takes for each of the 65 536 draws: the same
-/// arithmetic as a pixel of the disc with coverage 0, tabulated once.
-fn background_levels(c: &RenderConfig) -> Vec<u16> {
+/// The level a noisy pixel of ideal level `ideal` takes for each of the 65 536 draws
+/// (empty without noise): the same arithmetic as [`Renderer::render`]'s per-pixel path,
+/// tabulated once for the two levels most pixels have — the background (coverage 0) and
+/// the target's inside (coverage 1).
+fn noisy_levels(c: &RenderConfig, ideal: f64) -> Vec<u16> {
     let shot = if c.gain > 0.0 { 1.0 / c.gain } else { 0.0 };
     if shot == 0.0 && c.read_noise == 0.0 {
         return Vec::new();
     }
     let max = f64::from(max_level(c.bits));
-    let std_b = (c.background_level.max(0.0) * shot + c.read_noise * c.read_noise).sqrt();
+    let var_r = c.read_noise * c.read_noise;
+    let std = (ideal.max(0.0) * shot + var_r).sqrt();
     normal_quantiles()
         .iter()
-        .map(|&z| quantise(c.background_level + std_b * f64::from(z), max))
+        .map(|&z| quantise(ideal + std * f64::from(z), max))
         .collect()
+}
+
+/// I_b + (I_t − I_b) A: a pixel's level before noise, for coverage A.
+#[inline(always)]
+fn ideal_level(c: &RenderConfig, a: f64) -> f64 {
+    c.background_level + (c.target_level - c.background_level) * a
 }
 
 /// Clipping to [0, max] and rounding: v ≥ 0 after the clamp, so ⌊v + ½⌋ (the cast
@@ -343,7 +354,8 @@ impl Renderer {
             scratch: if k > 0 { vec![0.0; n] } else { Vec::new() },
             edges_u: vec![Edge::default(); config.width as usize + 2 * k + 2],
             edges_v: vec![Edge::default(); config.height as usize + 2 * k + 2],
-            background: background_levels(&config),
+            background: noisy_levels(&config, ideal_level(&config, 0.0)),
+            inside: noisy_levels(&config, ideal_level(&config, 1.0)),
             rng: ChaCha8Rng::seed_from_u64(config.seed),
         })
     }
@@ -546,13 +558,18 @@ impl Renderer {
             if a1 > a0 {
                 let cov_row = &self.coverage[jj as usize * w.width..(jj as usize + 1) * w.width];
                 let off = (i64::from(a0) - w.i0) as usize;
+                let inside: Option<&[u16; 1 << 16]> = self.inside.as_slice().try_into().ok();
                 for (x, p) in row[a0 as usize..a1 as usize].iter_mut().enumerate() {
-                    let ideal = i_b + (i_t - i_b) * cov_row[off + x];
-                    *p = match normals.as_mut() {
-                        Some(n) => {
+                    let a = cov_row[off + x];
+                    *p = match (normals.as_mut(), lut, inside) {
+                        // the two common levels from their tables: the same bits as below
+                        (Some(n), Some(lut), _) if a == 0.0 => lut[n.next_bits()],
+                        (Some(n), _, Some(inside)) if a == 1.0 => inside[n.next_bits()],
+                        (Some(n), _, _) => {
+                            let ideal = i_b + (i_t - i_b) * a;
                             quantise(ideal + (ideal.max(0.0) * shot + var_r).sqrt() * n.next())
                         }
-                        None => quantise(ideal),
+                        (None, _, _) => quantise(i_b + (i_t - i_b) * a),
                     };
                 }
             }
