@@ -5,8 +5,10 @@ use proptest::prelude::*;
 use vision::coverage::{disc_rect_area, pixel_coverage};
 
 /// ∫ over the pixel's x-range of the length of the disc's chord inside the pixel's
-/// y-range: composite Simpson with 20 000 intervals (error ≲ 1e-7 near the chord's ends,
-/// where the integrand has a square-root singularity).
+/// y-range: composite Simpson with 20 000 intervals on each piece between the chord's ends
+/// x = c_x ± ρ, where the integrand has a square-root singularity that the substitution
+/// x = end ∓ u² removes (plain Simpson across it is only accurate to ≈ √ρ · step^1.5, ≈ 1e-6
+/// at ρ = 15).
 fn numeric(cx: f64, cy: f64, r: f64, i: f64, j: f64) -> f64 {
     let (x0, x1, y0, y1) = (i - 0.5, i + 0.5, j - 0.5, j + 0.5);
     let chord = |x: f64| {
@@ -17,13 +19,34 @@ fn numeric(cx: f64, cy: f64, r: f64, i: f64, j: f64) -> f64 {
         let h = d.sqrt();
         ((cy + h).min(y1) - (cy - h).max(y0)).max(0.0)
     };
-    let n = 20_000;
-    let step = (x1 - x0) / n as f64;
-    let mut s = chord(x0) + chord(x1);
-    for k in 1..n {
-        s += chord(x0 + k as f64 * step) * if k % 2 == 1 { 4.0 } else { 2.0 };
+    let simpson = |f: &dyn Fn(f64) -> f64, a: f64, b: f64| {
+        let n = 20_000;
+        let step = (b - a) / n as f64;
+        let mut s = f(a) + f(b);
+        for k in 1..n {
+            s += f(a + k as f64 * step) * if k % 2 == 1 { 4.0 } else { 2.0 };
+        }
+        s * step / 3.0
+    };
+    let (left, right) = (cx - r, cx + r);
+    let a = x0.max(left);
+    let b = x1.min(right);
+    if a >= b {
+        return 0.0;
     }
-    s * step / 3.0
+    let mid = 0.5 * (a + b);
+    // [a, mid]: singular at a if a is the chord's left end; [mid, b]: at b if it is the right
+    let lower = if a == left {
+        simpson(&|u: f64| chord(a + u * u) * 2.0 * u, 0.0, (mid - a).sqrt())
+    } else {
+        simpson(&chord, a, mid)
+    };
+    let upper = if b == right {
+        simpson(&|u: f64| chord(b - u * u) * 2.0 * u, 0.0, (b - mid).sqrt())
+    } else {
+        simpson(&chord, mid, b)
+    };
+    lower + upper
 }
 
 /// 64 × 64 samples per pixel: error ≤ (perimeter inside the pixel ≤ 4 px) / 64 of a pixel.
@@ -52,7 +75,7 @@ proptest! {
         let (i, j) = ((fi * (r + 1.0)).round(), (fj * (r + 1.0)).round());
         let a = pixel_coverage(cx, cy, r, i, j);
         let n = numeric(cx, cy, r, i, j);
-        prop_assert!((a - n).abs() < 1e-6, "A = {a}, numeric = {n}");
+        prop_assert!((a - n).abs() < 1e-8, "A = {a}, numeric = {n}");
         let s = supersampled(cx, cy, r, i, j);
         prop_assert!((a - s).abs() <= 4.0 / 64.0, "A = {a}, supersampled = {s}");
         prop_assert!((0.0..=1.0).contains(&a));
