@@ -63,7 +63,7 @@ impl Meta {
             target: [target[0], target[1]],
             t_f: sc.t_f(),
             duration: sc.duration(),
-            target_radius: 0.01,
+            target_radius: f.target.radius,
         }
     }
 
