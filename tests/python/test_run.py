@@ -126,3 +126,24 @@ def test_runs_in_threads_give_identical_results():
     for r in results[1:]:
         assert np.array_equal(r["e1"], results[0]["e1"])
         assert math.isfinite(r.summary["rms_error"])
+
+
+def test_the_image_pipeline_from_python_is_the_cli_run(cli, root, tmp_path):
+    """`camera.pipeline = "image"`: rendered frames, tracked, bit for bit the CLI's run."""
+    scenario = root / "scenarios" / "paper-image.toml"
+    sets = {"task.duration": 1.0}
+    code, header, cols, summary = cli_run(cli, root, tmp_path, scenario, "task.duration=1.0")
+    assert code == 0
+    run = amca.run(scenario, sets)
+    assert_same_run(run, header, cols, summary)
+    # the measured feature is the tracker's, not the exact projection
+    frames = run["frame"] == 1
+    assert np.any(run["y1"][frames] != run["yt1"][frames])
+    assert np.max(np.abs(run["y1"][frames] - run["yt1"][frames])) < 0.5
+
+
+def test_a_lost_target_is_a_failed_run_with_its_cause(root):
+    run = amca.run(root / "scenarios" / "paper-image.toml", {"image.area_tolerance": 0.0})
+    assert run.summary["status"] != "ok"
+    assert run.summary["failure_cause"] == "target-lost"
+    assert len(run["t"]) > 0
