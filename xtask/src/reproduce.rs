@@ -639,16 +639,23 @@ pub fn reproduce(opts: &Options) -> Result<Reproduction, String> {
         }
         for r in &runs {
             let dir = out.join("runs").join(r.name);
-            std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+            // as `amca run` writes a folder: locked, committed together, complete.json last
+            let folder = sim::output::OutputDir::lock(&dir).map_err(|e| e.to_string())?;
             let mut rec = CsvRecorder::new(Vec::new(), r.scenario.n_theta(), 1);
             for row in &r.rows {
                 sim::Recorder::record(&mut rec, row).map_err(|e| e.to_string())?;
             }
             let bytes = rec.finish().map_err(|e| e.to_string())?;
-            sim::write_atomic(&dir.join("run.csv"), &bytes).map_err(|e| e.to_string())?;
-            r.summary
-                .write_json(&dir.join("summary.json"))
-                .map_err(|e| e.to_string())?;
+            let json = serde_json::to_string_pretty(&r.summary).map_err(|e| e.to_string())?;
+            let staged = vec![
+                folder
+                    .create_with("run.csv", &bytes)
+                    .map_err(|e| e.to_string())?,
+                folder
+                    .create_with("summary.json", format!("{json}\n").as_bytes())
+                    .map_err(|e| e.to_string())?,
+            ];
+            folder.commit(staged).map_err(|e| e.to_string())?;
             files.push(PathBuf::from("runs").join(r.name).join("run.csv"));
             files.push(PathBuf::from("runs").join(r.name).join("summary.json"));
         }

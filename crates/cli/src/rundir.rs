@@ -113,6 +113,19 @@ impl RunDir {
                 dir.display()
             )));
         }
+        // A folder `amca run` wrote has its marker: say so when the files are not the ones
+        // it wrote (edited since, or a write interrupted), and read them as they are.
+        if dir.join(sim::output::MARKER_FILE).is_file() {
+            if let Err(e) = sim::output::read_complete(dir) {
+                eprintln!("warning: {}: {e}; reading it as it is", dir.display());
+            }
+        } else {
+            eprintln!(
+                "warning: {} has no {}: not written by `amca run`, or its writing was interrupted; reading it as it is",
+                dir.display(),
+                sim::output::MARKER_FILE
+            );
+        }
         let csv_path = dir.join("run.csv");
         let table = Table::parse(&read_bounded(&csv_path, MAX_CSV_BYTES)?)
             .map_err(|e| Failure::input(format!("{}: {e}", csv_path.display())))?;

@@ -285,10 +285,8 @@ impl Sweep {
 
     /// [`Sweep::load`] with command-line options.
     pub fn load_with(path: &Path, options: &SweepOptions) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        // bounded: at most MAX_FILE_BYTES are read, also from a pipe
+        let text = crate::input::read_file(path)?;
         let dir = path.parent().unwrap_or(Path::new("."));
         Self::from_toml_with(&text, dir, options)
     }
@@ -306,11 +304,7 @@ impl Sweep {
     ) -> Result<Self, ScenarioError> {
         let file = parse_file(text)?;
         let base_text = match &file.base {
-            Some(b) => {
-                let p = dir.join(b);
-                std::fs::read_to_string(&p)
-                    .map_err(|source| ScenarioError::Io { path: p, source })?
-            }
+            Some(b) => crate::input::read_file(&dir.join(b))?,
             None => String::new(),
         };
         Self::build(text, file, base_text, options)
@@ -845,9 +839,9 @@ fn issue(path: String, reason: String) -> crate::Issue {
 }
 
 fn parse_file(text: &str) -> Result<SweepFile, ScenarioError> {
-    toml::from_str(text).map_err(|e| ScenarioError::Parse {
-        message: e.to_string(),
-    })
+    crate::input::check_text(text)?;
+    // the same messages as a scenario's: with a line, or the path, clipped
+    toml::from_str(text).map_err(crate::input::parse_error)
 }
 
 /// Whether setting `outer` overwrites everything `inner` sets (same path, or `outer` is a

@@ -172,7 +172,7 @@ pub struct ImageSection {
     pub bits: u8,
     /// T_e: exposure time, s (default 0: instantaneous); at most one frame period.
     pub exposure: f64,
-    /// Largest travel of the disc between sub-exposure samples, px (default 1/16).
+    /// Largest travel of the disc between sub-exposure samples, px (default 1/8).
     pub exposure_step: f64,
     /// σ_b: Gaussian defocus, px (default 0).
     pub defocus: f64,

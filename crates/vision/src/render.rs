@@ -4,8 +4,6 @@
 use crate::Error;
 use crate::coverage::{Edge, pixel_coverage_edges};
 use crate::image::{Image, Roi, max_level};
-use rand_chacha::ChaCha8Rng;
-use rand_chacha::rand_core::{RngCore, SeedableRng};
 use std::sync::OnceLock;
 
 /// The most sub-exposure samples a frame is averaged over (bounds the work of a frame).
@@ -35,9 +33,10 @@ pub struct RenderConfig {
     pub gain: f64,
     /// σ_r: read noise, grey levels (default 0).
     pub read_noise: f64,
-    /// Seed of the noise; frame n draws from ChaCha8 stream n of this seed (see [`Renderer`]).
+    /// Seed of the noise; pixel noise is a hash of (seed, frame, pixel) (see [`Renderer`]).
     pub seed: u64,
-    /// Largest travel of the disc between two sub-exposure samples, px (default 1/16).
+    /// Largest travel of the disc between two sub-exposure samples, px (default 1/8: keeps
+    /// every pixel's blurred coverage within 1/256 of a pixel, `tests/exposure.rs`).
     pub exposure_step: f64,
 }
 
@@ -55,7 +54,7 @@ impl Default for RenderConfig {
             gain: 0.0,
             read_noise: 0.0,
             seed: 0,
-            exposure_step: 1.0 / 16.0,
+            exposure_step: 1.0 / 8.0,
         }
     }
 }
@@ -141,11 +140,13 @@ impl RenderConfig {
 /// the defocus kernel (a sampled Gaussian normalised to sum 1), then Gaussian noise of
 /// variance I/g_e + σ_r², clipping to [0, 2^bits − 1] and rounding to the nearest level.
 ///
-/// Noise: pixel (i, j) of frame n draws the 16 bits at position j·width + i of ChaCha8
-/// stream n of the seed, and maps them through the standard normal's quantile function
-/// (the quantiles of 65 536 equiprobable bins, tails cut at 4.3 σ, rescaled to unit
-/// variance; see [`normal_quantiles`]). Each pixel's noise is therefore fixed by
-/// (seed, frame, pixel): a region rendered alone has the same bits as in the full frame.
+/// Noise: pixel p = j·width + i of frame n takes the 16 bits at lane p mod 4 of the 64-bit
+/// word [`noise_word`](seed, n, ⌊p/4⌋) — SplitMix64's finaliser of a key unique to
+/// (seed, frame, block): a counter-based generator, so any pixel is drawn without the ones
+/// before it — and maps them through the standard normal's quantile function (the
+/// quantiles of 65 536 equiprobable bins, tails cut at 4.3 σ, rescaled to unit variance;
+/// see [`normal_quantiles`]). Each pixel's noise is therefore fixed by (seed, frame,
+/// pixel): a region rendered alone has the same bits as in the full frame.
 #[derive(Debug, Clone)]
 pub struct Renderer {
     config: RenderConfig,
@@ -159,7 +160,6 @@ pub struct Renderer {
     background: Vec<u16>,
     /// The same for a pixel wholly inside the target (coverage 1).
     inside: Vec<u16>,
-    rng: ChaCha8Rng,
 }
 
 /// Φ⁻¹((k + ½)/65 536) for k = 0 … 65 535, rescaled so the table has unit variance: the
@@ -261,23 +261,49 @@ fn quantise(v: f64, max: f64) -> u16 {
     (v.clamp(0.0, max) + 0.5) as u16
 }
 
-/// Consecutive pixels' standard normal variates: 16 bits each from a ChaCha8 stream.
-struct Normals<'a> {
-    rng: &'a mut ChaCha8Rng,
+/// SplitMix64's golden-ratio increment (odd).
+const GAMMA: u64 = 0x9E37_79B9_7F4A_7C15;
+
+/// SplitMix64's output function (Stafford's mix 13): a bijection of u64 whose outputs for
+/// consecutive inputs pass BigCrush.
+#[inline(always)]
+fn mix64(mut z: u64) -> u64 {
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// The key of frame `frame` of noise `seed`: a pseudorandom 64-bit value per (seed, frame).
+#[inline]
+fn frame_key(seed: u64, frame: u64) -> u64 {
+    mix64(mix64(seed ^ 0x5EED_0F_F1A3E5) ^ frame.wrapping_mul(GAMMA).wrapping_add(GAMMA))
+}
+
+/// 64 random bits for pixels 4b … 4b + 3 of the frame whose key is `key`: SplitMix64's
+/// b-th output from the state `key`.
+#[inline(always)]
+pub(crate) fn noise_word(key: u64, block: u64) -> u64 {
+    mix64(key.wrapping_add(block.wrapping_add(1).wrapping_mul(GAMMA)))
+}
+
+/// Consecutive pixels' standard normal variates: 16 bits each from [`noise_word`].
+struct Normals {
+    key: u64,
     table: &'static [f32],
+    block: u64,
     word: u64,
     lane: u32,
 }
 
-impl<'a> Normals<'a> {
-    /// Positioned at pixel index `p` (= j·width + i) of the frame's stream.
-    fn at(rng: &'a mut ChaCha8Rng, table: &'static [f32], p: u64) -> Self {
-        rng.set_word_pos(u128::from(p / 4) * 2);
-        let word = rng.next_u64();
+impl Normals {
+    /// Positioned at pixel index `p` (= j·width + i) of the frame with key `key`.
+    fn at(key: u64, table: &'static [f32], p: u64) -> Self {
+        let block = p / 4;
         Self {
-            rng,
+            key,
             table,
-            word,
+            block,
+            word: noise_word(key, block),
             lane: (p % 4) as u32,
         }
     }
@@ -285,7 +311,8 @@ impl<'a> Normals<'a> {
     #[inline(always)]
     fn next_bits(&mut self) -> usize {
         if self.lane == 4 {
-            self.word = self.rng.next_u64();
+            self.block += 1;
+            self.word = noise_word(self.key, self.block);
             self.lane = 0;
         }
         let k = (self.word >> (16 * self.lane)) as u16;
@@ -301,7 +328,8 @@ impl<'a> Normals<'a> {
         }
         let mut chunks = px[k..].chunks_exact_mut(4);
         for c in &mut chunks {
-            let w = self.rng.next_u64();
+            self.block += 1;
+            let w = noise_word(self.key, self.block);
             c[0] = lut[usize::from(w as u16)];
             c[1] = lut[usize::from((w >> 16) as u16)];
             c[2] = lut[usize::from((w >> 32) as u16)];
@@ -356,7 +384,6 @@ impl Renderer {
             edges_v: vec![Edge::default(); config.height as usize + 2 * k + 2],
             background: noisy_levels(&config, ideal_level(&config, 0.0)),
             inside: noisy_levels(&config, ideal_level(&config, 1.0)),
-            rng: ChaCha8Rng::seed_from_u64(config.seed),
         })
     }
 
@@ -530,7 +557,7 @@ impl Renderer {
         let var_r = c.read_noise * c.read_noise;
         let quantise = |v: f64| quantise(v, max);
         let bg = quantise(i_b);
-        self.rng.set_stream(frame);
+        let key = frame_key(c.seed, frame);
         let table = normal_quantiles();
         let width = out.width() as usize;
         let data = out.data_mut();
@@ -548,7 +575,7 @@ impl Renderer {
                 (region.u1(), region.u1())
             };
             let p0 = u64::from(j) * width as u64 + u64::from(region.u0);
-            let mut normals = noisy.then(|| Normals::at(&mut self.rng, table, p0));
+            let mut normals = noisy.then(|| Normals::at(key, table, p0));
             let lut: Option<&[u16; 1 << 16]> = self.background.as_slice().try_into().ok();
             let background = |px: &mut [u16], normals: &mut Option<Normals>| match (normals, lut) {
                 (Some(n), Some(lut)) => n.fill(px, lut),

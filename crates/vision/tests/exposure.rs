@@ -66,3 +66,41 @@ fn exposure_sample_count_follows_the_travel() {
         vision::MAX_EXPOSURE_SAMPLES
     );
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    /// The midpoint rule over the exposure at the default step (a sample per
+    /// `exposure_step` px of travel) against a 64× finer one: every pixel's blurred
+    /// coverage Ā within 1/256 of a pixel (spec 5.1's accuracy for A), read from 16-bit
+    /// frames with the full range between background and target (one level = 1/65 535).
+    #[test]
+    fn the_default_exposure_step_keeps_the_blurred_coverage_within_1_256(
+        u in 56.0f64..72.0, v in 56.0f64..72.0, rho in 1.0f64..12.0,
+        travel in 0.05f64..6.0, angle in 0.0f64..std::f64::consts::TAU,
+    ) {
+        let exposure = 0.005;
+        let speed = travel / exposure;
+        let y_dot = [speed * angle.cos(), speed * angle.sin()];
+        let frame = |step_scale: f64| {
+            let mut r = renderer(W, W, rho, |c| {
+                c.bits = 16;
+                c.background_level = 0.0;
+                c.target_level = 65_535.0;
+                c.exposure = exposure;
+                c.exposure_step *= step_scale;
+            });
+            let mut img = r.new_image();
+            r.render(0, [u, v], y_dot, img.full(), &mut img).unwrap();
+            img
+        };
+        let (coarse, fine) = (frame(1.0), frame(1.0 / 64.0));
+        let worst = coarse
+            .data()
+            .iter()
+            .zip(fine.data())
+            .map(|(&a, &b)| (f64::from(a) - f64::from(b)).abs() / 65_535.0)
+            .fold(0.0, f64::max);
+        prop_assert!(worst <= 1.0 / 256.0, "max |ΔĀ| = {worst} (1/{:.0})", 1.0 / worst);
+    }
+}
