@@ -141,7 +141,7 @@ impl RenderConfig {
 /// variance I/g_e + σ_r², clipping to [0, 2^bits − 1] and rounding to the nearest level.
 ///
 /// Noise: pixel p = j·width + i of frame n takes the 16 bits at lane p mod 4 of the 64-bit
-/// word [`noise_word`](seed, n, ⌊p/4⌋) — SplitMix64's finaliser of a key unique to
+/// word `noise_word(seed, n, ⌊p/4⌋)` — SplitMix64's finaliser of a key unique to
 /// (seed, frame, block): a counter-based generator, so any pixel is drawn without the ones
 /// before it — and maps them through the standard normal's quantile function (the
 /// quantiles of 65 536 equiprobable bins, tails cut at 4.3 σ, rescaled to unit variance;
@@ -276,7 +276,7 @@ fn mix64(mut z: u64) -> u64 {
 /// The key of frame `frame` of noise `seed`: a pseudorandom 64-bit value per (seed, frame).
 #[inline]
 fn frame_key(seed: u64, frame: u64) -> u64 {
-    mix64(mix64(seed ^ 0x5EED_0F_F1A3E5) ^ frame.wrapping_mul(GAMMA).wrapping_add(GAMMA))
+    mix64(mix64(seed ^ 0x5EED_0FF1_A3E5) ^ frame.wrapping_mul(GAMMA).wrapping_add(GAMMA))
 }
 
 /// 64 random bits for pixels 4b … 4b + 3 of the frame whose key is `key`: SplitMix64's

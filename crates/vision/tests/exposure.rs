@@ -59,8 +59,9 @@ proptest! {
 fn exposure_sample_count_follows_the_travel() {
     let r = renderer(W, W, 5.0, |c| c.exposure = 0.01);
     assert_eq!(r.config().exposure_samples([0.0, 0.0]), 1);
-    // 100 px/s × 10 ms = 1 px of travel at ≤ 1/16 px per sample
-    assert_eq!(r.config().exposure_samples([100.0, 0.0]), 16);
+    // 100 px/s × 10 ms = 1 px of travel at ≤ 1/8 px per sample (the default step)
+    assert_eq!(r.config().exposure_samples([100.0, 0.0]), 8);
+    assert_eq!(r.config().exposure_samples([100.0, 1.0]), 9);
     assert_eq!(
         r.config().exposure_samples([1e12, 0.0]),
         vision::MAX_EXPOSURE_SAMPLES
