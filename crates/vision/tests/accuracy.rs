@@ -24,7 +24,9 @@ proptest! {
     }
 
     /// Noise-free, binary weights: the error is measured (see `binary_error_statistics`),
-    /// and bounded here by the bound that measurement supports.
+    /// and bounded here by the bound that measurement supports: the worst of 40 000 random
+    /// (ρ ∈ [4, 20], sub-pixel position) cases was 0.294 px (at ρ ≈ 5.0); 0.25 px, the
+    /// bound this test first had, failed by chance at 0.251 px.
     #[test]
     fn binary_centroid_within_its_measured_bound(
         u in 40.0f64..56.0, v in 40.0f64..56.0, rho in 4.0f64..20.0,
@@ -33,7 +35,7 @@ proptest! {
         let img = frame(&mut r, 0, [u, v]);
         let mut t = tracker(W, W, Weights::Binary);
         let b = t.start(&img, [u, v]).unwrap();
-        prop_assert!(error(&b, [u, v]) <= 0.25, "ρ {rho}: error {}", error(&b, [u, v]));
+        prop_assert!(error(&b, [u, v]) <= 0.35, "ρ {rho}: error {}", error(&b, [u, v]));
     }
 }
 
