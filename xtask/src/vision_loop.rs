@@ -323,11 +323,33 @@ pub fn section(fig_dir: &Path) -> Result<String, String> {
         .map(|p| p.1)
         .collect();
     let rest_rms = (rest.iter().map(|e| e * e).sum::<f64>() / rest.len().max(1) as f64).sqrt();
-    let alpha_lambda = Scenario::from_toml(&image)
-        .map_err(|e| e.to_string())?
-        .camera()
-        .scaling
-        .alpha_lambda;
+    let image_sc = Scenario::from_toml(&image).map_err(|e| e.to_string())?;
+    let alpha_lambda = image_sc.camera().scaling.alpha_lambda;
+    let period_ms = 1e3 / image_sc.frame_rate();
+    let file = sim::ScenarioFile::from_toml_with(&image, &[]).map_err(|e| e.to_string())?;
+    let contrast = (file.target.level - file.target.background).abs();
+    let shape_tolerance = file.image.shape_tolerance;
+    // why the first noise level past the limit fails, in the words of the tables
+    let noise_why = noise_fail.and_then(|x| {
+        sweeps[1]
+            .points
+            .iter()
+            .zip(&results[1])
+            .find(|((v, _), _)| *v == x)
+            .map(|(_, r)| {
+                let c = claims(r);
+                let c = c.trim_start_matches("**no** ");
+                c.trim_start_matches('(').trim_end_matches(')').to_string()
+            })
+    });
+    // what stopped the smallest targets
+    let small_why = sweeps[0]
+        .points
+        .iter()
+        .zip(&results[0])
+        .find(|(_, r)| !r.summary.is_ok())
+        .and_then(|(_, r)| r.summary.failure.clone())
+        .map(|f| f.split_once(": ").map_or(f.clone(), |(_, w)| w.to_string()));
     let _ = write!(
         md,
         "Findings:\n\n\
@@ -336,28 +358,30 @@ pub fn section(fig_dir: &Path) -> Result<String, String> {
          error is the controller's, not the camera's; during the move the centroid lags by the \
          exposure's T_e/2 (RMS {rms_g:.4} px over all frames).\n\
          - Target size: the claims hold down to r_t = {smallest_ok} mm (ρ = {:.1} px). Smaller discs \
-         cover so few pixels that noise and motion change their second moments beyond the tracker's \
-         shape tolerance (0.3) and the run stops as target-lost — raise `image.shape_tolerance` (and \
-         `image.area_tolerance`) for tiny targets.\n\
-         - Read noise: up to σ_r = {noise_ok} grey levels (contrast I_t − I_b = 190){}.\n\
+         cover so few pixels that noise and motion change their shape from frame to frame{} and \
+         the run stops as target-lost; raise `image.shape_tolerance` (here {shape_tolerance}) and \
+         `image.area_tolerance` for tiny targets.\n\
+         - Read noise: up to σ_r = {noise_ok} grey levels (contrast |I_t − I_b| = {contrast}){}.\n\
          - Bit depth: down to {bits_ok} bit per pixel the claims hold (the scene scaled to the full \
          range; a 1-bit frame is the thresholded disc, and the intensity centroid becomes the binary one).\n\
-         - Exposure: up to T_e = {exposure_ok} ms, the whole 30.3 ms frame period: the exposure only \
-         adds a delay of T_e/2 ≤ 15 ms, which this loop tolerates.\n\n",
+         - Exposure: the claims hold up to T_e = {exposure_ok} ms (the frame period is {period_ms:.1} ms): \
+         the exposure adds a delay of T_e/2, which this loop tolerates.\n\n",
         runs[2].final_error,
         runs[0].final_error,
         smallest_ok * 1e-3 * alpha_lambda,
-        match noise_fail {
-            Some(x) => format!(
-                "; at σ_r = {x} the noisy centroid makes the command saturate and the claims fail"
-            ),
-            None => String::new(),
+        small_why.map_or(String::new(), |w| format!(" — at the smallest, {w} —")),
+        match (noise_fail, noise_why) {
+            (Some(x), Some(why)) => format!("; at σ_r = {x} the claims fail: {why}"),
+            _ => String::new(),
         }
     );
     md += "### Where the claims stop\n\n\
-           One quantity of `paper-image.toml` varied at a time. The final max |Δy| is the claims' \
-           quantity (below 1 px to hold); a run the tracker cannot finish stops with `target-lost` \
-           and its time.\n\n";
+           One quantity of `paper-image.toml` varied at a time (the exposure sweep also sets \
+           `image.halo = 2 + ⌈T_e / 20 ms⌉`, the rule of thumb below for the task's ≤ 100 px/s, so \
+           its 5 ms row differs a little from paper-image.toml, whose 0.5 px streak needs only \
+           the default ring: more rings only add noise). \
+           The final max |Δy| is the claims' quantity (below 1 px to hold); a run the tracker cannot \
+           finish stops with `target-lost` and its time.\n\n";
     let mut panels = vec![];
     for (sw, rs) in sweeps.iter().zip(&results) {
         let _ = writeln!(

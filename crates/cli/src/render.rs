@@ -45,10 +45,16 @@ pub fn render(args: &RenderArgs) -> Result<(), Failure> {
     }
     let (file, scenario) = crate::load(&args.scenario, &args.set)?;
     let settings = *scenario.image_settings().ok_or_else(|| {
+        // the same check with the image pipeline on names the fields
+        let mut set = args.set.clone();
+        set.push("camera.pipeline=\"image\"".into());
+        let why = match sim::Scenario::load(&args.scenario, &set) {
+            Err(e) => format!(":\n{e}"),
+            Ok(_) => String::new(),
+        };
         Failure::input(format!(
-            "{}: its [target] and [image] sections do not describe a frame this camera can form; `amca check {} --set camera.pipeline=image` names the fields",
+            "{}: its [target] and [image] sections do not describe a frame this camera can form{why}",
             args.scenario.display(),
-            args.scenario.display()
         ))
     })?;
     // Bound the output before anything runs.
@@ -126,6 +132,18 @@ fn write_frames(
         }
         _ => {}
     }
+    // nor may frames of an earlier render stay beside these ones
+    let entries = std::fs::read_dir(dir)
+        .map_err(|e| Failure::output(format!("cannot list {}: {e}", dir.display())))?;
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let name = name.to_string_lossy();
+        if is_frame_file(&name) {
+            std::fs::remove_file(entry.path()).map_err(|e| {
+                Failure::output(format!("cannot remove {}: {e}", entry.path().display()))
+            })?;
+        }
+    }
     let mut renderer = Renderer::new(settings.render).map_err(Failure::input)?;
     let mut image = renderer.new_image();
     let mut csv = String::from("frame,t,file,u_true,v_true,u,v,status\n");
@@ -162,4 +180,11 @@ fn num(x: f64) -> String {
     let mut bytes = Vec::with_capacity(24);
     sim::shortest::push(&mut bytes, x);
     String::from_utf8(bytes).unwrap_or_default()
+}
+
+/// Whether `name` is a frame this command writes: `frame-` six or more digits `.png`.
+fn is_frame_file(name: &str) -> bool {
+    name.strip_prefix("frame-")
+        .and_then(|r| r.strip_suffix(".png"))
+        .is_some_and(|d| d.len() >= 6 && d.bytes().all(|b| b.is_ascii_digit()))
 }

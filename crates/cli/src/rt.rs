@@ -216,8 +216,8 @@ pub fn drive(a: &DriveArgs) -> Result<(), Failure> {
         )));
     }
     let addr = address(&a.robot, "--robot")?;
-    std::fs::create_dir_all(&a.out)
-        .map_err(|e| output(format!("cannot create {}: {e}", a.out.display())))?;
+    // the output folder as `amca run` writes one: locked while written, committed together
+    let folder = sim::output::OutputDir::lock(&a.out).map_err(Failure::output)?;
     let mut hw = UdpRobot::connect(addr)
         .map_err(|e| Failure::input(format!("cannot open a UDP socket to {addr}: {e}")))?;
     let mut servo = l
@@ -233,15 +233,17 @@ pub fn drive(a: &DriveArgs) -> Result<(), Failure> {
         sim::Recorder::record(&mut rec, s).map_err(output)?;
     }
     let csv = rec.finish().map_err(output)?;
-    let write = |name: &str, bytes: &[u8]| {
-        let p = a.out.join(name);
-        sim::write_atomic(&p, bytes)
-            .map_err(|e| output(format!("cannot write {}: {e}", p.display())))
-    };
-    write("run.csv", &csv)?;
     let summary = summary_json(&l, &report, wall);
     let json = serde_json::to_string_pretty(&summary).map_err(output)?;
-    write("summary.json", format!("{json}\n").as_bytes())?;
+    let staged = vec![
+        folder
+            .create_with("run.csv", &csv)
+            .map_err(Failure::output)?,
+        folder
+            .create_with("summary.json", format!("{json}\n").as_bytes())
+            .map_err(Failure::output)?,
+    ];
+    folder.commit(staged).map_err(Failure::output)?;
     println!(
         "{} steps, robot time {:.3} s, final |e| = ({:.3}, {:.3}) px",
         report.records.len(),

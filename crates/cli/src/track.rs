@@ -23,6 +23,10 @@ pub struct TrackArgs {
     /// and its rim).
     #[arg(long, value_enum, default_value_t = WeightsArg::Intensity)]
     weights: WeightsArg,
+    /// Rings of pixels around the blob that intensity weights include (about
+    /// 2 + |ẏ| T_e/2 + 3σ_b px for blurred frames).
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    halo: u32,
     /// Threshold, grey levels of the files. Default: Otsu's threshold of the first frame.
     #[arg(long, value_name = "T")]
     threshold: Option<f64>,
@@ -117,6 +121,7 @@ pub fn track(args: &TrackArgs) -> Result<(), Failure> {
         },
         background: Background::Level(border),
         search_margin: None,
+        halo: args.halo,
         ..TrackerConfig::default()
     };
     let mut tracker = Tracker::new(config, first.width(), first.height())

@@ -93,6 +93,9 @@ fn render_writes_every_frame_the_loop_measured_and_the_tracker_finds_them_again(
         format!("{},{}", frames[0][3], frames[0][4]),
         "--threshold".into(),
         "125".into(),
+        // paper-image.toml's image.halo
+        "--halo".into(),
+        "1".into(),
     ]);
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
     let o = amca(&args);
@@ -126,6 +129,32 @@ fn render_keeps_every_nth_frame_and_the_last() {
     let (_, frames) = csv(&dir.join("frames.csv"));
     let kept: Vec<&str> = frames.iter().map(|f| f[0].as_str()).collect();
     assert_eq!(kept, ["0", "5", "10", "15", "16"]);
+    // a second render into the same folder leaves only its own frames
+    std::fs::write(dir.join("notes.txt"), "mine").unwrap();
+    let o = amca(&[
+        "render",
+        &scenario("paper-image.toml"),
+        "--frames",
+        &s(&dir),
+        "--every",
+        "8",
+        "--out",
+        &s(&tmp("every-run")),
+        "--set",
+        "task.duration=0.5",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mut pngs: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".png"))
+        .collect();
+    pngs.sort();
+    assert_eq!(
+        pngs,
+        ["frame-000000.png", "frame-000008.png", "frame-000016.png"]
+    );
+    assert!(dir.join("notes.txt").is_file(), "other files are kept");
 }
 
 #[test]
@@ -196,6 +225,40 @@ fn image_pipeline_settings_are_checked_and_every_bad_field_is_named() {
     ] {
         assert!(e.contains(path), "{path} not named in:\n{e}");
     }
+    // render on a geometric scenario whose [target] does not fit: the fields are named,
+    // with the user's --set kept
+    let o = amca(&[
+        "render",
+        &scenario("paper.toml"),
+        "--frames",
+        &s(&tmp("bad-target")),
+        "--set",
+        "target.radius=0.0001",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("target.radius"), "{}", stderr(&o));
+    let o = amca(&[
+        "check",
+        &scenario("paper.toml"),
+        "--set",
+        "image.margin=1",
+        "--set",
+        "camera.pipeline=image",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("image.margin"), "{}", stderr(&o));
+    let o = amca(&[
+        "check",
+        &scenario("paper.toml"),
+        "--set",
+        "camera.resolution=[20000,20000]",
+        "--set",
+        "camera.principal_point=[10000,10000]",
+        "--set",
+        "camera.pipeline=image",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("camera.resolution"), "{}", stderr(&o));
     let o = amca(&[
         "check",
         &scenario("paper.toml"),

@@ -65,8 +65,8 @@ pub use scenario::*;
 pub use simulator::{RunError, RunOutcome, Simulation, run, run_logged, run_with_progress};
 pub use verdict::{Verdict, VerdictAccumulator, VerdictContext, VerdictCriteria};
 pub use vision_sections::{
-    CameraSection, ImageSection, ImageSettings, MIN_TARGET_RADIUS_PX, PipelineKind, TargetSection,
-    ThresholdSpec, WeightsSpec,
+    CameraSection, ImageSection, ImageSettings, MAX_IMAGE_PIXELS, MIN_TARGET_RADIUS_PX,
+    PipelineKind, TargetSection, ThresholdSpec, WeightsSpec,
 };
 
 use std::io;

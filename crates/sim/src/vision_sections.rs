@@ -230,6 +230,13 @@ impl Default for ImageSection {
 /// The largest margin or search margin, px.
 const MAX_MARGIN: u32 = 4096;
 
+/// The smallest margin of the region of interest, px.
+const MIN_MARGIN: u32 = 2;
+
+/// The largest sensor the image pipeline renders, pixels (4096 × 4096: its buffers take
+/// ≈ 24 bytes a pixel, 400 MB).
+pub const MAX_IMAGE_PIXELS: u64 = 1 << 24;
+
 /// The most rings of halo (the tracker's limit).
 const MAX_HALO: u32 = 64;
 
@@ -330,6 +337,15 @@ pub(crate) fn build_image_settings(
             ri.bad(key, format_args!("{v} px: at most {MAX_MARGIN} px"));
         }
     }
+    if image.margin < MIN_MARGIN {
+        ri.bad(
+            "margin",
+            format_args!(
+                "{} px: at least {MIN_MARGIN} px, so that the region of interest holds the blob with a ring around it (a blob that touches the region's edge is searched for again every frame)",
+                image.margin
+            ),
+        );
+    }
     if image.halo > MAX_HALO {
         ri.bad(
             "halo",
@@ -345,6 +361,17 @@ pub(crate) fn build_image_settings(
         }
     }
     let (params, alpha_lambda) = camera?;
+    let pixels = u64::from(params.resolution[0]) * u64::from(params.resolution[1]);
+    if pixels > MAX_IMAGE_PIXELS {
+        r.section("camera").bad(
+            "resolution",
+            format_args!(
+                "{} × {} px is more than the {MAX_IMAGE_PIXELS} pixels (4096 × 4096) the image pipeline renders",
+                params.resolution[0], params.resolution[1]
+            ),
+        );
+        return None;
+    }
     let rho = alpha_lambda * target.radius;
     let side = f64::from(params.resolution[0].min(params.resolution[1]));
     if target.radius.is_finite() && target.radius > 0.0 && rho.is_finite() {

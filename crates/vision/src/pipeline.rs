@@ -1,12 +1,15 @@
 //! Render then track: the camera of a simulated visual servo (spec 5.2, "frame due →
 //! render → track → y").
 
-use crate::{Blob, Error, Image, RenderConfig, Renderer, Roi, TrackError, Tracker, TrackerConfig};
+use crate::{
+    Background, Blob, Error, Image, RenderConfig, Renderer, Roi, Threshold, TrackError, Tracker,
+    TrackerConfig,
+};
 
-/// A [`Renderer`] and a [`Tracker`] sharing one frame buffer. The first frame is rendered
-/// over the whole sensor and the tracker starts at the true projection (an operator's
-/// click); later frames render only the region the tracker reads
-/// ([`Tracker::next_search_region`]), and the whole sensor again to classify a loss.
+/// A [`Renderer`] and a [`Tracker`] sharing one frame buffer. The tracker starts at the
+/// true projection of the first frame (an operator's click); every frame renders only what
+/// the tracker reads (see [`measure`](Self::measure)), and the whole sensor only to start
+/// where a window cannot be used or to classify a loss.
 #[derive(Debug, Clone)]
 pub struct Pipeline {
     renderer: Renderer,
@@ -46,13 +49,26 @@ impl Pipeline {
         let invalid = |_| TrackError::LeftImage { centroid: y };
         if self.tracker.last().is_none() {
             let config = self.tracker.config();
-            let reach = self.renderer.config().radius
-                + f64::from(config.margin)
-                + f64::from(config.search_margin.unwrap_or(0))
+            let rc = self.renderer.config();
+            // Starting inside a window gives what `start` gives on the whole frame only when
+            // nothing the tracker takes from its region depends on the region's size: a
+            // fixed threshold and a known background (Otsu's threshold and the estimated
+            // background come from the region's pixels).
+            let window_start = matches!(config.threshold, Threshold::Fixed(_))
+                && matches!(config.background, Background::Level(_));
+            // The blob reaches at most ρ + the exposure's streak + the defocus kernel (+1
+            // for partly covered pixels) from y; the window holds it, its halo rings and a
+            // margin, so that neither is cut by the window's edge.
+            let streak = y_dot[0].hypot(y_dot[1]) * rc.exposure;
+            let reach = rc.radius
+                + if streak.is_finite() { streak } else { 0.0 }
+                + rc.kernel_radius() as f64
+                + 2.0
                 + f64::from(config.halo)
-                + self.renderer.config().kernel_radius() as f64;
+                + f64::from(config.margin)
+                + f64::from(config.search_margin.unwrap_or(0));
             let window = Roi::around(y[0], y[1], reach, full.width, full.height);
-            if window != full && !window.is_empty() {
+            if window_start && window != full && !window.is_empty() {
                 self.renderer
                     .render(frame, y, y_dot, window, &mut self.image)
                     .map_err(invalid)?;

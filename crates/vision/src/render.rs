@@ -141,9 +141,10 @@ impl RenderConfig {
 /// variance I/g_e + σ_r², clipping to [0, 2^bits − 1] and rounding to the nearest level.
 ///
 /// Noise: pixel p = j·width + i of frame n takes the 16 bits at lane p mod 4 of the 64-bit
-/// word `noise_word(seed, n, ⌊p/4⌋)` — SplitMix64's finaliser of a key unique to
-/// (seed, frame, block): a counter-based generator, so any pixel is drawn without the ones
-/// before it — and maps them through the standard normal's quantile function (the
+/// word `noise_word(frame_key(seed, n), ⌊p/4⌋)` — SplitMix64's output function of a
+/// pseudorandom key per (seed, frame) plus the block's index times SplitMix64's increment:
+/// a counter-based generator, so any pixel is drawn without the ones before it — and maps
+/// them through the standard normal's quantile function (the
 /// quantiles of 65 536 equiprobable bins, tails cut at 4.3 σ, rescaled to unit variance;
 /// see [`normal_quantiles`]). Each pixel's noise is therefore fixed by (seed, frame,
 /// pixel): a region rendered alone has the same bits as in the full frame.

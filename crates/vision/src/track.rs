@@ -436,8 +436,10 @@ impl Tracker {
     /// [`start`](Self::start) reading only `region` (the caller may have rendered only it):
     /// the component nearest `seed` inside `region`, refused with
     /// [`TrackError::LeftRegion`] when there is none or it reaches the region's edge.
-    /// Where it succeeds with a fixed threshold it finds what `start` would from the same
-    /// pixels (Otsu's threshold comes from `region`'s histogram instead of the image's).
+    /// Where it succeeds with a fixed threshold and a known background it finds what
+    /// `start` would from the same pixels, provided `region` also holds the blob's halo
+    /// rings (Otsu's threshold and the estimated background come from `region`'s pixels
+    /// instead of the image's).
     pub fn start_within(
         &mut self,
         image: &Image,

@@ -2,10 +2,15 @@
 //! demand). That must change nothing: frame for frame, it gives exactly what rendering the
 //! whole sensor and tracking in it gives — the same blob, bit for bit, or the same error —
 //! including jumps out of the region of interest, out of the search region and out of the
-//! image, with noise, blur and defocus.
+//! image, with noise, blur and defocus, and with the tracker's settings varied (Otsu's
+//! threshold, an estimated background, binary weights, small margins, no or an unbounded
+//! wider search, more halo rings).
 
 use proptest::prelude::*;
-use vision::{Pipeline, RenderConfig, Renderer, TrackError, Tracker, TrackerConfig};
+use vision::{
+    Background, Pipeline, RenderConfig, Renderer, Threshold, TrackError, Tracker, TrackerConfig,
+    Weights,
+};
 
 /// The reference: every frame rendered over the whole sensor, then `start` or `track`.
 struct Full {
@@ -61,7 +66,7 @@ fn config(radius: f64, noise: bool, exposure: f64, defocus: f64, seed: u64) -> R
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 128, ..ProptestConfig::default() })]
 
     #[test]
     fn rendering_only_what_is_read_changes_nothing(
@@ -70,13 +75,24 @@ proptest! {
         exposure in prop_oneof![Just(0.0), 0.0f64..0.02],
         defocus in prop_oneof![Just(0.0), 0.0f64..1.5],
         seed in any::<u64>(),
+        settings in any::<u8>(),
         start in (40.0f64..280.0, 40.0f64..200.0),
         steps in proptest::collection::vec((-30.0f64..30.0, -30.0f64..30.0, 0u8..10), 1..40),
     ) {
         let render = config(radius, noise, exposure, defocus, seed);
+        let base = TrackerConfig::default();
         let track = TrackerConfig {
-            halo: 1 + (3.0 * defocus).ceil() as u32,
-            ..TrackerConfig::default()
+            halo: 1 + (3.0 * defocus).ceil() as u32 + u32::from(settings % 3 == 2),
+            threshold: if settings % 4 == 1 {
+                Threshold::Otsu { min_contrast: 20.0 }
+            } else {
+                base.threshold
+            },
+            background: if settings % 5 == 3 { Background::Estimate } else { base.background },
+            weights: if settings % 7 == 4 { Weights::Binary } else { base.weights },
+            margin: [8, 2, 3, 12][usize::from(settings % 4)],
+            search_margin: [Some(64), Some(0), None, Some(5)][usize::from(settings / 4 % 4)],
+            ..base
         };
         let mut lazy = Pipeline::new(render, track).unwrap();
         let mut full = Full::new(render, track);
@@ -89,7 +105,8 @@ proptest! {
             y = [y[0] + du * scale, y[1] + dv * scale];
             let a = lazy.measure(n as u64, y, y_dot);
             let b = full.measure(n as u64, y, y_dot);
-            prop_assert_eq!(a, b, "frame {} at ({}, {})", n, y[0], y[1]);
+            // compared as printed: every f64 in shortest round-trip form, NaN equal to NaN
+            prop_assert_eq!(format!("{a:?}"), format!("{b:?}"), "frame {} at ({}, {})", n, y[0], y[1]);
             if a.is_err() {
                 break;
             }
