@@ -147,3 +147,20 @@ def test_a_lost_target_is_a_failed_run_with_its_cause(root):
     assert run.summary["status"] != "ok"
     assert run.summary["failure_cause"] == "target-lost"
     assert len(run["t"]) > 0
+
+
+def test_the_verdict_is_the_cli_one_and_the_repr_shows_it(cli, root, tmp_path):
+    # The README's broken example (100 Hz camera, K_p = 9) fails on saturation and chatter.
+    sets = ["camera.frame_rate=100", "gains.k_p=[9,9]"]
+    code, header, cols, summary = cli_run(cli, root, tmp_path, root / "scenarios/paper.toml", *sets)
+    assert code == 0
+    run = amca.run(root / "scenarios/paper.toml", sets)
+    assert run.verdict == summary["verdict"]
+    assert run.passed is False and run.ok
+    assert run.verdict["failed"] == ["saturation", "chatter"]
+    assert "verdict fail (saturation, chatter)" in repr(run)
+    checks = {c["criterion"]: c for c in run.verdict["checks"]}
+    assert checks["chatter"]["measured"] > checks["chatter"]["threshold"]
+    assert checks["chatter"]["holds"] is False and checks["reached"]["holds"] is True
+    paper = amca.run(root / "scenarios/paper.toml")
+    assert paper.passed and "verdict pass" in repr(paper)

@@ -75,3 +75,54 @@ def test_a_bad_sweep_is_a_scenario_error(tmp_path):
     path.write_text('[[vary]]\npath = "gains.gamma"\nvalues = [-1.0]\nbogus = 2\n')
     with pytest.raises(amca.ScenarioError):
         amca.sweep(path)
+
+
+ARRAY_AND_INVALID = """
+base = "{base}"
+seed = 3
+samples = 4
+set = ["task.duration=0.5", "task.t_f=0.4"]
+
+[[vary]]
+path = "gains.k_p"
+values = [3, [5, 8]]
+
+[[vary]]
+path = "noise.pixel_sigma"
+normal = [0.0, 0.5]
+"""
+
+
+def test_rows_equal_runs_csv_by_name_with_an_array_path_and_invalid_runs(cli, root, tmp_path):
+    # An array path has one runs.csv column per element; a negative draw of pixel_sigma
+    # makes an invalid run (seed 3: runs 2, 5, 6 and 7). Every key is runs.csv's column.
+    path = tmp_path / "sweep.toml"
+    path.write_text(ARRAY_AND_INVALID.format(base=(root / "scenarios/paper.toml").as_posix()))
+    out = tmp_path / "out"
+    subprocess.run(
+        [str(cli), "sweep", str(path), "--out", str(out), "--jobs", "2"],
+        check=True, capture_output=True, timeout=600,
+    )
+    with open(out / "runs.csv", newline="") as f:
+        reader = csv.DictReader(f)
+        header = list(reader.fieldnames)
+        expected = list(reader)
+    rows = amca.sweep(path, jobs=2, as_frame=False)
+    assert len(rows) == len(expected) == 8
+    assert header[:4] == ["run", "gains.k_p[0]", "gains.k_p[1]", "noise.pixel_sigma"]
+    for got, want in zip(rows, expected):
+        assert list(got) == header
+        for k in header:
+            assert same(got[k], want[k]), (got["run"], k, got[k], want[k])
+    assert [r["gains.k_p[1]"] for r in rows] == [3] * 4 + [8] * 4
+    invalid = [r for r in rows if r["status"] == "invalid"]
+    assert [r["run"] for r in invalid] == [2, 5, 6, 7]
+    for r in invalid:
+        assert "noise.pixel_sigma" in r["failure_cause"]
+        assert r["claims_hold"] is False
+        assert r["verdict"] == "fail" and r["verdict_failed"] == "invalid"
+        assert math.isnan(r["max_e1"]) and math.isnan(r["settling_time"])
+    for r in rows:
+        if r["status"] != "invalid":
+            assert r["verdict"] in ("pass", "fail")
+            assert (r["verdict_failed"] is None) == (r["verdict"] == "pass")

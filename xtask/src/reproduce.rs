@@ -352,9 +352,10 @@ fn summary_rows(runs: &[Run]) -> String {
         ),
         ("RMS ‖Δy‖ (px)", Box::new(|s| format!("{:.4}", s.rms_error))),
         (
-            "settling to 1 px (s)",
+            "settling time (s)",
             Box::new(|s| {
-                s.settling_time_1px
+                s.verdict
+                    .settling_time
                     .map_or("never".into(), |t| format!("{t:.3}"))
             }),
         ),

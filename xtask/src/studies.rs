@@ -223,7 +223,7 @@ pub fn baselines(fig_dir: &Path) -> Result<(String, &'static Contender), String>
     ] {
         let _ = write!(
             md,
-            "\n## {}\n\n| controller | max ‖Δy‖∞ (px) | final max \\|Δy\\| (px) | RMS ‖Δy‖ (px) | settling to 1 px (s) | max \\|V\\| (V) | saturated | claims hold |\n|---|---|---|---|---|---|---|---|\n",
+            "\n## {}\n\n| controller | max ‖Δy‖∞ (px) | final max \\|Δy\\| (px) | RMS ‖Δy‖ (px) | settling time (s) | max \\|V\\| (V) | saturated | claims hold |\n|---|---|---|---|---|---|---|---|\n",
             if payload == 0.0 {
                 "Reference task".to_string()
             } else {
@@ -249,7 +249,8 @@ pub fn baselines(fig_dir: &Path) -> Result<(String, &'static Contender), String>
                 fmt(s.max_abs_error[0].max(s.max_abs_error[1])),
                 fmt(p.final_err()),
                 fmt(s.rms_error),
-                s.settling_time_1px
+                s.verdict
+                    .settling_time
                     .map_or("never".into(), |t| format!("{t:.2}")),
                 fmt(p.max_v()),
                 100.0 * s.saturated_fraction,

@@ -6,7 +6,7 @@ use figures::{Figure, Legend, Line, Panel, Stroke, colors, render};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
-use sim::{Scenario, Verdict};
+use sim::{Criterion, Scenario, Verdict};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -44,7 +44,7 @@ pub struct Point {
 impl Point {
     /// "The loop works": reached, no saturation, no chatter, finished.
     pub fn works(&self) -> bool {
-        self.verdict.clean() && !self.verdict.failed.iter().any(|f| f == "finished")
+        works(&self.verdict)
     }
 }
 
@@ -234,14 +234,17 @@ fn sweep_section(sw: &Sweep, curves: &[Vec<Point>], fig_dir: &Path) -> Result<St
                 .collect()
         };
         let c = xs(&|p| {
-            let h = p.verdict.chatter_threshold;
+            let h = p
+                .verdict
+                .check(Criterion::Chatter)
+                .map_or(0.0, |c| c.threshold);
             if h > 0.0 {
-                p.verdict.chatter_rate / h * p.verdict.criteria.max_chatter_fraction
+                p.verdict.measured(Criterion::Chatter) / h * p.verdict.criteria.max_chatter_fraction
             } else {
                 0.0
             }
         });
-        let s = xs(&|p| p.verdict.saturated_fraction);
+        let s = xs(&|p| p.verdict.measured(Criterion::Saturation));
         for (_, v) in c.iter().chain(&s) {
             y_max = y_max.max(*v);
         }
@@ -331,7 +334,7 @@ fn sweep_section(sw: &Sweep, curves: &[Vec<Point>], fig_dir: &Path) -> Result<St
                 format!(
                     "{:.2}, {}",
                     pts[i].margins.rho_v.value,
-                    pts[i].verdict.failed.join(", ")
+                    pts[i].verdict.failed_names(", ")
                 ),
             ),
             None => ("none in range".into(), "all".into(), "-".into()),
@@ -420,8 +423,18 @@ pub struct Ran {
     frame_rate: f64,
 }
 
+/// The criteria of "the loop works" in this study: the verdict without `settled` and
+/// `drift` (a run without steps fails `timing`, and so does not work either).
+const WORKS: [Criterion; 5] = [
+    Criterion::Reached,
+    Criterion::Saturation,
+    Criterion::Chatter,
+    Criterion::Timing,
+    Criterion::Finished,
+];
+
 fn works(v: &Verdict) -> bool {
-    v.clean() && !v.failed.iter().any(|f| f == "finished")
+    v.holds(&WORKS)
 }
 
 /// A ran arm: margins before and after, verdicts with the paper's and tuned gains, camera rate.
@@ -523,13 +536,13 @@ fn family_section(pool: &rayon::ThreadPool, fig_dir: &Path) -> Result<(String, f
         pct(tuned_pass, n)
     );
     // Why the failures fail.
-    let mut causes: std::collections::BTreeMap<String, (usize, usize)> = Default::default();
+    let mut causes: std::collections::BTreeMap<&str, (usize, usize)> = Default::default();
     for r in &ran {
         for f in &r.2.failed {
-            causes.entry(f.clone()).or_default().0 += 1;
+            causes.entry(f.as_str()).or_default().0 += 1;
         }
         for f in &r.3.failed {
-            causes.entry(f.clone()).or_default().1 += 1;
+            causes.entry(f.as_str()).or_default().1 += 1;
         }
     }
     md += "| failed criterion | paper's gains | tuned gains |\n|---|---|---|\n";
@@ -623,9 +636,9 @@ fn family_section(pool: &rayon::ThreadPool, fig_dir: &Path) -> Result<(String, f
                 r.1.rho_y.value,
                 r.1.rho_a.value,
                 r.4,
-                r.3.failed.join(", "),
-                r.3.final_distance,
-                100.0 * r.3.saturated_fraction
+                r.3.failed_names(", "),
+                r.3.measured(Criterion::Reached),
+                100.0 * r.3.measured(Criterion::Saturation)
             );
         }
     }

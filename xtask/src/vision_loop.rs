@@ -202,7 +202,7 @@ pub fn section(fig_dir: &Path) -> Result<String, String> {
            finds in it (intensity weights). *Claims hold* is the one definition used everywhere \
            (`sim::Summary::claims_hold`): the run finished, max |Δy| at the end is below 1 px and the \
            amplifiers never saturated.\n\n";
-    md += "| camera | status | final max \\|Δy\\| (px) | RMS \\|e\\| (px) | settling to 1 px (s) | \\|y_meas − y\\| at frames: RMS / max (px) | claims hold |\n|---|---|---|---|---|---|---|\n";
+    md += "| camera | status | final max \\|Δy\\| (px) | RMS \\|e\\| (px) | settling time (s) | \\|y_meas − y\\| at frames: RMS / max (px) | claims hold |\n|---|---|---|---|---|---|---|\n";
     for ((name, _, _), r) in cases.iter().zip(&runs) {
         let (rms, max) = feature_stats(r);
         let _ = writeln!(
@@ -212,7 +212,8 @@ pub fn section(fig_dir: &Path) -> Result<String, String> {
             final_error(r),
             r.summary.rms_error,
             r.summary
-                .settling_time_1px
+                .verdict
+                .settling_time
                 .map_or("never".into(), |t| format!("{t:.3}")),
             rms,
             max,

@@ -79,9 +79,9 @@ const ROWS: &[Row] = &[
         value: |r| finite(r.num("rms_error")),
     },
     Row {
-        name: "settling to 1 px",
+        name: "settling time",
         unit: "s",
-        value: |r| finite(r.num("settling_time_1px")),
+        value: |r| r.verdict().and_then(|v| v.settling_time),
     },
     Row {
         name: "max |V1|",
@@ -148,6 +148,52 @@ pub fn table(runs: &[RunDir]) -> (Vec<String>, Vec<Vec<String>>) {
         }
     }
     rows.push(status);
+    // The verdict, then each criterion's measured value (every criterion any run judged).
+    let verdicts: Vec<Option<sim::Verdict>> = runs.iter().map(RunDir::verdict).collect();
+    let mut verdict = vec!["verdict".to_string()];
+    for (k, v) in verdicts.iter().enumerate() {
+        verdict.push(match v {
+            None => "—".into(),
+            Some(v) if v.pass => "pass".into(),
+            Some(v) => format!("fail ({})", v.failed_names(", ")),
+        });
+        if k > 0 {
+            verdict.push(String::new());
+        }
+    }
+    rows.push(verdict);
+    let mut criteria: Vec<sim::Criterion> = Vec::new();
+    for c in verdicts.iter().flatten().flat_map(|v| &v.checks) {
+        if !criteria.contains(&c.criterion) {
+            criteria.push(c.criterion);
+        }
+    }
+    for c in criteria {
+        let unit = if c.unit().is_empty() {
+            String::new()
+        } else {
+            format!(" ({})", c.unit())
+        };
+        let mut cells = vec![format!("verdict {c}: {}{unit}", c.measures())];
+        let value = |v: &Option<sim::Verdict>| {
+            v.as_ref()
+                .and_then(|v| v.check(c))
+                .map(|k| (finite(k.measured), k.holds))
+        };
+        let base = value(&verdicts[0]).and_then(|x| x.0);
+        for (k, v) in verdicts.iter().enumerate() {
+            let x = value(v);
+            cells.push(match x {
+                Some((m, true)) => fmt(m),
+                Some((m, false)) => format!("{} ✗", fmt(m)),
+                None => "—".into(),
+            });
+            if k > 0 {
+                cells.push(diff(base, x.and_then(|x| x.0)));
+            }
+        }
+        rows.push(cells);
+    }
     for row in ROWS {
         let mut cells = vec![format!("{} ({})", row.name, row.unit)];
         let base = (row.value)(&runs[0]);

@@ -2,11 +2,12 @@
 //!
 //! This binary is the one error sink of the workspace: every command returns a
 //! `Result`, and `main` prints the error with its chain of causes on stderr and maps it
-//! to an exit code (3: the task verdict failed under `run --strict`), the same table for every verb ([`EXIT_CODES`]). Standard output is
+//! to an [`exit::Exit`] code, the same table for every verb (`amca --help` prints it). Standard output is
 //! written through [`out`]: a closed pipe (`amca model … | head -3`) ends the command
 //! quietly with success.
 
 mod compare;
+mod exit;
 mod model;
 mod plot;
 mod render;
@@ -23,16 +24,6 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
-
-/// The exit codes of every verb (`amca --help` prints them).
-pub const EXIT_CODES: &str = "\
-Exit codes (every command):
-  0  done
-  1  the simulation diverged (run.csv and summary.json keep the record up to the failure)
-  2  bad input: arguments, a scenario or sweep file, a --set override, an output too large
-  3  the task was missed (--strict; reserved)
-  4  the output could not be written (folder locked by another amca, disk full, permission)
-  5  safety stop of the real-time runner (reserved)";
 
 /// Columns of run.csv (`amca run --help` prints them).
 pub const RUN_CSV_COLUMNS: &str = "\
@@ -57,7 +48,7 @@ Files are committed together with complete.json written last; readers check it."
     name = "amca",
     version,
     about = "AMCA adaptive 2D visual servoing: simulate, check and inspect scenarios",
-    after_help = EXIT_CODES
+    after_help = exit::table()
 )]
 struct Cli {
     #[command(subcommand)]
@@ -128,31 +119,29 @@ enum Command {
 
 /// A failure and its exit code.
 pub struct Failure {
-    code: u8,
+    code: exit::Exit,
     error: Box<dyn std::error::Error>,
 }
 
 impl Failure {
-    /// Bad input (exit code 2).
+    /// A failure with exit code `code`.
+    pub fn new(code: exit::Exit, e: impl Into<Box<dyn std::error::Error>>) -> Self {
+        Self {
+            code,
+            error: e.into(),
+        }
+    }
+    /// Bad input.
     pub fn input(e: impl Into<Box<dyn std::error::Error>>) -> Self {
-        Self {
-            code: 2,
-            error: e.into(),
-        }
+        Self::new(exit::Exit::BadInput, e)
     }
-    /// The output could not be written (exit code 4).
+    /// The output could not be written.
     pub fn output(e: impl Into<Box<dyn std::error::Error>>) -> Self {
-        Self {
-            code: 4,
-            error: e.into(),
-        }
+        Self::new(exit::Exit::Output, e)
     }
-    /// The simulation failed (exit code 1).
+    /// The simulation failed.
     fn simulation(e: impl Into<Box<dyn std::error::Error>>) -> Self {
-        Self {
-            code: 1,
-            error: e.into(),
-        }
+        Self::new(exit::Exit::Diverged, e)
     }
 }
 
@@ -179,7 +168,12 @@ fn main() -> ExitCode {
             // --help and --version on stdout (a closed pipe is fine), usage errors on
             // stderr in full: the error, "did you mean", the usage line, the hint.
             let _ = e.print();
-            return ExitCode::from(if e.use_stderr() { 2 } else { 0 });
+            return if e.use_stderr() {
+                exit::Exit::BadInput
+            } else {
+                exit::Exit::Done
+            }
+            .into();
         }
     };
     let result = match cli.command {
@@ -205,7 +199,7 @@ fn main() -> ExitCode {
         Command::View(args) => view::view(&args),
     };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(()) => exit::Exit::Done.into(),
         Err(f) => {
             let mut shown = sim::input::clip_lines(&f.error.to_string(), 1024);
             eprintln!("error: {shown}");
@@ -219,7 +213,7 @@ fn main() -> ExitCode {
                 shown = text;
                 source = cause.source();
             }
-            ExitCode::from(f.code)
+            f.code.into()
         }
     }
 }
@@ -316,7 +310,7 @@ fn summary_table(s: &sim::Summary) -> String {
         "axis 1", "axis 2"
     );
     t += &format!("max |e| (px)                {}\n", pair(s.max_abs_error));
-    if s.verdict.failed.iter().any(|f| f == "timing") {
+    if s.verdict.fails(sim::Criterion::Timing) {
         t += "max |e| after t_f (px)      n/a: the run ends before t_f\n";
     } else {
         t += &format!(
@@ -332,8 +326,10 @@ fn summary_table(s: &sim::Summary) -> String {
     t += &format!("max |u| (V)                 {}\n", pair(s.max_abs_volts));
     t += &format!("RMS |e| (px)                {:>10.4}\n", s.rms_error);
     t += &format!(
-        "settling to 1 px            {}\n",
-        s.settling_time_1px
+        "{:<28}{}\n",
+        format!("settling to {} px of y_f", s.verdict.criteria.tolerance),
+        s.verdict
+            .settling_time
             .map_or("never".to_string(), |t| format!("{t:.3} s"))
     );
     t += &format!(

@@ -8,9 +8,6 @@ use std::net::{SocketAddr, ToSocketAddrs, UdpSocket};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-/// Exit code of a safety stop of the real-time runner.
-pub const EXIT_SAFETY_STOP: u8 = 5;
-
 /// `amca virtual-robot`.
 #[derive(clap::Args)]
 pub struct VirtualRobotArgs {
@@ -76,10 +73,7 @@ pub struct DriveArgs {
 
 /// Output could not be written (exit code 4).
 fn output(e: impl Into<Box<dyn std::error::Error>>) -> Failure {
-    Failure {
-        code: 4,
-        error: e.into(),
-    }
+    Failure::output(e)
 }
 
 fn load(path: &Path, set: &[String]) -> Result<Loaded, Failure> {
@@ -157,42 +151,61 @@ pub fn virtual_robot(a: &VirtualRobotArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-/// Figures of merit from what the controller saw (the truth columns are NaN).
-fn summary_json(l: &Loaded, r: &RunReport, wall: f64) -> serde_json::Value {
-    let rows = &r.records;
-    let mut max_e = [0.0f64; 2];
-    let mut max_u = [0.0f64; 2];
-    let mut sum_sq = 0.0;
-    let mut saturated = 0u64;
-    for s in rows {
-        for i in 0..2 {
-            max_e[i] = max_e[i].max(s.e[i].abs());
-            max_u[i] = max_u[i].max(s.u[i].abs());
-        }
-        sum_sq += s.e[0] * s.e[0] + s.e[1] * s.e[1];
-        saturated += u64::from(s.saturated[0] || s.saturated[1]);
+/// `amca drive`'s summary.json: the summary of `amca run` ([`sim::Summary`], the same
+/// accumulator and verdict, judged on the measured feature since the truth is not seen),
+/// and what only a robot run has.
+#[derive(serde::Serialize)]
+struct DriveSummary<'a> {
+    #[serde(flatten)]
+    summary: sim::Summary,
+    safety_stop: Option<&'a ::rt::SafetyStop>,
+    robot_time: f64,
+    last_volts: [f64; 2],
+    timing: &'a ::rt::Timing,
+    realtime: &'a ::rt::RealtimeSetup,
+    hardware: &'a ::rt::FaultCounters,
+    runtime: &'a ::rt::RuntimeConfig,
+}
+
+fn drive_summary<'a>(
+    l: &'a Loaded,
+    r: &'a RunReport,
+    duration: f64,
+    wall: f64,
+) -> DriveSummary<'a> {
+    let sc = &l.scenario;
+    let target = sc.target();
+    let context = sim::VerdictContext {
+        duration,
+        measured_position: true,
+        ..sim::VerdictContext::of(sc)
+    };
+    let mut acc = sim::SummaryAccumulator::new(sc.t_f(), [target[0], target[1]])
+        .with_verdict(*sc.verdict_criteria(), context);
+    for s in &r.records {
+        acc.add(s);
     }
-    let n = rows.len().max(1) as f64;
-    let last = rows.last();
-    serde_json::json!({
-        "status": if r.stop.is_some() { "safety-stop" } else { "ok" },
-        "safety_stop": r.stop,
-        "steps": rows.len(),
-        "robot_time": last.map_or(0.0, |s| s.t),
-        "max_abs_error": max_e,
-        "final_abs_error": last.map_or([f64::NAN; 2], |s| [s.e[0].abs(), s.e[1].abs()]),
-        "rms_error": (sum_sq / n).sqrt(),
-        "max_abs_volts": max_u,
-        "saturated_fraction": saturated as f64 / n,
-        "final_theta_hat": r.final_theta_hat,
-        "true_theta": l.scenario.true_parameters(),
-        "last_volts": r.last_volts,
-        "timing": r.timing,
-        "realtime": r.realtime,
-        "hardware": r.faults,
-        "runtime": l.runtime,
-        "wall_time": wall,
-    })
+    let failure = r.stop.as_ref().map(|s| {
+        (
+            format!("safety stop: {}", s.detail),
+            sim::FailureCause::SafetyStop,
+            s.t,
+        )
+    });
+    let mut summary = acc.finish(sc.period(), sc.true_parameters(), failure, wall);
+    if r.stop.is_some() {
+        summary.status = sim::RunStatus::SafetyStop;
+    }
+    DriveSummary {
+        summary,
+        safety_stop: r.stop.as_ref(),
+        robot_time: r.records.last().map_or(0.0, |s| s.t),
+        last_volts: r.last_volts,
+        timing: &r.timing,
+        realtime: &r.realtime,
+        hardware: &r.faults,
+        runtime: &l.runtime,
+    }
 }
 
 /// Runs the scenario's law against the robot at `--robot`; writes run.csv and
@@ -233,7 +246,7 @@ pub fn drive(a: &DriveArgs) -> Result<(), Failure> {
         sim::Recorder::record(&mut rec, s).map_err(output)?;
     }
     let csv = rec.finish().map_err(output)?;
-    let summary = summary_json(&l, &report, wall);
+    let summary = drive_summary(&l, &report, duration, wall);
     let json = serde_json::to_string_pretty(&summary).map_err(output)?;
     let staged = vec![
         folder
@@ -248,9 +261,10 @@ pub fn drive(a: &DriveArgs) -> Result<(), Failure> {
         "{} steps, robot time {:.3} s, final |e| = ({:.3}, {:.3}) px",
         report.records.len(),
         report.records.last().map_or(0.0, |s| s.t),
-        summary["final_abs_error"][0].as_f64().unwrap_or(f64::NAN),
-        summary["final_abs_error"][1].as_f64().unwrap_or(f64::NAN),
+        summary.summary.final_abs_error[0],
+        summary.summary.final_abs_error[1],
     );
+    crate::tune::print_verdict(&summary.summary.verdict);
     println!("{}", report.timing.table());
     println!(
         "real-time: SCHED_FIFO {}; mlockall {}; pinning {}; timer slack {}",
@@ -271,13 +285,12 @@ pub fn drive(a: &DriveArgs) -> Result<(), Failure> {
     );
     match report.stop {
         None => Ok(()),
-        Some(s) => Err(Failure {
-            code: EXIT_SAFETY_STOP,
-            error: format!(
+        Some(s) => Err(Failure::new(
+            crate::exit::Exit::SafetyStop,
+            format!(
                 "safety stop at t = {:.4} s (step {}): {:?}: {}; zero volts commanded",
                 s.t, s.step, s.cause, s.detail
-            )
-            .into(),
-        }),
+            ),
+        )),
     }
 }

@@ -165,6 +165,11 @@ impl RunDir {
         })
     }
 
+    /// The task verdict of summary.json (None when absent or of another layout).
+    pub fn verdict(&self) -> Option<sim::Verdict> {
+        serde_json::from_value(self.summary.get("verdict")?.clone()).ok()
+    }
+
     /// A number of summary.json by key (NaN when absent or not a number).
     pub fn num(&self, key: &str) -> f64 {
         self.summary
@@ -261,8 +266,5 @@ pub fn load_all(dirs: &[PathBuf]) -> Result<Vec<RunDir>, Failure> {
 
 /// A failure to write output (exit code 4).
 pub fn output_failure(e: impl Into<Box<dyn std::error::Error>>) -> Failure {
-    Failure {
-        code: 4,
-        error: e.into(),
-    }
+    Failure::output(e)
 }

@@ -9,7 +9,7 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// The sweep file format, for `amca sweep --help`.
+/// The sweep file format, for `amca sweep --help` (`{FIGURES}`: runs.csv's columns).
 const SWEEP_FORMAT: &str = r#"SWEEP FILE (TOML):
   base = "../scenarios/paper.toml"   # base scenario, relative to the sweep file (default: the defaults)
   seed = 1                           # random axes of run j draw from stream j of this seed
@@ -41,9 +41,8 @@ values = [[3, 3], [5, 8]], or scalars applied to every element: values = [3, 5] 
 [3, 3] and [5, 5] (likewise range, uniform, normal). Its runs.csv columns are
 gains.k_p[0], gains.k_p[1]. An indexed path (gains.k_p[0]) varies one element.
 
-OUTPUT (--out DIR): runs.csv (one row per run: run, variant, the varied values, status,
-failure_cause, failure_time, max_e1, max_e2, final_e1, final_e2, rms_e, settling_1px,
-max_u1, max_u2, saturated_fraction, final_position_e1, final_position_e2, claims_hold),
+OUTPUT (--out DIR): runs.csv (one row per run: run, variant, the varied values, then
+{FIGURES}),
 summary.md (counts, quantiles, a table per varied value) and manifest.json (the sweep's
 content hash, shard K/N, the runs covered, the count done, the software version).
 
@@ -54,9 +53,14 @@ interrupted run left in DIR/runs.csv.partial. DIR is locked while a process writ
 
 EXIT CODES: 0 done (failed runs are rows, not errors), 2 bad input, 4 output not written."#;
 
+/// [`SWEEP_FORMAT`] with runs.csv's columns ([`sim::runs_csv::FIGURES`]).
+fn sweep_format() -> String {
+    SWEEP_FORMAT.replace("{FIGURES}", &sim::runs_csv::names_wrapped(88))
+}
+
 /// Arguments of `amca sweep`.
 #[derive(Args)]
-#[command(after_long_help = SWEEP_FORMAT)]
+#[command(after_long_help = sweep_format())]
 pub struct SweepArgs {
     /// The sweep file (TOML; format in --help).
     sweep: PathBuf,
@@ -96,10 +100,7 @@ pub struct MergeArgs {
 fn failure(e: SweepError) -> Failure {
     match e {
         SweepError::Input(_) => Failure::input(e),
-        _ => Failure {
-            code: 4,
-            error: e.into(),
-        },
+        _ => Failure::output(e),
     }
 }
 

@@ -157,10 +157,8 @@ pub fn track(args: &TrackArgs) -> Result<(), Failure> {
         };
     }
     match &args.out {
-        Some(out) => write_atomic(out, |w| w.write_all(csv.as_bytes())).map_err(|e| Failure {
-            code: 4,
-            error: format!("cannot write {e}").into(),
-        })?,
+        Some(out) => write_atomic(out, |w| w.write_all(csv.as_bytes()))
+            .map_err(|e| Failure::output(format!("cannot write {e}")))?,
         None => print!("{csv}"),
     }
     Ok(())

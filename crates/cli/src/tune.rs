@@ -1,7 +1,7 @@
 //! `amca tune`, the margins `amca check` prints, and the task verdict of `amca run`.
 
 use crate::Failure;
-use sim::{ControllerKind, Scenario, Verdict};
+use sim::{Scenario, Verdict};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `amca tune`.
@@ -40,14 +40,13 @@ pub fn check_timing(sc: &Scenario) -> Result<(), Failure> {
 pub fn print_verdict(v: &Verdict) {
     if v.pass {
         println!(
-            "verdict                     pass (reached {:.3} px from y_f, settled at {} s)",
-            v.final_distance,
-            v.settling_time.map_or("-".into(), |t| format!("{t:.3}"))
+            "verdict                     pass (reached {:.3} px from y_f)",
+            v.measured(sim::Criterion::Reached),
         );
     } else {
         println!(
             "verdict                     FAILED: {}",
-            v.failed.join(", ")
+            v.failed_names(", ")
         );
     }
     for w in &v.warnings {
@@ -58,23 +57,21 @@ pub fn print_verdict(v: &Verdict) {
 /// Exit code 3 under `--strict` when the verdict failed.
 pub fn strict_verdict(v: &Verdict, strict: bool) -> Result<(), Failure> {
     if strict && !v.pass {
-        return Err(Failure {
-            code: 3,
-            error: format!("the task verdict failed ({})", v.failed.join(", ")).into(),
-        });
+        return Err(Failure::new(
+            crate::exit::Exit::VerdictFailed,
+            format!("the task verdict failed ({})", v.failed_names(", ")),
+        ));
     }
     Ok(())
 }
 
 /// The margins of an AMCA scenario, or why there are none.
 fn scenario_margins(sc: &Scenario) -> Result<tuning::Margins, String> {
-    if matches!(
-        sc.controller_kind(),
-        ControllerKind::PdGravity | ControllerKind::Ibvs
-    ) {
+    let kind = sc.controller_kind();
+    if !kind.traits().amca_margins {
         return Err(format!(
-            "the margins are those of the AMCA law; this scenario runs {:?}",
-            sc.controller_kind()
+            "the margins are those of the AMCA law; this scenario runs {}",
+            kind.as_str()
         ));
     }
     tuning::margins(&tuning::design(sc)).map_err(|e| e.to_string())
@@ -113,10 +110,8 @@ pub fn tune(args: &TuneArgs) -> Result<(), Failure> {
     match &args.out {
         None => print!("{text}"),
         Some(path) => {
-            sim::write_atomic(path, text.as_bytes()).map_err(|e| Failure {
-                code: 4,
-                error: format!("cannot write {}: {e}", path.display()).into(),
-            })?;
+            sim::write_atomic(path, text.as_bytes())
+                .map_err(|e| Failure::output(format!("cannot write {}: {e}", path.display())))?;
             println!("wrote {}", path.display());
         }
     }

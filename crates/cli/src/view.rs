@@ -148,6 +148,27 @@ fn run_json(out: &mut String, r: &RunDir, k: usize, max: usize) -> Result<(), Fa
     string(out, &r.text("status"));
     out.push_str(",\"failure\":");
     string(out, &r.text("failure"));
+    // The task verdict: pass, the failed criteria and their sentences.
+    match r.verdict() {
+        Some(v) => {
+            let _ = write!(out, ",\"verdict\":{{\"pass\":{},\"failed\":[", v.pass);
+            for (i, c) in v.failed.iter().enumerate() {
+                if i > 0 {
+                    out.push(',');
+                }
+                string(out, c.as_str());
+            }
+            out.push_str("],\"warnings\":[");
+            for (i, w) in v.warnings.iter().enumerate() {
+                if i > 0 {
+                    out.push(',');
+                }
+                string(out, w);
+            }
+            out.push_str("]}");
+        }
+        None => out.push_str(",\"verdict\":null"),
+    }
     // The series, decimated.
     let y1 = col("y1")?;
     let y2 = col("y2")?;
@@ -210,25 +231,11 @@ pub fn runs_data(runs: &[RunDir], max: usize) -> Result<String, Failure> {
     Ok(out)
 }
 
-/// Columns of runs.csv that are results, not varied values.
-const RESULT_COLUMNS: [&str; 16] = [
-    "status",
-    "failure_cause",
-    "failure_time",
-    "max_e1",
-    "max_e2",
-    "final_e1",
-    "final_e2",
-    "rms_e",
-    "settling_1px",
-    "max_u1",
-    "max_u2",
-    "saturated_fraction",
-    "final_position_e1",
-    "final_position_e2",
-    "claims_hold",
-    "run",
-];
+/// Whether a runs.csv column is a result (the run index or a [`sim::runs_csv::FIGURES`]
+/// entry), not a varied value.
+fn is_result(name: &str) -> bool {
+    name == "run" || sim::runs_csv::FIGURES.iter().any(|f| f.name == name)
+}
 
 /// The page's data for a sweep folder.
 pub fn sweep_data(dir: &Path) -> Result<String, Failure> {
@@ -255,11 +262,7 @@ pub fn sweep_data(dir: &Path) -> Result<String, Failure> {
     out.push_str(",\"n\":");
     num(&mut out, tb.rows() as f64);
     out.push_str(",\"varied\":[");
-    let varied: Vec<&String> = tb
-        .names()
-        .iter()
-        .filter(|n| !RESULT_COLUMNS.contains(&n.as_str()))
-        .collect();
+    let varied: Vec<&String> = tb.names().iter().filter(|n| !is_result(n)).collect();
     for (k, n) in varied.iter().enumerate() {
         if k > 0 {
             out.push(',');
@@ -273,7 +276,11 @@ pub fn sweep_data(dir: &Path) -> Result<String, Failure> {
         }
         string(&mut out, n);
         out.push(':');
-        if n == "claims_hold" {
+        let kind = sim::runs_csv::FIGURES
+            .iter()
+            .find(|f| f.name == n)
+            .map(|f| f.kind);
+        if kind == Some(sim::runs_csv::Kind::Bool) {
             // true / false as 1 / 0, so it can be drawn.
             array(
                 &mut out,

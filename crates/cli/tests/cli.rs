@@ -287,7 +287,7 @@ fn usage_errors_print_clap_in_full_and_help_lists_the_exit_codes() {
         "0  done",
         "1  the simulation diverged",
         "2  bad input",
-        "3  the task was missed",
+        "3  the task verdict failed",
         "4  the output could not",
         "5  safety stop",
     ] {

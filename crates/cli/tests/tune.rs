@@ -46,7 +46,13 @@ fn a_broken_run_warns_and_strict_exits_3() {
     let s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(s["verdict"]["pass"], false);
-    assert_eq!(s["verdict"]["chatter"], true);
+    assert!(
+        s["verdict"]["failed"]
+            .as_array()
+            .unwrap()
+            .contains(&serde_json::json!("chatter")),
+        "{s}"
+    );
     args.push("--strict");
     let o = amca(&args);
     assert_eq!(o.status.code(), Some(3), "{}", text(&o.stderr));

@@ -392,7 +392,27 @@ fn from_toml<'py>(py: Python<'py>, v: &toml::Value) -> PyResult<Bound<'py, PyAny
     })
 }
 
-/// Runs a sweep file (GIL released); one dict per run, keyed as the `runs.csv` columns.
+/// One typed `runs.csv` cell as a Python object: an empty number is NaN, empty text None.
+fn from_cell<'py>(
+    py: Python<'py>,
+    cell: &sim::runs_csv::Cell,
+    kind: Option<sim::runs_csv::Kind>,
+) -> PyResult<Bound<'py, PyAny>> {
+    use sim::runs_csv::{Cell, Kind};
+    Ok(match cell {
+        Cell::Empty if kind == Some(Kind::Number) => f64::NAN.into_pyobject(py)?.into_any(),
+        Cell::Empty => py.None().into_bound(py),
+        Cell::Integer(i) => i.into_pyobject(py)?.into_any(),
+        Cell::Number(x) => x.into_pyobject(py)?.into_any(),
+        // As runs.csv writes it (one line).
+        Cell::Text(_) => cell.to_csv().into_pyobject(py)?.into_any(),
+        Cell::Bool(b) => PyBool::new(py, *b).to_owned().into_any(),
+        Cell::Value(v) => from_toml(py, v)?,
+    })
+}
+
+/// Runs a sweep file (GIL released); one dict per run, keyed as the `runs.csv` columns
+/// (the cells of `Sweep::cells`, zipped with `Sweep::columns`).
 #[pyfunction]
 #[pyo3(signature = (path, jobs=None))]
 fn sweep<'py>(
@@ -401,58 +421,26 @@ fn sweep<'py>(
     jobs: Option<usize>,
 ) -> PyResult<Vec<Bound<'py, PyDict>>> {
     let sw = sim::sweep::Sweep::load(&path).map_err(|e| scenario_error(py, &e))?;
-    let header = sim::sweep::csv_header(&sw);
-    let columns: Vec<&str> = header.split(',').collect();
-    let named_variants = sw.variants().iter().any(|v| !v.name.is_empty());
+    let columns = sw.columns();
+    let first_figure = columns.len() - sim::runs_csv::FIGURES.len();
     let rows = py.detach(|| {
         let mut rows = Vec::new();
         sim::sweep::run_sweep(&sw, jobs.unwrap_or(0), |r| {
-            let claims = r.claims_hold();
-            rows.push((r.clone(), claims));
+            rows.push(sw.cells(r));
             Ok(())
         })
         .map(|()| rows)
     });
     let rows = rows.map_err(|e| PyOSError::new_err(format!("sweep: {e}")))?;
     let mut out = Vec::with_capacity(rows.len());
-    for (row, claims) in rows {
+    for cells in rows {
         let d = PyDict::new(py);
-        let mut col = columns.iter();
-        let mut next = || col.next().copied().unwrap_or("?");
-        d.set_item(next(), row.index)?;
-        if named_variants {
-            d.set_item(next(), &row.variant)?;
+        for (k, (name, cell)) in columns.iter().zip(&cells).enumerate() {
+            let kind = k
+                .checked_sub(first_figure)
+                .map(|f| sim::runs_csv::FIGURES[f].kind);
+            d.set_item(name, from_cell(py, cell, kind)?)?;
         }
-        for v in &row.values {
-            d.set_item(next(), from_toml(py, v)?)?;
-        }
-        let opt = |x: Option<f64>| x.unwrap_or(f64::NAN);
-        match &row.result {
-            Ok(s) => {
-                d.set_item(next(), s.status.as_str())?;
-                d.set_item(next(), s.failure_cause.map(|c| c.as_str()))?;
-                d.set_item(next(), opt(s.failure_time))?;
-                d.set_item(next(), s.max_abs_error[0])?;
-                d.set_item(next(), s.max_abs_error[1])?;
-                d.set_item(next(), s.final_abs_error[0])?;
-                d.set_item(next(), s.final_abs_error[1])?;
-                d.set_item(next(), s.rms_error)?;
-                d.set_item(next(), opt(s.settling_time_1px))?;
-                d.set_item(next(), s.max_abs_volts[0])?;
-                d.set_item(next(), s.max_abs_volts[1])?;
-                d.set_item(next(), s.saturated_fraction)?;
-                d.set_item(next(), s.final_position_error[0])?;
-                d.set_item(next(), s.final_position_error[1])?;
-            }
-            Err(e) => {
-                d.set_item(next(), "invalid")?;
-                d.set_item(next(), e)?;
-                for _ in 0..13 {
-                    d.set_item(next(), f64::NAN)?;
-                }
-            }
-        }
-        d.set_item(next(), claims)?;
         out.push(d);
     }
     Ok(out)

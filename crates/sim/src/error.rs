@@ -187,6 +187,8 @@ pub enum FailureCause {
     Plant,
     /// The camera pipeline lost the target.
     TargetLost,
+    /// The real-time runner stopped the robot (`amca drive`; summary.json `safety_stop`).
+    SafetyStop,
 }
 
 impl FailureCause {
@@ -200,6 +202,7 @@ impl FailureCause {
             FailureCause::Controller => "controller",
             FailureCause::Plant => "plant",
             FailureCause::TargetLost => "target-lost",
+            FailureCause::SafetyStop => "safety-stop",
         }
     }
 }

@@ -48,6 +48,71 @@ pub enum ControllerKind {
     Ibvs,
 }
 
+/// The gains section a law reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GainsSection {
+    /// `[gains]` (AMCA and its variants).
+    Gains,
+    /// `[pd_gains]`.
+    PdGains,
+    /// `[ibvs_gains]`.
+    IbvsGains,
+}
+
+/// What a law kind is, decided in one exhaustive match ([`ControllerKind::traits`]): a
+/// new kind does not compile until it says, and every dispatch reads it from here.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LawTraits {
+    /// Its gains section.
+    pub gains: GainsSection,
+    /// It has AMCA's second-order sliding terms (K_γ, K_β, s_d).
+    pub sliding_terms: bool,
+    /// θ̂ adapts (else it stays at θ̂(0), by default the nominal arm's θ).
+    pub adaptive: bool,
+    /// It has a voltage form (`controller.mode = "voltage"`).
+    pub voltage_form: bool,
+    /// The discrete-time margins of spec §6 (those of the AMCA law) apply to it.
+    pub amca_margins: bool,
+}
+
+impl ControllerKind {
+    /// Its name in a scenario (`controller.kind`).
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            ControllerKind::Amca => "amca",
+            ControllerKind::SlotineLi => "slotine-li",
+            ControllerKind::Fixed => "fixed",
+            ControllerKind::PdGravity => "pd-gravity",
+            ControllerKind::Ibvs => "ibvs",
+        }
+    }
+
+    /// What this kind is (see [`LawTraits`]).
+    pub fn traits(self) -> LawTraits {
+        let amca = |sliding_terms, adaptive| LawTraits {
+            gains: GainsSection::Gains,
+            sliding_terms,
+            adaptive,
+            voltage_form: true,
+            amca_margins: true,
+        };
+        let baseline = |gains| LawTraits {
+            gains,
+            sliding_terms: false,
+            adaptive: false,
+            voltage_form: false,
+            amca_margins: false,
+        };
+        match self {
+            ControllerKind::Amca => amca(true, true),
+            ControllerKind::SlotineLi => amca(false, true),
+            ControllerKind::Fixed => amca(true, false),
+            ControllerKind::PdGravity => baseline(GainsSection::PdGains),
+            ControllerKind::Ibvs => baseline(GainsSection::IbvsGains),
+        }
+    }
+}
+
 /// What the controller knows of the arm: the structure of its regressor.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
@@ -184,12 +249,10 @@ impl LawSpec {
                 rc.positive("sign_epsilon", c.sign_epsilon);
             }
             rc.finite("theta_error", c.theta_error);
-            if matches!(c.kind, ControllerKind::PdGravity | ControllerKind::Ibvs)
-                && c.mode == Mode::Voltage
-            {
+            if !c.kind.traits().voltage_form && c.mode == Mode::Voltage {
                 rc.bad(
                     "mode",
-                    "the pd-gravity and ibvs baselines are torque mode only",
+                    format_args!("the {} law has no voltage form", c.kind.as_str()),
                 );
             }
             if c.model == ArmModelKind::TwoLinkCoulomb && c.mode == Mode::Voltage {
@@ -199,23 +262,20 @@ impl LawSpec {
                 );
             }
         }
-        let sliding_terms = c.kind != ControllerKind::SlotineLi;
-        let adaptive = !matches!(
-            c.kind,
-            ControllerKind::Fixed | ControllerKind::PdGravity | ControllerKind::Ibvs
-        );
-        match c.kind {
-            ControllerKind::Ibvs => {
+        let traits = c.kind.traits();
+        let (sliding_terms, adaptive) = (traits.sliding_terms, traits.adaptive);
+        match traits.gains {
+            GainsSection::IbvsGains => {
                 let mut ri = r.section("ibvs_gains");
                 ri.positive_each("lambda", &f.ibvs_gains.lambda);
                 ri.positive_each("k_v", &f.ibvs_gains.k_v);
             }
-            ControllerKind::PdGravity => {
+            GainsSection::PdGains => {
                 let mut rp = r.section("pd_gains");
                 rp.positive_each("k_p", &f.pd_gains.k_p);
                 rp.positive_each("k_v", &f.pd_gains.k_v);
             }
-            _ => {
+            GainsSection::Gains => {
                 f.gains
                     .check(!sliding_terms, !adaptive, r.section("gains").forward());
             }
@@ -249,17 +309,16 @@ impl LawSpec {
         let n_theta = n_theta(c.model, c.mode);
         let given = &f.task.theta_hat0;
         let theta_hat0 = if given.is_empty() {
-            match c.kind {
+            if adaptive {
+                vec![0.0; n_theta]
+            } else {
                 // The nominal arm's θ: a payload is what the fixed law does not know.
-                ControllerKind::Fixed | ControllerKind::PdGravity | ControllerKind::Ibvs => {
-                    nominal_parameters(
-                        c.model,
-                        c.mode,
-                        &(cx.nominal.base_parameters() * (1.0 + c.theta_error)),
-                        &Vector2::from(cx.k_a_hat),
-                    )
-                }
-                _ => vec![0.0; n_theta],
+                nominal_parameters(
+                    c.model,
+                    c.mode,
+                    &(cx.nominal.base_parameters() * (1.0 + c.theta_error)),
+                    &Vector2::from(cx.k_a_hat),
+                )
             }
         } else {
             let mut rt = r.section("task");

@@ -41,6 +41,7 @@ mod plant;
 mod record;
 mod report;
 pub mod resolved;
+pub mod runs_csv;
 mod scenario;
 pub mod shortest;
 mod simulator;
@@ -52,18 +53,18 @@ pub use camera::{FrameLog, FramePipeline, FrameRecord, GeometricPipeline, TrueIm
 pub use error::{FailureCause, ScenarioError, SimError};
 pub use image_pipeline::ImagePipeline;
 pub use laws::{
-    ArmModelKind, ControllerKind, ControllerSection, DynServo, Mode, PdGains, ServoCommand,
-    SignKind,
+    ArmModelKind, ControllerKind, ControllerSection, DynServo, GainsSection, LawTraits, Mode,
+    PdGains, ServoCommand, SignKind,
 };
 pub use plant::{JointState, Scheme, TruePlant, rk4};
 pub use record::{
     CLAIM_FINAL_ERROR_PX, CsvRecorder, MAX_THETA, Recorder, RunStatus, Series, StepRecord, Summary,
-    csv_header,
+    SummaryAccumulator, csv_header,
 };
 pub use report::{Issue, Report};
 pub use scenario::*;
 pub use simulator::{RunError, RunOutcome, Simulation, run, run_logged, run_with_progress};
-pub use verdict::{Verdict, VerdictAccumulator, VerdictContext, VerdictCriteria};
+pub use verdict::{Check, Criterion, Verdict, VerdictAccumulator, VerdictContext, VerdictCriteria};
 pub use vision_sections::{
     CameraSection, ImageSection, ImageSettings, MAX_IMAGE_PIXELS, MIN_TARGET_RADIUS_PX,
     PipelineKind, TargetSection, ThresholdSpec, WeightsSpec,

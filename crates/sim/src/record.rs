@@ -1,7 +1,7 @@
 //! What a run records: one [`StepRecord`] per control step, recorders that keep or write
 //! them, and the figures of merit ([`Summary`]).
 
-use crate::{FailureCause, SimError};
+use crate::FailureCause;
 use serde::{Deserialize, Serialize};
 use std::io::{self, Write};
 use std::path::Path;
@@ -202,6 +202,8 @@ pub enum RunStatus {
     Ok,
     /// The run stopped early (diverged, or the controller refused).
     Failed,
+    /// The real-time runner stopped the robot (`amca drive`).
+    SafetyStop,
 }
 
 impl RunStatus {
@@ -210,6 +212,7 @@ impl RunStatus {
         match self {
             RunStatus::Ok => "ok",
             RunStatus::Failed => "failed",
+            RunStatus::SafetyStop => "safety-stop",
         }
     }
 }
@@ -245,8 +248,6 @@ pub struct Summary {
     pub max_abs_error_after_tf: [f64; 2],
     /// |y_true − y_f| per axis at the end: distance to the target, px.
     pub final_position_error: [f64; 2],
-    /// The first time after which max_i |e_i| ≤ 1 px until the end (None if never), s.
-    pub settling_time_1px: Option<f64>,
     /// max_t |u_i(t)| per axis, V.
     pub max_abs_volts: [f64; 2],
     /// Fraction of steps in which any axis saturated.
@@ -259,7 +260,8 @@ pub struct Summary {
     pub true_theta: Vec<f64>,
     /// Wall-clock time of the run, s (the only non-deterministic field).
     pub wall_time: f64,
-    /// The task verdict (reached, settled, saturation, chatter, drift, timing).
+    /// The task verdict (reached, settled, saturation, chatter, drift, timing, finished)
+    /// and the settling time ([`Verdict::settling_time`](crate::Verdict::settling_time)).
     #[serde(default)]
     pub verdict: crate::verdict::Verdict,
 }
@@ -292,9 +294,10 @@ impl Summary {
     }
 }
 
-/// Accumulates the figures of merit step by step (constant memory).
+/// Accumulates the figures of merit and the verdict step by step (constant memory): what
+/// [`crate::run`] returns, and what `amca drive` computes from a robot's records.
 #[derive(Debug, Clone)]
-pub(crate) struct SummaryAccumulator {
+pub struct SummaryAccumulator {
     t_f: f64,
     target: [f64; 2],
     steps: u64,
@@ -302,14 +305,15 @@ pub(crate) struct SummaryAccumulator {
     max_abs_error: [f64; 2],
     max_abs_error_after_tf: [f64; 2],
     sum_sq: f64,
-    last_over_1px: Option<f64>,
     max_abs_volts: [f64; 2],
     saturated_steps: u64,
     verdict: Option<crate::verdict::VerdictAccumulator>,
 }
 
 impl SummaryAccumulator {
-    pub(crate) fn new(t_f: f64, target: [f64; 2]) -> Self {
+    /// An accumulator for a run towards `target` along a path of duration `t_f`, without a
+    /// verdict (see [`SummaryAccumulator::with_verdict`]).
+    pub fn new(t_f: f64, target: [f64; 2]) -> Self {
         Self {
             t_f,
             target,
@@ -318,24 +322,25 @@ impl SummaryAccumulator {
             max_abs_error: [0.0; 2],
             max_abs_error_after_tf: [0.0; 2],
             sum_sq: 0.0,
-            last_over_1px: None,
             max_abs_volts: [0.0; 2],
             saturated_steps: 0,
             verdict: None,
         }
     }
 
-    /// Also judges the run (the [`crate::Verdict`] of the summary).
-    pub(crate) fn with_verdict(mut self, ctx: crate::verdict::VerdictContext) -> Self {
-        self.verdict = Some(crate::verdict::VerdictAccumulator::new(
-            crate::verdict::VerdictCriteria::default(),
-            ctx,
-        ));
+    /// Also judges the run by `criteria` (the [`crate::Verdict`] of the summary).
+    pub fn with_verdict(
+        mut self,
+        criteria: crate::verdict::VerdictCriteria,
+        ctx: crate::verdict::VerdictContext,
+    ) -> Self {
+        self.verdict = Some(crate::verdict::VerdictAccumulator::new(criteria, ctx));
         self
     }
 
+    /// Adds one control step.
     #[inline]
-    pub(crate) fn add(&mut self, s: &StepRecord) {
+    pub fn add(&mut self, s: &StepRecord) {
         for i in 0..2 {
             let e = s.e[i].abs();
             self.max_abs_error[i] = self.max_abs_error[i].max(e);
@@ -345,9 +350,6 @@ impl SummaryAccumulator {
             self.max_abs_volts[i] = self.max_abs_volts[i].max(s.u[i].abs());
         }
         self.sum_sq += s.e[0] * s.e[0] + s.e[1] * s.e[1];
-        if s.e[0].abs().max(s.e[1].abs()) > 1.0 {
-            self.last_over_1px = Some(s.t);
-        }
         if s.saturated[0] || s.saturated[1] {
             self.saturated_steps += 1;
         }
@@ -358,29 +360,31 @@ impl SummaryAccumulator {
         }
     }
 
-    pub(crate) fn finish(
+    /// The summary of what was added: `failure` is why the run stopped early, if it did
+    /// (the message, its cause and when).
+    pub fn finish(
         &self,
         period: f64,
         true_theta: Vec<f64>,
-        failure: Option<&SimError>,
+        failure: Option<(String, FailureCause, f64)>,
         wall_time: f64,
     ) -> Summary {
         let last = self.last;
         let n = self.steps.max(1) as f64;
-        let settling = match (self.last_over_1px, last) {
-            (None, Some(_)) => Some(0.0),
-            (Some(t), Some(l)) if t < l.t => Some(t + period),
-            _ => None,
+        let finished = failure.is_none();
+        let (failure, failure_cause, failure_time) = match failure {
+            Some((message, cause, t)) => (Some(message), Some(cause), Some(t)),
+            None => (None, None, None),
         };
         Summary {
-            status: if failure.is_some() {
-                RunStatus::Failed
-            } else {
+            status: if finished {
                 RunStatus::Ok
+            } else {
+                RunStatus::Failed
             },
-            failure: failure.map(|e| e.to_string()),
-            failure_cause: failure.map(SimError::cause),
-            failure_time: failure.map(SimError::time),
+            failure,
+            failure_cause,
+            failure_time,
             steps: self.steps,
             simulated_time: self.steps as f64 * period,
             max_abs_error: self.max_abs_error,
@@ -393,7 +397,6 @@ impl SummaryAccumulator {
                     (l.y_true[1] - self.target[1]).abs(),
                 ]
             }),
-            settling_time_1px: settling,
             max_abs_volts: self.max_abs_volts,
             saturated_fraction: self.saturated_steps as f64 / n,
             final_theta_hat: last.map_or_else(Vec::new, |l| l.theta().to_vec()),
@@ -402,7 +405,7 @@ impl SummaryAccumulator {
             verdict: self
                 .verdict
                 .as_ref()
-                .map(|v| v.finish(failure.is_none()))
+                .map(|v| v.finish(finished))
                 .unwrap_or_default(),
         }
     }

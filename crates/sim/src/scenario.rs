@@ -258,6 +258,7 @@ pub struct ScenarioFile {
     pub noise: NoiseSection,
     pub record: RecordSection,
     pub limits: LimitsSection,
+    pub verdict: crate::verdict::VerdictCriteria,
 }
 
 impl ScenarioFile {
@@ -317,6 +318,7 @@ pub struct Scenario {
     integrator: Integrator,
     decimation: u32,
     max_joint_speed: f64,
+    verdict: crate::verdict::VerdictCriteria,
 }
 
 impl Scenario {
@@ -514,6 +516,11 @@ impl Scenario {
     /// |q̇_i| beyond which a run is stopped as a blow-up, rad/s.
     pub fn max_joint_speed(&self) -> f64 {
         self.max_joint_speed
+    }
+
+    /// The thresholds of the task verdict (`[verdict]`).
+    pub fn verdict_criteria(&self) -> &crate::verdict::VerdictCriteria {
+        &self.verdict
     }
 
     /// The scenario's controller for use outside the simulator (a real robot, Python, the
@@ -886,6 +893,7 @@ fn build(f: &ScenarioFile, r: &mut Report) -> Option<Scenario> {
     };
     r.section("limits")
         .positive("max_joint_speed", f.limits.max_joint_speed);
+    f.verdict.validate(&mut r.section("verdict"));
 
     // The task's geometry: needs a valid camera and arm.
     let mut y0 = Vector2::zeros();
@@ -986,6 +994,7 @@ fn build(f: &ScenarioFile, r: &mut Report) -> Option<Scenario> {
         integrator: rt.integrator,
         decimation: f.record.decimation,
         max_joint_speed: f.limits.max_joint_speed,
+        verdict: f.verdict,
     };
     // Validate by construction: the law must build, and build for this integrator.
     if let Err(e) = sc.law_in_loop() {

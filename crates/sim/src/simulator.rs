@@ -245,8 +245,10 @@ pub fn run_logged(
 ) -> RunOutcome {
     let start = Instant::now();
     let target = sc.target();
-    let mut acc = SummaryAccumulator::new(sc.t_f(), [target[0], target[1]])
-        .with_verdict(crate::verdict::VerdictContext::of(sc));
+    let mut acc = SummaryAccumulator::new(sc.t_f(), [target[0], target[1]]).with_verdict(
+        *sc.verdict_criteria(),
+        crate::verdict::VerdictContext::of(sc),
+    );
     let mut error = None;
     let sim = sc.frame_pipeline().and_then(|p| {
         let p = match log {
@@ -279,7 +281,7 @@ pub fn run_logged(
         Err(e) => error = Some(RunError::Sim(e)),
     }
     let sim_err = match &error {
-        Some(RunError::Sim(e)) => Some(e),
+        Some(RunError::Sim(e)) => Some((e.to_string(), e.cause(), e.time())),
         _ => None,
     };
     let summary = acc.finish(

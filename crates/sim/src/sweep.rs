@@ -50,6 +50,7 @@
 //! assert_eq!(n, 2);
 //! ```
 
+use crate::runs_csv::{self, Cell, FIGURES};
 use crate::{Scenario, ScenarioError, Summary, run};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -92,25 +93,6 @@ const MAX_GROUPS: u64 = 32;
 
 /// Bins of a random axis in the per-value tables.
 const RANDOM_BINS: usize = 5;
-
-/// The columns of `runs.csv` after the run index and the varied values.
-pub const FIGURE_COLUMNS: [&str; 15] = [
-    "status",
-    "failure_cause",
-    "failure_time",
-    "max_e1",
-    "max_e2",
-    "final_e1",
-    "final_e2",
-    "rms_e",
-    "settling_1px",
-    "max_u1",
-    "max_u2",
-    "saturated_fraction",
-    "final_position_e1",
-    "final_position_e2",
-    "claims_hold",
-];
 
 /// One `[[vary]]` entry as written.
 #[derive(Debug, Clone, Deserialize)]
@@ -697,7 +679,7 @@ impl Sweep {
     pub fn columns(&self) -> Vec<String> {
         let mut c = vec!["run".to_string()];
         c.extend(self.varied_columns());
-        c.extend(FIGURE_COLUMNS.iter().map(|s| s.to_string()));
+        c.extend(FIGURES.iter().map(|f| f.name.to_string()));
         c
     }
 
@@ -789,48 +771,31 @@ impl Sweep {
         }
     }
 
-    /// The `runs.csv` fields of a row (one line: control characters in messages become
-    /// spaces).
-    pub fn record(&self, row: &RunRow) -> Vec<String> {
-        let mut r = vec![row.index.to_string()];
+    /// The typed `runs.csv` cells of a row, one per [`Sweep::columns`]: the run index, the
+    /// variant (if named), the varied values (one per element of an array path), then
+    /// [`FIGURES`]. The writer and Python's `amca.sweep` both take their rows from here.
+    pub fn cells(&self, row: &RunRow) -> Vec<Cell> {
+        let mut r = vec![Cell::Integer(row.index)];
         if self.named_variants() {
-            r.push(row.variant.clone());
+            r.push(Cell::Text(row.variant.clone()));
         }
         for (a, v) in self.axes.iter().zip(&row.values) {
             match (a.width, v) {
-                (Some(n), Value::Array(xs)) => {
-                    r.extend((0..n).map(|k| xs.get(k).map_or(String::new(), csv_value)))
-                }
-                (Some(n), other) => r.extend((0..n).map(|_| csv_value(other))),
-                (None, v) => r.push(csv_value(v)),
+                (Some(n), Value::Array(xs)) => r.extend(
+                    (0..n).map(|k| xs.get(k).map_or(Cell::Empty, |x| Cell::Value(x.clone()))),
+                ),
+                (Some(n), other) => r.extend((0..n).map(|_| Cell::Value(other.clone()))),
+                (None, v) => r.push(Cell::Value(v.clone())),
             }
         }
-        let opt = |v: Option<f64>| v.map_or(String::new(), |x| x.to_string());
-        match &row.result {
-            Ok(s) => r.extend([
-                s.status.as_str().to_string(),
-                s.failure_cause.map_or("", |c| c.as_str()).to_string(),
-                opt(s.failure_time),
-                s.max_abs_error[0].to_string(),
-                s.max_abs_error[1].to_string(),
-                s.final_abs_error[0].to_string(),
-                s.final_abs_error[1].to_string(),
-                s.rms_error.to_string(),
-                opt(s.settling_time_1px),
-                s.max_abs_volts[0].to_string(),
-                s.max_abs_volts[1].to_string(),
-                s.saturated_fraction.to_string(),
-                s.final_position_error[0].to_string(),
-                s.final_position_error[1].to_string(),
-                row.claims_hold().to_string(),
-            ]),
-            Err(e) => {
-                r.extend(["invalid".to_string(), one_line(e)]);
-                r.extend((0..12).map(|_| String::new()));
-                r.push("false".into());
-            }
-        }
+        r.extend(runs_csv::cells(&row.result));
         r
+    }
+
+    /// The `runs.csv` fields of a row ([`Sweep::cells`] as text; one line: control
+    /// characters in messages become spaces).
+    pub fn record(&self, row: &RunRow) -> Vec<String> {
+        self.cells(row).iter().map(Cell::to_csv).collect()
     }
 }
 
@@ -946,19 +911,6 @@ fn lookup<'a>(table: &'a toml::Table, path: &str) -> Option<&'a Value> {
         current = Some(v);
     }
     current
-}
-
-fn csv_value(v: &Value) -> String {
-    match v {
-        Value::String(s) => s.clone(),
-        other => other.to_string(),
-    }
-}
-
-fn one_line(s: &str) -> String {
-    s.chars()
-        .map(|c| if c.is_control() { ' ' } else { c })
-        .collect()
 }
 
 /// One finished run of a sweep.
@@ -1199,6 +1151,7 @@ struct Group {
     runs: u64,
     finished: u64,
     claims_hold: u64,
+    verdict_pass: u64,
     final_error: Quantiles,
     rms: Quantiles,
     max_volts: Quantiles,
@@ -1212,6 +1165,7 @@ impl Group {
             runs: 0,
             finished: 0,
             claims_hold: 0,
+            verdict_pass: 0,
             final_error: Quantiles::new(exact),
             rms: Quantiles::new(exact),
             max_volts: Quantiles::new(exact),
@@ -1236,6 +1190,7 @@ struct Figures {
     max_volts: f64,
     settling: Option<f64>,
     claims_hold: bool,
+    verdict_pass: bool,
 }
 
 /// Streaming statistics of a sweep for `summary.md`: counts, causes, quantiles of the final
@@ -1249,6 +1204,8 @@ pub struct SweepStats {
     pub ok: u64,
     /// Runs in which the claims hold.
     pub claims_hold: u64,
+    /// Runs whose task verdict passes.
+    pub verdict_pass: u64,
     /// (cause, count) of failures, in order of first appearance.
     pub causes: Vec<(String, u64)>,
     /// Largest final error of a finished run.
@@ -1340,6 +1297,7 @@ impl SweepStats {
             runs: 0,
             ok: 0,
             claims_hold: 0,
+            verdict_pass: 0,
             causes: Vec::new(),
             worst: 0.0,
             first_figure: column,
@@ -1355,52 +1313,55 @@ impl SweepStats {
             return Err("the statistics are finished; no run can be added".into());
         }
         let fig = self.first_figure;
-        if record.len() != fig + FIGURE_COLUMNS.len() {
+        if record.len() != fig + FIGURES.len() {
             return Err(format!(
                 "{} fields, expected {}",
                 record.len(),
-                fig + FIGURE_COLUMNS.len()
+                fig + FIGURES.len()
             ));
         }
         let index: u64 = record[0]
             .parse()
             .map_err(|_| format!("run index `{}` is not a number", record[0]))?;
+        let text = |k: usize| record[fig + k].as_str();
         let num = |k: usize| -> Result<f64, String> {
-            record[fig + k].parse::<f64>().map_err(|_| {
-                format!(
-                    "{} = `{}` is not a number",
-                    FIGURE_COLUMNS[k],
-                    record[fig + k]
-                )
-            })
+            text(k)
+                .parse::<f64>()
+                .map_err(|_| format!("{} = `{}` is not a number", FIGURES[k].name, text(k)))
         };
-        let f = match record[fig].as_str() {
-            "invalid" => Figures {
-                status: "invalid".into(),
+        use runs_csv::position as at;
+        let claims_hold = text(at("claims_hold")) == "true";
+        let verdict_pass = text(at("verdict")) == "pass";
+        let f = match text(at("status")) {
+            runs_csv::INVALID => Figures {
+                status: runs_csv::INVALID.into(),
                 cause: "invalid-scenario".into(),
                 final_error: f64::NAN,
                 rms: f64::NAN,
                 max_volts: f64::NAN,
                 settling: None,
-                claims_hold: false,
+                claims_hold,
+                verdict_pass,
             },
             status => Figures {
                 status: status.to_string(),
-                cause: record[fig + 1].clone(),
-                final_error: num(5)?.max(num(6)?),
-                rms: num(7)?,
-                max_volts: num(9)?.max(num(10)?),
-                settling: if record[fig + 8].is_empty() {
+                cause: text(at("failure_cause")).to_string(),
+                final_error: num(at("final_e1"))?.max(num(at("final_e2"))?),
+                rms: num(at("rms_e"))?,
+                max_volts: num(at("max_u1"))?.max(num(at("max_u2"))?),
+                settling: if text(at("settling_time")).is_empty() {
                     None
                 } else {
-                    Some(num(8)?)
+                    Some(num(at("settling_time"))?)
                 },
-                claims_hold: record[fig + 14] == "true",
+                claims_hold,
+                verdict_pass,
             },
         };
         let finished = f.status == "ok";
         self.runs += 1;
         self.claims_hold += u64::from(f.claims_hold);
+        self.verdict_pass += u64::from(f.verdict_pass);
         if finished {
             self.ok += 1;
             self.worst = self.worst.max(f.final_error);
@@ -1440,6 +1401,7 @@ impl SweepStats {
             };
             g.runs += 1;
             g.claims_hold += u64::from(f.claims_hold);
+            g.verdict_pass += u64::from(f.verdict_pass);
             if finished {
                 g.finished += 1;
                 g.final_error.add(f.final_error);
@@ -1523,6 +1485,12 @@ impl SweepStats {
             self.claims_hold,
             pct(self.claims_hold, self.runs)
         );
+        let _ = writeln!(
+            md,
+            "| verdict passes (summary.json verdict) | {} | {:.1} % |",
+            self.verdict_pass,
+            pct(self.verdict_pass, self.runs)
+        );
         for (c, n) in &self.causes {
             let _ = writeln!(md, "| failed: {c} | {n} | {:.1} % |", pct(*n, self.runs));
         }
@@ -1557,19 +1525,20 @@ impl SweepStats {
             );
             let _ = writeln!(
                 md,
-                "| {} | runs | finished | claims hold | final max \\|Δy\\| mean (px) | median | RMS \\|e\\| mean (px) | median | max \\|u\\| mean (V) | settled to 1 px | settling median (s) |",
+                "| {} | runs | finished | claims hold | verdict passes | final max \\|Δy\\| mean (px) | median | RMS \\|e\\| mean (px) | median | max \\|u\\| mean (V) | settled | settling time median (s) |",
                 t.title
             );
-            let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|");
+            let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|");
             for g in &t.groups {
                 let o = |v: Option<f64>| v.map_or("–".to_string(), sig);
                 let _ = writeln!(
                     md,
-                    "| {} | {} | {:.1} % | {:.1} % | {} | {} | {} | {} | {} | {:.1} % | {} |",
+                    "| {} | {} | {:.1} % | {:.1} % | {:.1} % | {} | {} | {} | {} | {} | {:.1} % | {} |",
                     g.label.replace('|', "\\|"),
                     g.runs,
                     pct(g.finished, g.runs),
                     pct(g.claims_hold, g.runs),
+                    pct(g.verdict_pass, g.runs),
                     o(g.final_error.mean()),
                     o(g.final_error.quantile(0.5)),
                     o(g.rms.mean()),
@@ -1618,7 +1587,7 @@ fn short(v: &Value) -> String {
     match v {
         Value::Float(x) => f(*x),
         Value::Array(xs) => format!("[{}]", xs.iter().map(short).collect::<Vec<_>>().join(", ")),
-        other => csv_value(other),
+        other => Cell::Value(other.clone()).to_csv(),
     }
 }
 

@@ -14,6 +14,16 @@
 //! | `chatter` | sign changes of ΔV (|ΔV| > 5 % V_max) on > 30 % of the steps | 0.3 / h per second |
 //! | `drift` | max_t ‖θ̂(t)‖ > 5 · max(‖θ‖, ‖θ̂(0)‖) | 5 |
 //! | `timing` | no control step, or the run ends before t_f | — |
+//! | `finished` | the run stopped before its duration | — |
+//!
+//! Each criterion judged is a [`Check`]: the [`Criterion`], the value measured, the
+//! threshold and whether it holds; [`Verdict::failed`] lists the failed ones. The
+//! thresholds are the scenario's `[verdict]` section ([`VerdictCriteria`]). A criterion is
+//! added here alone: a [`Criterion`] variant (name, unit, message), its threshold in
+//! [`VerdictCriteria`] (with its default and validation), what it accumulates in
+//! [`VerdictAccumulator`] and its [`Check`] in [`VerdictAccumulator::finish`]; summary.json,
+//! `amca run`'s warnings and `--strict`, `amca compare`, runs.csv, summary.md, `amca drive`,
+//! the viewer and Python read the checks.
 //!
 //! The distances are measured on the *true* projection y_true (the distance to the target),
 //! not on the tracking error e = y − y_d of the held frame. The thresholds are justified
@@ -26,13 +36,15 @@
 //! let outcome = sim::run(&scenario, &mut ());
 //! let v = &outcome.summary.verdict;
 //! assert!(v.pass, "{:?}", v.failed);
-//! assert!(v.final_distance < 1.0);
+//! assert!(v.measured(sim::verdict::Criterion::Reached) < 1.0);
+//! assert!(v.settling_time.unwrap() < 10.0);
 //! ```
 
-use crate::StepRecord;
+use crate::{Report, StepRecord};
 use serde::{Deserialize, Serialize};
 
-/// The thresholds of the verdict (see the module docs for their justification).
+/// The thresholds of the verdict: the scenario's `[verdict]` section (every field has its
+/// default, so a scenario without the section is judged as documented above).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct VerdictCriteria {
@@ -65,6 +77,154 @@ impl Default for VerdictCriteria {
     }
 }
 
+impl VerdictCriteria {
+    /// Checks every threshold under `r` (the scenario's `verdict` section).
+    pub fn validate(&self, r: &mut Report<'_>) {
+        r.positive("tolerance", self.tolerance);
+        r.non_negative("hold", self.hold);
+        for (key, v) in [
+            ("max_saturated_fraction", self.max_saturated_fraction),
+            ("chatter_deadband", self.chatter_deadband),
+            ("max_chatter_fraction", self.max_chatter_fraction),
+        ] {
+            if r.non_negative(key, v) && v > 1.0 {
+                r.bad(key, format_args!("{v} is a fraction: at most 1"));
+            }
+        }
+        if r.positive("drift_ratio", self.drift_ratio) && self.drift_ratio < 1.0 {
+            r.bad(
+                "drift_ratio",
+                format_args!(
+                    "{}: below 1 the initial estimate itself would count as drift",
+                    self.drift_ratio
+                ),
+            );
+        }
+    }
+}
+
+/// One criterion of the verdict (its name in `summary.json`, runs.csv and warnings).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Criterion {
+    /// The final distance ‖y_true − y_f‖ is within the tolerance.
+    Reached,
+    /// The distance stayed within the tolerance for the hold time at the end.
+    Settled,
+    /// The command saturated on at most the tolerated fraction of the steps.
+    Saturation,
+    /// ΔV changes sign at most at the tolerated rate.
+    Chatter,
+    /// θ̂ stays within its bound.
+    Drift,
+    /// Steps were simulated and the run lasts at least until t_f.
+    Timing,
+    /// The run reached its scheduled duration.
+    Finished,
+}
+
+impl Criterion {
+    /// The kebab-case name.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Criterion::Reached => "reached",
+            Criterion::Settled => "settled",
+            Criterion::Saturation => "saturation",
+            Criterion::Chatter => "chatter",
+            Criterion::Drift => "drift",
+            Criterion::Timing => "timing",
+            Criterion::Finished => "finished",
+        }
+    }
+
+    /// The unit of its measured value and threshold ("" for a fraction or a norm).
+    pub fn unit(self) -> &'static str {
+        match self {
+            Criterion::Reached => "px",
+            Criterion::Settled | Criterion::Timing | Criterion::Finished => "s",
+            Criterion::Chatter => "1/s",
+            Criterion::Saturation | Criterion::Drift => "",
+        }
+    }
+
+    /// What is measured, for tables (`amca compare`).
+    pub fn measures(self) -> &'static str {
+        match self {
+            Criterion::Reached => "final distance to y_f",
+            Criterion::Settled => "time within the tolerance at the end",
+            Criterion::Saturation => "fraction of steps saturated",
+            Criterion::Chatter => "sign changes of ΔV per second",
+            Criterion::Drift => "max ‖θ̂‖",
+            Criterion::Timing => "end of the run",
+            Criterion::Finished => "simulated time",
+        }
+    }
+}
+
+impl std::fmt::Display for Criterion {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl PartialEq<&str> for Criterion {
+    fn eq(&self, other: &&str) -> bool {
+        self.as_str() == *other
+    }
+}
+
+/// One criterion judged: what was measured, the threshold it was held to, and whether it
+/// holds.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Check {
+    /// The criterion.
+    pub criterion: Criterion,
+    /// The measured value (unit: [`Criterion::unit`]; NaN when it could not be measured).
+    pub measured: f64,
+    /// The threshold: a bound on `measured` (at most, or for `settled`, `timing` and
+    /// `finished`, at least).
+    pub threshold: f64,
+    /// Whether the criterion holds.
+    pub holds: bool,
+}
+
+impl Check {
+    /// The warning `amca run` prints when it fails: one plain sentence.
+    pub fn message(&self, c: &VerdictCriteria) -> String {
+        let (m, t) = (self.measured, self.threshold);
+        match self.criterion {
+            Criterion::Reached => format!(
+                "target not reached: the final distance to y_f is {m:.3} px (tolerance {t} px)"
+            ),
+            Criterion::Settled => format!(
+                "not settled: the distance to y_f is under {} px only for the last {m:.3} s (at least {t:.3} s required)",
+                c.tolerance
+            ),
+            Criterion::Saturation => format!(
+                "the command saturated {:.1} % of the time (at most {:.1} % tolerated)",
+                100.0 * m,
+                100.0 * t
+            ),
+            Criterion::Chatter => format!(
+                "the command chatters: ΔV changes sign {m:.0} times per second (threshold {t:.0}/s, i.e. {:.0} % of the control steps)",
+                100.0 * c.max_chatter_fraction
+            ),
+            Criterion::Drift => format!(
+                "θ̂ drifts: max ‖θ̂‖ = {m:.4} is beyond {t:.4}, {} times max(‖θ‖, ‖θ̂(0)‖)",
+                c.drift_ratio
+            ),
+            Criterion::Timing if m == 0.0 => {
+                "no control step was simulated (the duration is shorter than one control period)"
+                    .to_string()
+            }
+            Criterion::Timing => format!(
+                "the run ends at {m:.3} s, before the path does (t_f = {t} s): the target cannot be judged"
+            ),
+            Criterion::Finished => format!("the run stopped early, at {m:.3} s"),
+        }
+    }
+}
+
 /// What the verdict needs to know about the run besides its records.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct VerdictContext {
@@ -82,6 +242,9 @@ pub struct VerdictContext {
     pub theta_norm: f64,
     /// ‖θ̂(0)‖.
     pub theta_hat0_norm: f64,
+    /// Judge the distance to the target on the measured feature y instead of the true
+    /// projection y_true (a robot run, where the truth is not seen).
+    pub measured_position: bool,
 }
 
 impl VerdictContext {
@@ -97,76 +260,58 @@ impl VerdictContext {
             v_max: sc.v_max(),
             theta_norm: norm(&sc.true_parameters()),
             theta_hat0_norm: norm(sc.theta_hat0()),
+            measured_position: false,
         }
     }
 }
 
 /// The task verdict of one run (`summary.json` → `verdict`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default)]
 pub struct Verdict {
-    /// Every criterion holds and the run finished.
+    /// Every criterion holds and the run finished: the one success predicate of a run
+    /// (the paper's claims check is [`Summary::claims_hold`](crate::Summary::claims_hold)).
     pub pass: bool,
-    /// The criteria that failed, by name (`reached`, `settled`, `saturation`, `chatter`,
-    /// `drift`, `timing`, `finished`), in that order.
-    pub failed: Vec<String>,
+    /// The criteria that failed, in the order of [`Verdict::checks`].
+    pub failed: Vec<Criterion>,
     /// One plain sentence per failed criterion (what `amca run` prints as a warning).
     pub warnings: Vec<String>,
-    /// ‖y_true − y_f‖ ≤ tolerance at the last step.
-    pub reached: bool,
-    /// ‖y_true − y_f‖ at the last step, px (NaN without steps).
-    pub final_distance: f64,
-    /// The distance stayed under the tolerance for the hold time at the end.
-    pub settled: bool,
-    /// The time after which ‖y_true − y_f‖ ≤ tolerance until the end, s (None if the last
-    /// step is outside).
+    /// Every criterion judged, in order: reached, settled (only when reached), saturation,
+    /// chatter, drift, timing, finished. Without steps only what can be judged.
+    pub checks: Vec<Check>,
+    /// The settling time: the time after which ‖y_true − y_f‖ ≤ tolerance until the end, s
+    /// (None if the last step is outside). The one settling time of a run.
     pub settling_time: Option<f64>,
-    /// Fraction of steps in which an axis saturated.
-    pub saturated_fraction: f64,
-    /// Sign changes of ΔV per second (the larger of the two axes), 1/s.
-    pub chatter_rate: f64,
-    /// The chatter threshold, 1/s.
-    pub chatter_threshold: f64,
-    /// Chatter detected.
-    pub chatter: bool,
-    /// max_t ‖θ̂(t)‖.
-    pub theta_hat_norm_max: f64,
-    /// The drift bound on ‖θ̂‖.
-    pub theta_hat_norm_bound: f64,
-    /// θ̂ drifted beyond the bound.
-    pub drift: bool,
     /// The criteria used.
     pub criteria: VerdictCriteria,
 }
 
-impl Default for Verdict {
-    fn default() -> Self {
-        Self {
-            pass: false,
-            failed: Vec::new(),
-            warnings: Vec::new(),
-            reached: false,
-            final_distance: f64::NAN,
-            settled: false,
-            settling_time: None,
-            saturated_fraction: 0.0,
-            chatter_rate: 0.0,
-            chatter_threshold: 0.0,
-            chatter: false,
-            theta_hat_norm_max: 0.0,
-            theta_hat_norm_bound: 0.0,
-            drift: false,
-            criteria: VerdictCriteria::default(),
-        }
-    }
-}
-
 impl Verdict {
-    /// "Reached, no saturation, no chatter" (the success criterion of the tuning study).
-    pub fn clean(&self) -> bool {
-        self.reached
-            && !self.chatter
-            && self.saturated_fraction <= self.criteria.max_saturated_fraction
+    /// The check of `criterion`, if it was judged.
+    pub fn check(&self, criterion: Criterion) -> Option<&Check> {
+        self.checks.iter().find(|c| c.criterion == criterion)
+    }
+
+    /// The measured value of `criterion` (NaN if it was not judged).
+    pub fn measured(&self, criterion: Criterion) -> f64 {
+        self.check(criterion).map_or(f64::NAN, |c| c.measured)
+    }
+
+    /// The failed criteria's names joined by `sep` (empty when it passes).
+    pub fn failed_names(&self, sep: &str) -> String {
+        let names: Vec<&str> = self.failed.iter().map(|c| c.as_str()).collect();
+        names.join(sep)
+    }
+
+    /// Whether `criterion` was judged and failed.
+    pub fn fails(&self, criterion: Criterion) -> bool {
+        self.failed.contains(&criterion)
+    }
+
+    /// Whether none of `criteria` failed (a partial success, e.g. the tuning study's
+    /// "reached, no saturation, no chatter").
+    pub fn holds(&self, criteria: &[Criterion]) -> bool {
+        !criteria.iter().any(|c| self.fails(*c))
     }
 }
 
@@ -208,8 +353,13 @@ impl VerdictAccumulator {
     /// Adds one control step.
     #[inline]
     pub fn add(&mut self, s: &StepRecord) {
-        let d0 = s.y_true[0] - self.ctx.target[0];
-        let d1 = s.y_true[1] - self.ctx.target[1];
+        let y = if self.ctx.measured_position {
+            s.y
+        } else {
+            s.y_true
+        };
+        let d0 = y[0] - self.ctx.target[0];
+        let d1 = y[1] - self.ctx.target[1];
         let dist = (d0 * d0 + d1 * d1).sqrt();
         // NaN counts as outside.
         if dist.is_nan() || dist > self.criteria.tolerance {
@@ -246,129 +396,73 @@ impl VerdictAccumulator {
         let c = self.criteria;
         let ctx = &self.ctx;
         let h = ctx.period;
-        let mut failed: Vec<String> = Vec::new();
-        let mut warnings: Vec<String> = Vec::new();
-        let mut fail = |name: &str, why: String| {
-            failed.push(name.into());
-            warnings.push(why);
-        };
         let steps = self.steps;
         let n = steps.max(1) as f64;
-        let simulated = steps as f64 * h;
-        let final_distance = if steps == 0 {
-            f64::NAN
-        } else {
-            self.last_distance
+        let end = steps as f64 * h;
+        let mut checks = Vec::with_capacity(8);
+        let mut check = |criterion, measured: f64, threshold, holds| {
+            checks.push(Check {
+                criterion,
+                measured,
+                threshold,
+                holds,
+            });
         };
-        let reached = final_distance <= c.tolerance;
-        if !reached && steps > 0 {
-            fail(
-                "reached",
-                format!(
-                    "target not reached: the final distance to y_f is {final_distance:.3} px (tolerance {} px)",
-                    c.tolerance
-                ),
-            );
-        }
         let settling_time = match (steps, self.last_outside) {
             (0, _) => None,
             (_, None) => Some(0.0),
             (_, Some(t)) if t < self.last_t => Some(t + h),
             _ => None,
         };
-        let end = steps as f64 * h;
-        let hold = c.hold.min(0.5 * end);
-        let settled = settling_time.is_some_and(|ts| end - ts >= hold - 1e-9);
-        if !settled && reached {
-            fail(
-                "settled",
-                format!(
-                    "not settled: the distance to y_f is under {} px only for the last {:.3} s (at least {hold:.3} s required)",
-                    c.tolerance,
-                    settling_time.map_or(0.0, |ts| end - ts)
-                ),
-            );
+        if steps > 0 {
+            let d = self.last_distance;
+            let reached = d <= c.tolerance;
+            check(Criterion::Reached, d, c.tolerance, reached);
+            // Not reached implies not settled: judged only when reached.
+            if reached {
+                let hold = c.hold.min(0.5 * end);
+                let held = settling_time.map_or(0.0, |ts| end - ts);
+                check(Criterion::Settled, held, hold, held >= hold - 1e-9);
+            }
         }
         let saturated_fraction = self.saturated_steps as f64 / n;
-        if saturated_fraction > c.max_saturated_fraction {
-            fail(
-                "saturation",
-                format!(
-                    "the command saturated {:.1} % of the time (at most {:.1} % tolerated)",
-                    100.0 * saturated_fraction,
-                    100.0 * c.max_saturated_fraction
-                ),
-            );
-        }
+        check(
+            Criterion::Saturation,
+            saturated_fraction,
+            c.max_saturated_fraction,
+            saturated_fraction <= c.max_saturated_fraction,
+        );
         let changes = self.sign_changes[0].max(self.sign_changes[1]) as f64;
-        let chatter_rate = if simulated > 0.0 {
-            changes / simulated
-        } else {
-            0.0
-        };
+        let chatter_rate = if end > 0.0 { changes / end } else { 0.0 };
         let chatter_threshold = c.max_chatter_fraction / h;
-        let chatter = chatter_rate > chatter_threshold;
-        if chatter {
-            fail(
-                "chatter",
-                format!(
-                    "the command chatters: ΔV changes sign {chatter_rate:.0} times per second (threshold {chatter_threshold:.0}/s, i.e. {:.0} % of the control steps)",
-                    100.0 * c.max_chatter_fraction
-                ),
-            );
-        }
+        check(
+            Criterion::Chatter,
+            chatter_rate,
+            chatter_threshold,
+            chatter_rate <= chatter_threshold,
+        );
         let bound = c.drift_ratio * ctx.theta_norm.max(ctx.theta_hat0_norm);
-        let drift = self.theta_norm_max.is_nan() || self.theta_norm_max > bound;
-        if drift {
-            fail(
-                "drift",
-                format!(
-                    "θ̂ drifts: max ‖θ̂‖ = {:.4} is {:.1} times ‖θ‖ = {:.4} (bound {} ×)",
-                    self.theta_norm_max,
-                    self.theta_norm_max / ctx.theta_norm.max(f64::MIN_POSITIVE),
-                    ctx.theta_norm,
-                    c.drift_ratio
-                ),
-            );
-        }
-        if steps == 0 {
-            fail(
-                "timing",
-                format!(
-                    "no control step was simulated (duration {} s, h = {h} s)",
-                    ctx.duration
-                ),
-            );
-        } else if finished && end < ctx.t_f - 1e-9 {
-            fail(
-                "timing",
-                format!(
-                    "the run ends at {end:.3} s, before the path does (t_f = {} s): the target cannot be judged",
-                    ctx.t_f
-                ),
-            );
-        }
-        if !finished {
-            fail(
-                "finished",
-                format!("the run stopped early, at {simulated:.3} s"),
-            );
-        }
+        let drifts = self.theta_norm_max.is_nan() || self.theta_norm_max > bound;
+        check(Criterion::Drift, self.theta_norm_max, bound, !drifts);
+        let timely = steps > 0 && !(finished && end < ctx.t_f - 1e-9);
+        check(Criterion::Timing, end, ctx.t_f, timely);
+        check(Criterion::Finished, end, ctx.duration, finished);
+        let failed: Vec<Criterion> = checks
+            .iter()
+            .filter(|k| !k.holds)
+            .map(|k| k.criterion)
+            .collect();
+        let warnings = checks
+            .iter()
+            .filter(|k| !k.holds)
+            .map(|k| k.message(&c))
+            .collect();
         Verdict {
             pass: failed.is_empty(),
             failed,
             warnings,
-            reached,
-            final_distance,
-            settled,
+            checks,
             settling_time,
-            saturated_fraction,
-            chatter_rate,
-            chatter_threshold,
-            chatter,
-            theta_hat_norm_max: self.theta_norm_max,
-            theta_hat_norm_bound: bound,
-            drift,
             criteria: c,
         }
     }
@@ -388,6 +482,7 @@ mod tests {
             v_max: 10.0,
             theta_norm: 1.0,
             theta_hat0_norm: 0.0,
+            measured_position: false,
         }
     }
 
@@ -430,8 +525,12 @@ mod tests {
             200,
         );
         assert!(v.pass, "{:?}", v.warnings);
-        assert!(v.clean());
-        assert_eq!(v.chatter_rate, 0.0);
+        assert!(v.holds(&[
+            Criterion::Reached,
+            Criterion::Saturation,
+            Criterion::Chatter
+        ]));
+        assert_eq!(v.measured(Criterion::Chatter), 0.0);
         // Distance 58.3 a ≤ 1 px from a ≤ 1/58.3: k ≥ 20 ln(58.3) = 81.3 → 82 → t = 0.82 s.
         let ts = v.settling_time.unwrap();
         assert!((ts - 0.82).abs() < 1e-9, "{ts}");
@@ -442,7 +541,7 @@ mod tests {
         // Never reaches: 5 px away at the end.
         let v = judge(|k| step(k, [105.0, 200.0], [0.0; 2], 0.5), 200);
         assert_eq!(v.failed, ["reached"]);
-        assert!((v.final_distance - 5.0).abs() < 1e-12);
+        assert!((v.measured(Criterion::Reached) - 5.0).abs() < 1e-12);
         // Reaches only at the last step: not settled.
         let v = judge(
             |k| {
@@ -468,12 +567,8 @@ mod tests {
             },
             200,
         );
-        assert!(
-            v.failed.contains(&"saturation".to_string()),
-            "{:?}",
-            v.failed
-        );
-        assert!((v.saturated_fraction - 0.1).abs() < 1e-12);
+        assert!(v.failed.contains(&Criterion::Saturation), "{:?}", v.failed);
+        assert!((v.measured(Criterion::Saturation) - 0.1).abs() < 1e-12);
         // ±1 V alternating every step: 199 sign changes in 2 s, threshold 0.3/h = 30/s.
         let v = judge(
             |k| {
@@ -488,9 +583,9 @@ mod tests {
         );
         assert_eq!(v.failed, ["chatter"]);
         assert!(
-            (v.chatter_rate - 198.0 / 2.0).abs() < 1e-9,
+            (v.measured(Criterion::Chatter) - 198.0 / 2.0).abs() < 1e-9,
             "{}",
-            v.chatter_rate
+            v.measured(Criterion::Chatter)
         );
         // The same alternation under the dead band (0.05 V_max = 0.5 V): no chatter.
         let v = judge(
@@ -520,6 +615,6 @@ mod tests {
         assert_eq!(v.failed, ["timing"]);
         let mut acc = VerdictAccumulator::new(VerdictCriteria::default(), ctx());
         acc.add(&step(0, [100.0, 200.0], [0.0; 2], 0.5));
-        assert!(acc.finish(false).failed.contains(&"finished".to_string()));
+        assert!(acc.finish(false).failed.contains(&Criterion::Finished));
     }
 }

@@ -179,7 +179,7 @@ fn rho_v_predicts_the_paper_runs_peak_voltage_and_the_residual_bounds_its_final_
         assert!(*v < p + 0.5, "{i}: {v} vs {p}");
     }
     // The quasi-static residual sag is an upper bound (the σ term also integrates it away).
-    let final_distance = s.verdict.final_distance;
+    let final_distance = s.verdict.measured(sim::Criterion::Reached);
     assert!(
         final_distance <= m.residual,
         "{final_distance} vs {}",

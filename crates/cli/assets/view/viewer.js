@@ -108,9 +108,12 @@
       var cb = el("input", { type: "checkbox", "data-run": String(k) });
       cb.checked = true;
       cb.addEventListener("change", function () { r.visible = cb.checked; redrawStatic(); draw(); });
-      var text = r.label + (r.status && r.status !== "ok" ? " (" + r.status + ")" : "") +
+      var verdict = r.verdict ? (r.verdict.pass ? " · verdict pass" : " · verdict FAIL: " + r.verdict.failed.join(", ")) : "";
+      var text = r.label + (r.status && r.status !== "ok" ? " (" + r.status + ")" : "") + verdict +
         (r.meta.from_file ? "" : " · default scenario");
-      legend.appendChild(el("label", {}, [cb, el("span", { className: "swatch", style: "background:" + r.color }), el("span", { text: text })]));
+      var label = el("label", {}, [cb, el("span", { className: "swatch", style: "background:" + r.color }), el("span", { text: text })]);
+      if (r.verdict && r.verdict.warnings.length) { label.title = r.verdict.warnings.join("\n"); }
+      legend.appendChild(label);
     });
 
     // Controls.

@@ -100,6 +100,19 @@ class Run:
         """Whether the run finished (``summary["status"] == "ok"``)."""
         return self.summary.get("status") == "ok"
 
+    @property
+    def verdict(self) -> Dict[str, Any]:
+        """The task verdict (``summary["verdict"]``): ``pass`` (bool), ``failed`` (the failed
+        criteria's names), ``warnings`` (a sentence each), ``checks`` (every criterion judged:
+        ``criterion``, ``measured``, ``threshold``, ``holds``), ``settling_time`` and the
+        ``criteria`` (the scenario's ``[verdict]`` thresholds)."""
+        return self.summary.get("verdict") or {}
+
+    @property
+    def passed(self) -> bool:
+        """Whether the task verdict passes (``verdict["pass"]``)."""
+        return bool(self.verdict.get("pass", False))
+
     def __getitem__(self, name: str) -> np.ndarray:
         try:
             return self._data[name]
@@ -132,7 +145,12 @@ class Run:
 
     def __repr__(self) -> str:
         status = self.summary.get("status")
-        return f"<amca.Run {status}: {len(self)} rows x {len(self._columns)} columns>"
+        failed = self.verdict.get("failed") or []
+        verdict = "pass" if self.passed else "fail (" + ", ".join(failed) + ")"
+        return (
+            f"<amca.Run {status}, verdict {verdict}: "
+            f"{len(self)} rows x {len(self._columns)} columns>"
+        )
 
 
 def run(scenario: ScenarioLike = None, overrides: Overrides = None) -> Run:
@@ -245,9 +263,12 @@ def sweep(
     -------
     list of dict, or pandas.DataFrame
         One row per run, in run order, keyed by the ``runs.csv`` columns: ``run``, the
-        variant and the varied TOML paths, ``status``, ``failure_cause`` (None when it
-        finished), ``failure_time``, ``max_e1``, ..., ``claims_hold`` (missing numbers are
-        NaN). A ``pandas.DataFrame`` with those columns when pandas is installed.
+        variant and the varied values (one key per element of an array path:
+        ``gains.k_p[0]``, ``gains.k_p[1]``), then ``status``, ``failure_cause`` (None when
+        it finished), ``failure_time``, ``max_e1``, ..., ``claims_hold``, ``verdict``
+        (``"pass"`` or ``"fail"``), ``verdict_failed`` (the failed criteria,
+        ``;``-separated; None when it passes). Missing numbers are NaN, missing text None.
+        A ``pandas.DataFrame`` with those columns when pandas is installed.
 
     Raises
     ------
