@@ -173,3 +173,47 @@ fn tune_keeps_the_paper_gains_close_and_fixes_a_light_arm() {
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
 }
+
+#[test]
+fn the_overshoot_criterion_is_settable_and_reaches_every_reader() {
+    // The paper run goes 0.77 px past y_f along the move: a 0.5 px bound fails it.
+    let dir = tmp("overshoot");
+    let out = dir.join("tight");
+    let tight = [
+        "run",
+        paper().leak() as &str,
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "verdict.max_overshoot=0.5",
+    ];
+    let o = amca(&tight);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stderr).contains("warning: the target overshoots"),
+        "{}",
+        text(&o.stderr)
+    );
+    let mut strict = tight.to_vec();
+    strict.push("--strict");
+    assert_eq!(amca(&strict).status.code(), Some(3));
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["verdict"]["failed"], serde_json::json!(["overshoot"]));
+    // The default bound passes; compare shows both, with the measured overshoot.
+    let base = dir.join("paper");
+    let o = amca(&["run", &paper(), "--out", base.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0));
+    let o = amca(&["compare", base.to_str().unwrap(), out.to_str().unwrap()]);
+    let table = text(&o.stdout);
+    assert!(table.contains("fail (overshoot)"), "{table}");
+    assert!(table.contains("verdict overshoot"), "{table}");
+    // A negative bound is bad input, named by its path.
+    let o = amca(&["check", &paper(), "--set", "verdict.max_overshoot=-1"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o.stderr).contains("verdict.max_overshoot"),
+        "{}",
+        text(&o.stderr)
+    );
+}

@@ -10,6 +10,7 @@
 //! |---|---|---|
 //! | `reached` | the final distance ‖y_true − y_f‖ > tolerance | 1 px |
 //! | `settled` | ‖y_true − y_f‖ does not stay ≤ tolerance for the last `hold` s | 0.5 s |
+//! | `overshoot` | the true feature goes past y_f, along the move y_f − y(0), by more than the bound | 2 px |
 //! | `saturation` | the fraction of steps with an axis saturated > bound | 1 % |
 //! | `chatter` | sign changes of ΔV (|ΔV| > 5 % V_max) on > 30 % of the steps | 0.3 / h per second |
 //! | `drift` | max_t ‖θ̂(t)‖ > 5 · max(‖θ‖, ‖θ̂(0)‖) | 5 |
@@ -53,6 +54,9 @@ pub struct VerdictCriteria {
     /// How long the distance must stay under the tolerance at the end of the run, s
     /// (capped at half the run).
     pub hold: f64,
+    /// Largest tolerated overshoot: how far the feature may go past y_f along the direction
+    /// of the move y_f − y(0), px.
+    pub max_overshoot: f64,
     /// Largest tolerated fraction of steps with an axis saturated.
     pub max_saturated_fraction: f64,
     /// A step counts for chatter only when |ΔV_i| exceeds this fraction of V_max.
@@ -69,6 +73,7 @@ impl Default for VerdictCriteria {
         Self {
             tolerance: 1.0,
             hold: 0.5,
+            max_overshoot: 2.0,
             max_saturated_fraction: 0.01,
             chatter_deadband: 0.05,
             max_chatter_fraction: 0.3,
@@ -82,6 +87,7 @@ impl VerdictCriteria {
     pub fn validate(&self, r: &mut Report<'_>) {
         r.positive("tolerance", self.tolerance);
         r.non_negative("hold", self.hold);
+        r.non_negative("max_overshoot", self.max_overshoot);
         for (key, v) in [
             ("max_saturated_fraction", self.max_saturated_fraction),
             ("chatter_deadband", self.chatter_deadband),
@@ -111,6 +117,8 @@ pub enum Criterion {
     Reached,
     /// The distance stayed within the tolerance for the hold time at the end.
     Settled,
+    /// The feature went past y_f, along the move, by at most the bound.
+    Overshoot,
     /// The command saturated on at most the tolerated fraction of the steps.
     Saturation,
     /// ΔV changes sign at most at the tolerated rate.
@@ -129,6 +137,7 @@ impl Criterion {
         match self {
             Criterion::Reached => "reached",
             Criterion::Settled => "settled",
+            Criterion::Overshoot => "overshoot",
             Criterion::Saturation => "saturation",
             Criterion::Chatter => "chatter",
             Criterion::Drift => "drift",
@@ -140,7 +149,7 @@ impl Criterion {
     /// The unit of its measured value and threshold ("" for a fraction or a norm).
     pub fn unit(self) -> &'static str {
         match self {
-            Criterion::Reached => "px",
+            Criterion::Reached | Criterion::Overshoot => "px",
             Criterion::Settled | Criterion::Timing | Criterion::Finished => "s",
             Criterion::Chatter => "1/s",
             Criterion::Saturation | Criterion::Drift => "",
@@ -152,6 +161,7 @@ impl Criterion {
         match self {
             Criterion::Reached => "final distance to y_f",
             Criterion::Settled => "time within the tolerance at the end",
+            Criterion::Overshoot => "largest distance past y_f along the move",
             Criterion::Saturation => "fraction of steps saturated",
             Criterion::Chatter => "sign changes of ΔV per second",
             Criterion::Drift => "max ‖θ̂‖",
@@ -199,6 +209,9 @@ impl Check {
             Criterion::Settled => format!(
                 "not settled: the distance to y_f is under {} px only for the last {m:.3} s (at least {t:.3} s required)",
                 c.tolerance
+            ),
+            Criterion::Overshoot => format!(
+                "the target overshoots: the feature goes {m:.3} px past y_f along the move (at most {t} px)"
             ),
             Criterion::Saturation => format!(
                 "the command saturated {:.1} % of the time (at most {:.1} % tolerated)",
@@ -276,7 +289,7 @@ pub struct Verdict {
     pub failed: Vec<Criterion>,
     /// One plain sentence per failed criterion (what `amca run` prints as a warning).
     pub warnings: Vec<String>,
-    /// Every criterion judged, in order: reached, settled (only when reached), saturation,
+    /// Every criterion judged, in order: reached, settled (only when reached), overshoot, saturation,
     /// chatter, drift, timing, finished. Without steps only what can be judged.
     pub checks: Vec<Check>,
     /// The settling time: the time after which ‖y_true − y_f‖ ≤ tolerance until the end, s
@@ -326,6 +339,11 @@ pub struct VerdictAccumulator {
     last_distance: f64,
     /// Time of the last step with the distance above the tolerance.
     last_outside: Option<f64>,
+    /// The unit direction of the move, (y_f − y(0)) / ‖y_f − y(0)‖ (zero for no move),
+    /// from the first step.
+    direction: Option<[f64; 2]>,
+    /// The largest (y − y_f) · direction so far, px (0 at least).
+    overshoot: f64,
     last_u: Option<[f64; 2]>,
     last_sign: [i8; 2],
     sign_changes: [u64; 2],
@@ -343,6 +361,8 @@ impl VerdictAccumulator {
             last_t: 0.0,
             last_distance: f64::NAN,
             last_outside: None,
+            direction: None,
+            overshoot: 0.0,
             last_u: None,
             last_sign: [0; 2],
             sign_changes: [0; 2],
@@ -366,6 +386,16 @@ impl VerdictAccumulator {
             self.last_outside = Some(s.t);
         }
         self.last_distance = dist;
+        let dir = *self.direction.get_or_insert_with(|| {
+            let (m0, m1) = (-d0, -d1);
+            let n = (m0 * m0 + m1 * m1).sqrt();
+            if n > 0.0 { [m0 / n, m1 / n] } else { [0.0; 2] }
+        });
+        let past = d0 * dir[0] + d1 * dir[1];
+        // NaN counts as an overshoot.
+        if past.is_nan() || past > self.overshoot {
+            self.overshoot = past;
+        }
         if s.saturated[0] || s.saturated[1] {
             self.saturated_steps += 1;
         }
@@ -424,6 +454,15 @@ impl VerdictAccumulator {
                 let held = settling_time.map_or(0.0, |ts| end - ts);
                 check(Criterion::Settled, held, hold, held >= hold - 1e-9);
             }
+        }
+        if steps > 0 {
+            let o = self.overshoot;
+            check(
+                Criterion::Overshoot,
+                o,
+                c.max_overshoot,
+                o <= c.max_overshoot,
+            );
         }
         let saturated_fraction = self.saturated_steps as f64 / n;
         check(
@@ -603,6 +642,50 @@ mod tests {
         // θ̂ growing to 6 ‖θ‖.
         let v = judge(|k| step(k, [100.0, 200.0], [0.0; 2], 0.03 * k as f64), 200);
         assert_eq!(v.failed, ["drift"]);
+    }
+
+    #[test]
+    fn overshoot_is_measured_along_the_move() {
+        // From (150, 200) to (100, 200): the move is −x. Going to x = 97 is 3 px past y_f;
+        // a sideways excursion (y = 210) is not an overshoot.
+        let path = |k: u64| {
+            let x = match k {
+                0..=49 => 150.0 - k as f64,
+                50..=59 => 97.0,
+                _ => 100.0,
+            };
+            let y = if (20..30).contains(&k) { 210.0 } else { 200.0 };
+            step(k, [x, y], [0.0; 2], 0.5)
+        };
+        let v = judge(path, 200);
+        assert_eq!(v.failed, ["overshoot"]);
+        let o = v.check(Criterion::Overshoot).unwrap();
+        assert!((o.measured - 3.0).abs() < 1e-12, "{o:?}");
+        assert_eq!(o.threshold, 2.0);
+        // Within the bound (1 px past), or with the bound raised: it passes.
+        let v = judge(
+            |k| {
+                step(
+                    k,
+                    [if k < 50 { 150.0 - k as f64 } else { 99.0 }, 200.0],
+                    [0.0; 2],
+                    0.5,
+                )
+            },
+            200,
+        );
+        assert!(v.check(Criterion::Overshoot).unwrap().holds);
+        let mut acc = VerdictAccumulator::new(
+            VerdictCriteria {
+                max_overshoot: 3.5,
+                ..VerdictCriteria::default()
+            },
+            ctx(),
+        );
+        for k in 0..200 {
+            acc.add(&path(k));
+        }
+        assert!(acc.finish(true).pass);
     }
 
     #[test]
