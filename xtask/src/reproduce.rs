@@ -133,7 +133,7 @@ fn run_scenario(name: &'static str, file: &'static str, opts: &Options) -> Resul
 /// The run as the figure module reads it.
 pub fn run_series(run: &Run, label: &str) -> RunSeries {
     let col = |f: &dyn Fn(&StepRecord) -> f64| run.rows.iter().map(f).collect::<Vec<_>>();
-    let n_theta = run.rows.first().map_or(0, |r| r.n_theta);
+    let n_theta = run.rows.first().map_or(0, |r| r.theta().len());
     RunSeries {
         label: label.into(),
         t: col(&|r| r.t),
@@ -141,7 +141,7 @@ pub fn run_series(run: &Run, label: &str) -> RunSeries {
         y_d: [col(&|r| r.y_d[0]), col(&|r| r.y_d[1])],
         e: [col(&|r| r.e[0]), col(&|r| r.e[1])],
         u: [col(&|r| r.u[0]), col(&|r| r.u[1])],
-        theta_hat: (0..n_theta).map(|j| col(&|r| r.theta_hat[j])).collect(),
+        theta_hat: (0..n_theta).map(|j| col(&|r| r.theta()[j])).collect(),
         true_theta: run.summary.true_theta.clone(),
         v_max: run.scenario.v_max(),
         duration: run.summary.simulated_time,
@@ -184,7 +184,7 @@ pub fn claims(paper: &Run, ideal: &Run) -> Vec<Claim> {
         .rows
         .iter()
         .filter(|r| r.t >= duration - 1.0 - 1e-9)
-        .copied()
+        .cloned()
         .collect();
     let tail = max_abs(&last_second, |r| r.e[0]).max(max_abs(&last_second, |r| r.e[1]));
     let peak = s.max_abs_error[0].max(s.max_abs_error[1]);

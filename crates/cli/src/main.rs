@@ -25,24 +25,6 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
-/// Columns of run.csv (`amca run --help` prints them).
-pub const RUN_CSV_COLUMNS: &str = "\
-run.csv: one row per recorded control step (every record.decimation-th), columns:
-  t            time t_k, s
-  q1 q2        true joint positions, rad
-  qd1 qd2      true joint velocities, rad/s
-  y1 y2        the image feature of the received (held) frame, px
-  yd1 yd2      desired feature y_d(t_k), px
-  e1 e2        e = y - y_d, px
-  u1 u2        commanded voltage after saturation, V
-  tau1 tau2    torque applied to the plant (amplifier K_a sat(u) plus disturbances), N·m
-  theta1..N    θ̂ used by this step's command (N = 8 in torque mode, 11 in voltage mode)
-  yt1 yt2      true projection of the end effector at t_k (no noise, no latency), px
-  sat1 sat2    1 if axis i saturated at this step, else 0
-  frame        1 if a new camera frame arrived at this step, else 0
-Numbers are in shortest round-trip form (parse back to the same f64).
-Files are committed together with complete.json written last; readers check it.";
-
 #[derive(Parser)]
 #[command(
     name = "amca",
@@ -59,7 +41,7 @@ struct Cli {
 enum Command {
     /// Run a scenario; write run.csv, summary.json and scenario.toml (resolved) to --out
     /// and print the summary.
-    #[command(after_help = RUN_CSV_COLUMNS)]
+    #[command(after_help = sim::run_columns_help())]
     Run {
         /// The scenario file (TOML).
         scenario: PathBuf,

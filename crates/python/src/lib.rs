@@ -202,20 +202,23 @@ fn looks_like_path(text: &str) -> bool {
         && (Path::new(text).is_file() || text.trim_end().ends_with(".toml"))
 }
 
-/// Records every `decimation`-th step straight into one `Vec<f64>` per `run.csv` column.
+/// Records every `decimation`-th step straight into one `Vec<f64>` per `run.csv` column
+/// (the columns of [`sim::RUN_COLUMNS`]; flags as 0.0/1.0, an empty cell as NaN).
 struct Columns {
+    columns: Vec<(String, &'static sim::RunColumn, usize)>,
     cols: Vec<Vec<f64>>,
-    n_theta: usize,
     decimation: u64,
     seen: u64,
 }
 
 impl Columns {
     fn new(n_theta: usize, decimation: u32, capacity: usize) -> Self {
-        let n = 20 + n_theta;
+        let columns = sim::run_columns(n_theta);
         Self {
-            cols: (0..n).map(|_| Vec::with_capacity(capacity)).collect(),
-            n_theta,
+            cols: (0..columns.len())
+                .map(|_| Vec::with_capacity(capacity))
+                .collect(),
+            columns,
             decimation: u64::from(decimation.max(1)),
             seen: 0,
         }
@@ -226,24 +229,9 @@ impl Recorder for Columns {
     #[inline]
     fn record(&mut self, s: &StepRecord) -> io::Result<()> {
         if self.seen.is_multiple_of(self.decimation) {
-            // The order of sim::csv_header.
-            let fixed = [
-                s.t, s.q[0], s.q[1], s.qd[0], s.qd[1], s.y[0], s.y[1], s.y_d[0], s.y_d[1], s.e[0],
-                s.e[1], s.u[0], s.u[1], s.tau[0], s.tau[1],
-            ];
-            for (c, v) in self.cols.iter_mut().zip(fixed) {
-                c.push(v);
+            for ((_, c, i), out) in self.columns.iter().zip(&mut self.cols) {
+                out.push((c.value)(s, *i).unwrap_or(f64::NAN));
             }
-            for (i, th) in s.theta().iter().enumerate() {
-                self.cols[15 + i].push(*th);
-            }
-            let n = self.n_theta;
-            self.cols[15 + n].push(s.y_true[0]);
-            self.cols[16 + n].push(s.y_true[1]);
-            let flag = |b: bool| if b { 1.0 } else { 0.0 };
-            self.cols[17 + n].push(flag(s.saturated[0]));
-            self.cols[18 + n].push(flag(s.saturated[1]));
-            self.cols[19 + n].push(flag(s.new_frame));
         }
         self.seen += 1;
         Ok(())
@@ -271,15 +259,12 @@ fn run<'py>(
     let n_theta = sc.n_theta();
     let decimation = sc.decimation();
     let capacity = usize::try_from(sc.steps() / u64::from(decimation.max(1)) + 1).unwrap_or(0);
-    let (cols, outcome) = py.detach(|| {
+    let (names, cols, outcome) = py.detach(|| {
         let mut rec = Columns::new(n_theta, decimation, capacity);
         let outcome = sim::run(&sc, &mut rec);
-        (rec.cols, outcome)
+        let names: Vec<String> = rec.columns.into_iter().map(|c| c.0).collect();
+        (names, rec.cols, outcome)
     });
-    let names: Vec<String> = sim::csv_header(n_theta)
-        .split(',')
-        .map(str::to_string)
-        .collect();
     let arrays = cols.into_iter().map(|c| c.into_pyarray(py)).collect();
     let summary = serde_json::to_string(&outcome.summary)
         .map_err(|e| PyValueError::new_err(format!("summary: {e}")))?;

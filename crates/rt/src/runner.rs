@@ -6,7 +6,7 @@ use crate::os::{RealtimeSetup, make_normal, make_realtime};
 use crate::timing::{Histogram, Timing};
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
-use sim::{DynServo, MAX_THETA, StepRecord};
+use sim::{DynServo, StepRecord, ThetaHat};
 use std::time::{Duration, Instant};
 
 /// Most control steps a run records (10 min at 1 kHz, ~150 MB; the record buffer is
@@ -296,10 +296,7 @@ impl Runner {
                     y: Vector2::from(f.y),
                     frame_time: f.capture_time,
                 };
-                let mut theta_hat = [0.0; MAX_THETA];
-                let p = servo.parameters();
-                let n_theta = p.len().min(MAX_THETA);
-                theta_hat[..n_theta].copy_from_slice(&p[..n_theta]);
+                let theta_hat = ThetaHat::from_slice(servo.parameters());
                 let law_start = Instant::now();
                 let out = servo.step(&m, &mut |_, _| {});
                 law_time.add(law_start.elapsed());
@@ -354,7 +351,6 @@ impl Runner {
                     saturated: cmd.saturated,
                     tau: [f64::NAN; 2],
                     theta_hat,
-                    n_theta,
                     new_frame: f.number != last_frame,
                 });
                 last_frame = f.number;

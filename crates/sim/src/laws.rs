@@ -8,8 +8,8 @@
 //! gains of its own, a section here (and its field in [`crate::ScenarioFile`]); then one
 //! arm of [`LawSpec::dispatch`].
 
-use crate::MAX_THETA;
 use crate::SimError;
+use crate::ThetaHat;
 use crate::plant::{JointState, Scheme, TruePlant, rk4};
 use crate::report::Report;
 use crate::scenario::ScenarioFile;
@@ -571,23 +571,18 @@ where
 }
 
 /// What the loop records of a command.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Command {
     pub volts: Vector2<f64>,
     pub saturated: [bool; 2],
-    pub theta_hat: [f64; MAX_THETA],
-    pub n_theta: usize,
+    pub theta_hat: ThetaHat,
 }
 
 fn command<S>(out: &amca::Output<S>, parameters: &[f64]) -> Command {
-    let mut theta_hat = [0.0; MAX_THETA];
-    let n = parameters.len().min(MAX_THETA);
-    theta_hat[..n].copy_from_slice(&parameters[..n]);
     Command {
         volts: out.volts,
         saturated: out.saturated,
-        theta_hat,
-        n_theta: n,
+        theta_hat: ThetaHat::from_slice(parameters),
     }
 }
 

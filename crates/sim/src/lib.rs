@@ -58,8 +58,9 @@ pub use laws::{
 };
 pub use plant::{JointState, Scheme, TruePlant, rk4};
 pub use record::{
-    CLAIM_FINAL_ERROR_PX, CsvRecorder, MAX_THETA, Recorder, RunStatus, Series, StepRecord, Summary,
-    SummaryAccumulator, csv_header,
+    CLAIM_FINAL_ERROR_PX, CsvRecorder, INLINE_THETA, RUN_COLUMNS, Recorder, RunColumn, RunStatus,
+    Series, Span, StepRecord, Summary, SummaryAccumulator, ThetaHat, csv_header,
+    csv_row_from_schema, run_columns, run_columns_help, run_columns_markdown,
 };
 pub use report::{Issue, Report};
 pub use scenario::*;

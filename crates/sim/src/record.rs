@@ -6,11 +6,62 @@ use serde::{Deserialize, Serialize};
 use std::io::{self, Write};
 use std::path::Path;
 
-/// The largest number of parameters any controller estimates (voltage mode: 11).
-pub const MAX_THETA: usize = 11;
+/// Parameters a [`ThetaHat`] holds without allocating (the arm models here have 8 to 11).
+pub const INLINE_THETA: usize = 16;
+
+/// θ̂ of one step, of any length: inline up to [`INLINE_THETA`] values (no allocation),
+/// on the heap beyond.
+#[derive(Clone, PartialEq)]
+pub struct ThetaHat(ThetaRepr);
+
+#[derive(Clone, PartialEq)]
+enum ThetaRepr {
+    Inline([f64; INLINE_THETA], usize),
+    Heap(Vec<f64>),
+}
+
+impl ThetaHat {
+    /// A copy of `values`.
+    pub fn from_slice(values: &[f64]) -> Self {
+        if values.len() <= INLINE_THETA {
+            let mut a = [0.0; INLINE_THETA];
+            a[..values.len()].copy_from_slice(values);
+            ThetaHat(ThetaRepr::Inline(a, values.len()))
+        } else {
+            ThetaHat(ThetaRepr::Heap(values.to_vec()))
+        }
+    }
+
+    /// The values.
+    pub fn as_slice(&self) -> &[f64] {
+        match &self.0 {
+            ThetaRepr::Inline(a, n) => &a[..*n],
+            ThetaRepr::Heap(v) => v,
+        }
+    }
+}
+
+impl Default for ThetaHat {
+    fn default() -> Self {
+        ThetaHat(ThetaRepr::Inline([0.0; INLINE_THETA], 0))
+    }
+}
+
+impl std::fmt::Debug for ThetaHat {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.as_slice().fmt(f)
+    }
+}
+
+impl std::ops::Deref for ThetaHat {
+    type Target = [f64];
+    fn deref(&self) -> &[f64] {
+        self.as_slice()
+    }
+}
 
 /// Everything recorded at one control instant t_k (before the plant moves on).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct StepRecord {
     /// t_k, s.
     pub t: f64,
@@ -32,10 +83,8 @@ pub struct StepRecord {
     pub saturated: [bool; 2],
     /// The torque applied to the plant at t_k (amplifier plus disturbances), N·m.
     pub tau: [f64; 2],
-    /// θ̂ used by this step's command (first `n_theta` entries).
-    pub theta_hat: [f64; MAX_THETA],
-    /// Number of valid entries of `theta_hat`.
-    pub n_theta: usize,
+    /// θ̂ used by this step's command (every parameter of the law).
+    pub theta_hat: ThetaHat,
     /// Whether a new frame arrived at this instant.
     pub new_frame: bool,
 }
@@ -43,7 +92,7 @@ pub struct StepRecord {
 impl StepRecord {
     /// θ̂ as a slice.
     pub fn theta(&self) -> &[f64] {
-        &self.theta_hat[..self.n_theta]
+        self.theta_hat.as_slice()
     }
 }
 
@@ -85,7 +134,7 @@ impl Recorder for Series {
     #[inline]
     fn record(&mut self, step: &StepRecord) -> io::Result<()> {
         if self.seen.is_multiple_of(self.decimation) {
-            self.rows.push(*step);
+            self.rows.push(step.clone());
         }
         self.seen += 1;
         Ok(())
@@ -100,17 +149,224 @@ impl<A: Recorder, B: Recorder> Recorder for (A, B) {
     }
 }
 
-/// The CSV header for `n_theta` parameters: `t,q1,q2,qd1,qd2,y1,y2,yd1,yd2,e1,e2,u1,u2,
-/// tau1,tau2,theta1,…,thetaN,yt1,yt2,sat1,sat2,frame` (`yt` is the true projection at t,
-/// `y` the received frame; `sat1`, `sat2`, `frame` are 0/1 flags, appended last so that
-/// readers of the older columns keep working). Units: README, section "run.csv".
-pub fn csv_header(n_theta: usize) -> String {
-    let mut h = String::from("t,q1,q2,qd1,qd2,y1,y2,yd1,yd2,e1,e2,u1,u2,tau1,tau2");
-    for i in 1..=n_theta {
-        h.push_str(&format!(",theta{i}"));
+/// How many columns one field of `run.csv` spans.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Span {
+    /// One column, named as the field.
+    One,
+    /// One per axis: `name1`, `name2`.
+    Axes,
+    /// One per estimated parameter: `name1` … `nameN`, N = the law's parameter count.
+    Theta,
+}
+
+/// One field of `run.csv`: its name, span, unit, meaning and value.
+pub struct RunColumn {
+    /// The column name, or the stem of numbered columns (`q` → `q1`, `q2`).
+    pub name: &'static str,
+    /// How many columns it spans.
+    pub span: Span,
+    /// The unit, as the README's table writes it.
+    pub unit: &'static str,
+    /// What it is.
+    pub what: &'static str,
+    /// Element `i` of a step (flags are 0.0 or 1.0); None: empty in this run.
+    pub value: fn(&StepRecord, usize) -> Option<f64>,
+    /// Written as `0`/`1`.
+    pub flag: bool,
+}
+
+impl std::fmt::Debug for RunColumn {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RunColumn")
+            .field("name", &self.name)
+            .finish()
     }
-    h.push_str(",yt1,yt2,sat1,sat2,frame");
-    h
+}
+
+const fn col(
+    name: &'static str,
+    span: Span,
+    unit: &'static str,
+    what: &'static str,
+    value: fn(&StepRecord, usize) -> Option<f64>,
+) -> RunColumn {
+    RunColumn {
+        name,
+        span,
+        unit,
+        what,
+        value,
+        flag: false,
+    }
+}
+
+const fn flag(
+    name: &'static str,
+    span: Span,
+    what: &'static str,
+    value: fn(&StepRecord, usize) -> Option<f64>,
+) -> RunColumn {
+    RunColumn {
+        name,
+        span,
+        unit: "0/1",
+        what,
+        value,
+        flag: true,
+    }
+}
+
+fn bit(b: bool) -> Option<f64> {
+    Some(if b { 1.0 } else { 0.0 })
+}
+
+/// The schema of `run.csv`, defined once: the header ([`csv_header`]), the writer
+/// ([`CsvRecorder`], checked against it by a test), Python's `Run` columns, the README's
+/// table and `amca run --help` ([`run_columns_help`]) all come from it. New fields are
+/// only appended, so that readers by position keep working.
+pub const RUN_COLUMNS: &[RunColumn] = &[
+    col(
+        "t",
+        Span::One,
+        "s",
+        "time t_k of the control step",
+        |s, _| Some(s.t),
+    ),
+    col("q", Span::Axes, "rad", "true joint positions", |s, i| {
+        Some(s.q[i])
+    }),
+    col(
+        "qd",
+        Span::Axes,
+        "rad/s",
+        "true joint velocities",
+        |s, i| Some(s.qd[i]),
+    ),
+    col(
+        "y",
+        Span::Axes,
+        "px",
+        "image feature of the received (held) frame, noise and latency included",
+        |s, i| Some(s.y[i]),
+    ),
+    col(
+        "yd",
+        Span::Axes,
+        "px",
+        "desired feature y_d(t_k) (quintic from the first frame to y_f)",
+        |s, i| Some(s.y_d[i]),
+    ),
+    col("e", Span::Axes, "px", "e = y − y_d", |s, i| Some(s.e[i])),
+    col(
+        "u",
+        Span::Axes,
+        "V",
+        "commanded voltage after saturation",
+        |s, i| Some(s.u[i]),
+    ),
+    col(
+        "tau",
+        Span::Axes,
+        "N·m",
+        "torque applied to the plant: K_a sat(u) plus disturbances",
+        |s, i| Some(s.tau[i]),
+    ),
+    col(
+        "theta",
+        Span::Theta,
+        "(per parameter)",
+        "θ̂ used by this step's command; N = the law's parameter count (8 in torque mode, 11 in voltage mode)",
+        |s, i| s.theta().get(i).copied(),
+    ),
+    col(
+        "yt",
+        Span::Axes,
+        "px",
+        "true projection of the end effector at t_k (no noise, no latency)",
+        |s, i| Some(s.y_true[i]),
+    ),
+    flag(
+        "sat",
+        Span::Axes,
+        "whether axis i saturated at this step",
+        |s, i| bit(s.saturated[i]),
+    ),
+    flag(
+        "frame",
+        Span::One,
+        "whether a new camera frame arrived at this step",
+        |s, _| bit(s.new_frame),
+    ),
+];
+
+/// The columns of `run.csv` for `n_theta` parameters, in file order: (name, field, element).
+pub fn run_columns(n_theta: usize) -> Vec<(String, &'static RunColumn, usize)> {
+    let mut out = Vec::new();
+    for c in RUN_COLUMNS {
+        match c.span {
+            Span::One => out.push((c.name.to_string(), c, 0)),
+            Span::Axes => out.extend((0..2).map(|i| (format!("{}{}", c.name, i + 1), c, i))),
+            Span::Theta => out.extend((0..n_theta).map(|i| (format!("{}{}", c.name, i + 1), c, i))),
+        }
+    }
+    out
+}
+
+/// The CSV header for `n_theta` parameters (from [`RUN_COLUMNS`]): `t,q1,q2,qd1,qd2,y1,y2,
+/// yd1,yd2,e1,e2,u1,u2,tau1,tau2,theta1,…,thetaN,yt1,yt2,sat1,sat2,frame`. Units: README,
+/// section "run.csv".
+pub fn csv_header(n_theta: usize) -> String {
+    let names: Vec<String> = run_columns(n_theta).into_iter().map(|c| c.0).collect();
+    names.join(",")
+}
+
+/// A column's names as the README and `--help` write them: `t`, `q1`, `q2`, `theta1` … `thetaN`.
+fn display_names(c: &RunColumn) -> String {
+    match c.span {
+        Span::One => format!("`{}`", c.name),
+        Span::Axes => format!("`{0}1`, `{0}2`", c.name),
+        Span::Theta => format!("`{0}1` … `{0}N`", c.name),
+    }
+}
+
+/// The README's table of the `run.csv` columns (checked by a test).
+pub fn run_columns_markdown() -> String {
+    let mut t = String::from("| column | unit | what |\n|---|---|---|\n");
+    for c in RUN_COLUMNS {
+        t += &format!("| {} | {} | {} |\n", display_names(c), c.unit, c.what);
+    }
+    t
+}
+
+/// The columns for `amca run --help`: one line per field.
+pub fn run_columns_help() -> String {
+    let mut t = String::from(
+        "run.csv: one row per recorded control step (every record.decimation-th), columns:\n",
+    );
+    for c in RUN_COLUMNS {
+        let names = display_names(c).replace("`, `", " ").replace('`', "");
+        t += &format!("  {names:<20} {}, {}\n", c.what, c.unit);
+    }
+    t += "Numbers are in shortest round-trip form (parse back to the same f64).\n";
+    t += "Files are committed together with complete.json written last; readers check it.";
+    t
+}
+
+/// One row formatted from [`RUN_COLUMNS`] (the reference the fast writer is tested
+/// against; without the newline).
+pub fn csv_row_from_schema(s: &StepRecord) -> String {
+    let mut row = Vec::new();
+    for (_, c, i) in run_columns(s.theta().len()) {
+        match (c.value)(s, i) {
+            Some(x) if c.flag => row.push(if x != 0.0 { b'1' } else { b'0' }),
+            Some(x) => crate::shortest::push(&mut row, x),
+            None => {}
+        }
+        row.push(b',');
+    }
+    row.pop();
+    String::from_utf8(row).unwrap_or_default()
 }
 
 /// Streams every `decimation`-th step as a CSV row: floats in shortest round-trip form,
@@ -301,7 +557,10 @@ pub struct SummaryAccumulator {
     t_f: f64,
     target: [f64; 2],
     steps: u64,
-    last: Option<StepRecord>,
+    /// e, y_true of the last step (None before any).
+    last: Option<([f64; 2], [f64; 2])>,
+    /// θ̂ of the last step (its buffer reused: no allocation per step).
+    last_theta: Vec<f64>,
     max_abs_error: [f64; 2],
     max_abs_error_after_tf: [f64; 2],
     sum_sq: f64,
@@ -319,6 +578,7 @@ impl SummaryAccumulator {
             target,
             steps: 0,
             last: None,
+            last_theta: Vec::new(),
             max_abs_error: [0.0; 2],
             max_abs_error_after_tf: [0.0; 2],
             sum_sq: 0.0,
@@ -354,7 +614,9 @@ impl SummaryAccumulator {
             self.saturated_steps += 1;
         }
         self.steps += 1;
-        self.last = Some(*s);
+        self.last = Some((s.e, s.y_true));
+        self.last_theta.clear();
+        self.last_theta.extend_from_slice(s.theta());
         if let Some(v) = &mut self.verdict {
             v.add(s);
         }
@@ -388,18 +650,22 @@ impl SummaryAccumulator {
             steps: self.steps,
             simulated_time: self.steps as f64 * period,
             max_abs_error: self.max_abs_error,
-            final_abs_error: last.map_or([f64::NAN; 2], |l| [l.e[0].abs(), l.e[1].abs()]),
+            final_abs_error: last.map_or([f64::NAN; 2], |(e, _)| [e[0].abs(), e[1].abs()]),
             rms_error: (self.sum_sq / n).sqrt(),
             max_abs_error_after_tf: self.max_abs_error_after_tf,
-            final_position_error: last.map_or([f64::NAN; 2], |l| {
+            final_position_error: last.map_or([f64::NAN; 2], |(_, y_true)| {
                 [
-                    (l.y_true[0] - self.target[0]).abs(),
-                    (l.y_true[1] - self.target[1]).abs(),
+                    (y_true[0] - self.target[0]).abs(),
+                    (y_true[1] - self.target[1]).abs(),
                 ]
             }),
             max_abs_volts: self.max_abs_volts,
             saturated_fraction: self.saturated_steps as f64 / n,
-            final_theta_hat: last.map_or_else(Vec::new, |l| l.theta().to_vec()),
+            final_theta_hat: if last.is_some() {
+                self.last_theta.clone()
+            } else {
+                Vec::new()
+            },
             true_theta,
             wall_time,
             verdict: self
@@ -408,5 +674,59 @@ impl SummaryAccumulator {
                 .map(|v| v.finish(finished))
                 .unwrap_or_default(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn step(theta: &[f64]) -> StepRecord {
+        StepRecord {
+            t: 0.5,
+            q: [0.1, 0.2],
+            qd: [0.3, 0.4],
+            y: [1.0, 2.0],
+            y_true: [1.5, 2.5],
+            y_d: [3.0, 4.0],
+            e: [-2.0, -2.0],
+            u: [0.25, -0.125],
+            saturated: [true, false],
+            tau: [5.0, 6.0],
+            theta_hat: ThetaHat::from_slice(theta),
+            new_frame: true,
+        }
+    }
+
+    #[test]
+    fn a_record_holds_any_number_of_parameters_and_writes_them_all() {
+        for n in [0, 8, 11, INLINE_THETA, INLINE_THETA + 1, 40] {
+            let theta: Vec<f64> = (0..n).map(|i| i as f64 * 0.5 + 0.25).collect();
+            let s = step(&theta);
+            assert_eq!(s.theta(), &theta[..]);
+            let mut rec = CsvRecorder::new(Vec::new(), n, 1);
+            rec.record(&s).unwrap();
+            let text = String::from_utf8(rec.finish().unwrap()).unwrap();
+            let mut lines = text.lines();
+            let header = lines.next().unwrap();
+            let row = lines.next().unwrap();
+            assert_eq!(header, csv_header(n));
+            assert_eq!(header.split(',').count(), 20 + n, "{header}");
+            assert_eq!(row.split(',').count(), 20 + n, "{row}");
+            assert_eq!(row, csv_row_from_schema(&s));
+            if n > 0 {
+                assert!(header.contains(&format!(",theta{n},yt1")));
+            }
+        }
+    }
+
+    #[test]
+    fn the_readme_table_is_the_schema() {
+        let readme = include_str!("../../../README.md");
+        assert!(
+            readme.contains(&run_columns_markdown()),
+            "README.md's run.csv table differs from RUN_COLUMNS (crates/sim/src/record.rs); it should read:\n{}",
+            run_columns_markdown()
+        );
     }
 }

@@ -138,8 +138,7 @@ impl<'a> Simulation<'a> {
             u: [cmd.volts[0], cmd.volts[1]],
             saturated: cmd.saturated,
             tau: [tau_now[0], tau_now[1]],
-            theta_hat: cmd.theta_hat,
-            n_theta: cmd.n_theta,
+            theta_hat: cmd.theta_hat.clone(),
             new_frame,
         };
         // 5. The plant over [t_k, t_k + h] with V held.

@@ -510,7 +510,6 @@ impl VerdictAccumulator {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::MAX_THETA;
 
     fn ctx() -> VerdictContext {
         VerdictContext {
@@ -526,7 +525,7 @@ mod tests {
     }
 
     fn step(k: u64, y: [f64; 2], u: [f64; 2], theta: f64) -> StepRecord {
-        let mut theta_hat = [0.0; MAX_THETA];
+        let mut theta_hat = [0.0; 8];
         theta_hat[0] = theta;
         StepRecord {
             t: k as f64 * 0.01,
@@ -539,8 +538,7 @@ mod tests {
             u,
             saturated: [u[0].abs() >= 10.0, false],
             tau: [0.0; 2],
-            theta_hat,
-            n_theta: 8,
+            theta_hat: crate::ThetaHat::from_slice(&theta_hat),
             new_frame: true,
         }
     }

@@ -262,6 +262,13 @@ fn csv_rows_are_byte_identical_to_display_formatting() {
         for (a, b) in rows.iter().zip(&rec.1.0) {
             assert_eq!(a, b);
         }
+        // The fast writer is the schema (RUN_COLUMNS), row for row.
+        let mut series = sim::Series::new(1, 0);
+        assert!(sim::run(&sc, &mut series).is_ok());
+        assert_eq!(series.rows.len(), rows.len());
+        for (a, r) in rows.iter().zip(&series.rows) {
+            assert_eq!(*a, sim::csv_row_from_schema(r));
+        }
         // Saturated and frame flags are really written (the v_max case saturates).
         assert!(rows.iter().any(|r| r.ends_with(",1")));
     }
