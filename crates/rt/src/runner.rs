@@ -344,14 +344,13 @@ impl Runner {
                     q: j.q,
                     qd: j.qd,
                     y: f.y,
-                    y_true: [f64::NAN; 2],
                     y_d: [r.y_d[0], r.y_d[1]],
                     e: [f.y[0] - r.y_d[0], f.y[1] - r.y_d[1]],
                     u: v,
                     saturated: cmd.saturated,
-                    tau: [f64::NAN; 2],
                     theta_hat,
                     new_frame: f.number != last_frame,
+                    ..StepRecord::without_truth()
                 });
                 last_frame = f.number;
                 // Next deadline; deadlines already passed are skipped (and counted), the

@@ -9,10 +9,10 @@
 //! arm of [`LawSpec::dispatch`].
 
 use crate::SimError;
-use crate::ThetaHat;
 use crate::plant::{JointState, Scheme, TruePlant, rk4};
 use crate::report::Report;
 use crate::scenario::ScenarioFile;
+use crate::{StepRecord, ThetaHat};
 use amca::baselines::PdGravity;
 use amca::ibvs::Ibvs;
 use amca::{
@@ -573,24 +573,49 @@ where
 /// What the loop records of a command.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Command {
+    /// The amplifier command after saturation, V (held over the period).
     pub volts: Vector2<f64>,
-    pub saturated: [bool; 2],
-    pub theta_hat: ThetaHat,
+    /// The law's part of this step's record: u, sat, θ̂, and what the plant does with the
+    /// command (τ). The simulator adds the time, the state and the image.
+    pub record: StepRecord,
 }
 
-fn command<S>(out: &amca::Output<S>, parameters: &[f64]) -> Command {
+/// What the loop knows at t_k that the law does not: the true plant and state, and the
+/// true parameters in the law's parameterisation (for the record's truth columns).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Truth<'a> {
+    pub plant: &'a TruePlant,
+    pub t: f64,
+    /// The true joint state (q, q̇) at t_k.
+    pub x: JointState,
+    pub theta: &'a [f64],
+}
+
+fn command<S>(out: &amca::Output<S>, parameters: &[f64], truth: &Truth<'_>) -> Command {
+    debug_assert_eq!(parameters.len(), truth.theta.len());
+    let tau = truth.plant.applied_torque(&out.volts, truth.t, &truth.x.qd);
     Command {
         volts: out.volts,
-        saturated: out.saturated,
-        theta_hat: ThetaHat::from_slice(parameters),
+        record: StepRecord {
+            u: [out.volts[0], out.volts[1]],
+            saturated: out.saturated,
+            tau: [tau[0], tau[1]],
+            theta_hat: ThetaHat::from_slice(parameters),
+            ..StepRecord::default()
+        },
     }
 }
 
 /// A law with its state inside the closed loop: the command of one control period, then
 /// the period's integration of the plant (and of the law's state, where it is coupled).
 pub(crate) trait LawInLoop: Send + std::fmt::Debug {
-    /// The command at t_k (spec 2.2 steps 2–4).
-    fn command(&mut self, m: &Measurement, r: &Reference) -> Result<Command, amca::Error>;
+    /// The command at t_k (spec 2.2 steps 2–4) and the law's part of the record.
+    fn command(
+        &mut self,
+        m: &Measurement,
+        r: &Reference,
+        truth: &Truth<'_>,
+    ) -> Result<Command, amca::Error>;
 
     /// Spec 2.2 step 5: the plant (and the law's continuous state) over [t0, t0 + h].
     #[allow(clippy::too_many_arguments)]
@@ -625,9 +650,14 @@ impl<L: Law> Discrete<L> {
 
 impl<L: LoopLaw> LawInLoop for Discrete<L> {
     #[inline]
-    fn command(&mut self, m: &Measurement, r: &Reference) -> Result<Command, amca::Error> {
+    fn command(
+        &mut self,
+        m: &Measurement,
+        r: &Reference,
+        truth: &Truth<'_>,
+    ) -> Result<Command, amca::Error> {
         let out = self.law.evaluate(&self.state, m, r)?;
-        let cmd = command(&out, self.law.parameters(&self.state));
+        let cmd = command(&out, self.law.parameters(&self.state), truth);
         self.law.advance(&mut self.state, m, &out);
         Ok(cmd)
     }
@@ -690,9 +720,14 @@ pub(crate) struct Coupled<L: Law> {
 }
 
 impl<L: ContinuousLaw + Send + std::fmt::Debug> LawInLoop for Coupled<L> {
-    fn command(&mut self, m: &Measurement, r: &Reference) -> Result<Command, amca::Error> {
+    fn command(
+        &mut self,
+        m: &Measurement,
+        r: &Reference,
+        truth: &Truth<'_>,
+    ) -> Result<Command, amca::Error> {
         let out = self.law.evaluate(&self.state, m, r)?;
-        let cmd = command(&out, self.law.parameters(&self.state));
+        let cmd = command(&out, self.law.parameters(&self.state), truth);
         self.law.advance_discrete(&mut self.state, m, &out);
         Ok(cmd)
     }

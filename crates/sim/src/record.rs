@@ -61,7 +61,7 @@ impl std::ops::Deref for ThetaHat {
 }
 
 /// Everything recorded at one control instant t_k (before the plant moves on).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct StepRecord {
     /// t_k, s.
     pub t: f64,
@@ -90,6 +90,16 @@ pub struct StepRecord {
 }
 
 impl StepRecord {
+    /// A record whose truth columns (y_true, τ) are NaN and the rest zero or empty: the
+    /// base of a robot's records (`amca drive`), where the truth is not seen.
+    pub fn without_truth() -> Self {
+        Self {
+            y_true: [f64::NAN; 2],
+            tau: [f64::NAN; 2],
+            ..Self::default()
+        }
+    }
+
     /// θ̂ as a slice.
     pub fn theta(&self) -> &[f64] {
         self.theta_hat.as_slice()

@@ -3,7 +3,7 @@
 
 use crate::SimError;
 use crate::camera::{CameraClock, FramePipeline, TrueImage};
-use crate::laws::LawInLoop;
+use crate::laws::{LawInLoop, Truth};
 use crate::plant::JointState;
 use crate::record::{Recorder, StepRecord, Summary, SummaryAccumulator};
 use crate::scenario::Scenario;
@@ -26,6 +26,8 @@ pub struct Simulation<'a> {
     law: Box<dyn LawInLoop>,
     task: Task,
     camera: CameraClock,
+    /// The true parameters in the law's parameterisation.
+    true_theta: Vec<f64>,
 }
 
 impl<'a> Simulation<'a> {
@@ -51,6 +53,7 @@ impl<'a> Simulation<'a> {
             law: sc.law_in_loop()?,
             task: Task::new(sc.target(), sc.t_f()),
             camera: sc.camera_clock_with(pipeline),
+            true_theta: sc.true_parameters(),
         })
     }
 
@@ -125,8 +128,13 @@ impl<'a> Simulation<'a> {
             y,
             frame_time,
         };
-        let cmd = self.law.command(&m, &reference)?;
-        let tau_now = sc.plant().applied_torque(&cmd.volts, t, &qd);
+        let truth = Truth {
+            plant: sc.plant(),
+            t,
+            x: self.x,
+            theta: &self.true_theta,
+        };
+        let mut cmd = self.law.command(&m, &reference, &truth)?;
         let record = StepRecord {
             t,
             q: [q[0], q[1]],
@@ -135,11 +143,8 @@ impl<'a> Simulation<'a> {
             y_true: [y_true[0], y_true[1]],
             y_d: [reference.y_d[0], reference.y_d[1]],
             e: [y[0] - reference.y_d[0], y[1] - reference.y_d[1]],
-            u: [cmd.volts[0], cmd.volts[1]],
-            saturated: cmd.saturated,
-            tau: [tau_now[0], tau_now[1]],
-            theta_hat: cmd.theta_hat.clone(),
             new_frame,
+            ..std::mem::take(&mut cmd.record)
         };
         // 5. The plant over [t_k, t_k + h] with V held.
         let path = self.task.path().copied().ok_or(SimError::Unsupported {
