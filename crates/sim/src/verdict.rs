@@ -529,17 +529,15 @@ mod tests {
         theta_hat[0] = theta;
         StepRecord {
             t: k as f64 * 0.01,
-            q: [0.0; 2],
-            qd: [0.0; 2],
             y,
             y_true: y,
             y_d: y,
-            e: [0.0; 2],
             u,
             saturated: [u[0].abs() >= 10.0, false],
-            tau: [0.0; 2],
             theta_hat: crate::ThetaHat::from_slice(&theta_hat),
             new_frame: true,
+            // q, q̇, e, τ: zero
+            ..StepRecord::default()
         }
     }
 
