@@ -22,7 +22,9 @@ def cli_run(cli, root, tmp_path, scenario, *sets):
         rows = list(csv.reader(f))
     header, body = rows[0], rows[1:]
     # float() of the CLI's shortest round-trip text is the exact f64 it wrote.
-    cols = {name: np.array([float(r[i]) for r in body]) for i, name in enumerate(header)}
+    # An empty cell (a column the run does not have) is NaN, as in Python's Run.
+    num = lambda x: float(x) if x != "" else float("nan")
+    cols = {name: np.array([num(r[i]) for r in body]) for i, name in enumerate(header)}
     with open(tmp_path / "summary.json") as f:
         summary = json.load(f)
     return proc.returncode, header, cols, summary

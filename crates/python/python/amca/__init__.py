@@ -65,9 +65,9 @@ class Run:
     """One simulated run: the columns of ``run.csv`` and the content of ``summary.json``.
 
     ``run[name]`` is a read-only 1-D ``numpy.ndarray`` (float64) per ``run.csv`` column,
-    with the CLI's column names (``t, q1, q2, qd1, qd2, y1, y2, yd1, yd2, e1, e2, u1, u2,
-    tau1, tau2, theta1..thetaN, yt1, yt2, sat1, sat2, frame``; flags as 0.0/1.0) and exactly the values the CLI writes (bit for
-    bit). ``run.columns`` lists the names in file order, ``run.summary`` is the summary
+    with the CLI's column names and exactly the values the CLI writes, bit for bit (the
+    columns, units and meanings: ``amca run --help`` or the README's run.csv table, both
+    from the one schema ``sim::RUN_COLUMNS``; flags as 0.0/1.0, an empty cell as NaN). ``run.columns`` lists the names in file order, ``run.summary`` is the summary
     dict, ``run.ok`` tells whether the run finished, ``run.error`` is the failure message
     of a diverged run (whose partial record is kept, as the CLI keeps it in run.csv).
     """
