@@ -166,3 +166,15 @@ def test_the_verdict_is_the_cli_one_and_the_repr_shows_it(cli, root, tmp_path):
     assert checks["chatter"]["holds"] is False and checks["reached"]["holds"] is True
     paper = amca.run(root / "scenarios/paper.toml")
     assert paper.passed and "verdict pass" in repr(paper)
+
+
+def test_the_lyapunov_column(cli, root, tmp_path):
+    run = amca.run(root / "scenarios/paper.toml")
+    v = run["lyapunov"]
+    assert np.all(np.isfinite(v)) and v[-1] < v[0]
+    code, header, cols, summary = cli_run(cli, root, tmp_path, root / "scenarios/paper.toml")
+    assert header[-1] == "lyapunov"
+    assert np.array_equal(v.view(np.int64), cols["lyapunov"].view(np.int64))
+    # No such V in voltage mode: empty in run.csv, NaN here.
+    volt = amca.run(root / "scenarios/paper.toml", {"controller.mode": "voltage", "task.duration": 0.5})
+    assert np.all(np.isnan(volt["lyapunov"]))

@@ -118,3 +118,56 @@ fn simulator_matches_the_independent_loop() {
     let dq = (Vector2::from(last.q) - lp.q).norm();
     assert!(dq < 1e-9, "sim and independent loop differ by {dq} rad");
 }
+
+/// run.csv's `lyapunov` column is V of (44) along the simulator's run: against the
+/// independent loop's V at every step of the ideal-camera task (the same trajectory to
+/// 1e-9 rad), and non-increasing up to the discretisation as above; empty (None) for a
+/// baseline and in voltage mode.
+#[test]
+fn the_lyapunov_column_is_v_along_the_simulated_run() {
+    let sc = sim::Scenario::from_toml_with(
+        "",
+        &[
+            "camera.frame_rate=1000".into(),
+            "amplifier.v_max=inf".into(),
+        ],
+    )
+    .unwrap();
+    let mut series = sim::Series::new(1, 10_000);
+    assert!(sim::run(&sc, &mut series).is_ok());
+    let mut lp = IdealLoop::new(
+        PhysicalParams::default(),
+        Config {
+            v_max: f64::INFINITY,
+            ..Config::default()
+        },
+        SVector::zeros(),
+    );
+    let mut worst = 0.0f64;
+    for r in &series.rows {
+        let q = lp.q;
+        let out = lp.step();
+        let v = lp.lyapunov(&q, &out);
+        let got = r.lyapunov.expect("AMCA in torque mode has V");
+        worst = worst.max((got - v).abs() / v.abs().max(1e-12));
+    }
+    // Measured: 1.1e-15.
+    assert!(
+        worst < 1e-12,
+        "sim's V and the independent loop's differ by {worst:e} (relative)"
+    );
+    let v: Vec<f64> = series.rows.iter().filter_map(|r| r.lyapunov).collect();
+    let rises: f64 = v.windows(2).map(|w| (w[1] - w[0]).max(0.0)).sum();
+    assert!(v[0] - v[v.len() - 1] > 0.0 && rises <= 0.01 * (v[0] - v[v.len() - 1]));
+    for set in [
+        "controller.kind=pd-gravity",
+        "controller.mode=voltage",
+        "controller.kind=fixed",
+    ] {
+        let sc =
+            sim::Scenario::from_toml_with("", &["task.duration=0.2".into(), set.into()]).unwrap();
+        let mut series = sim::Series::new(1, 200);
+        assert!(sim::run(&sc, &mut series).is_ok());
+        assert!(series.rows.iter().all(|r| r.lyapunov.is_none()), "{set}");
+    }
+}

@@ -294,7 +294,15 @@ fn usage_errors_print_clap_in_full_and_help_lists_the_exit_codes() {
         assert!(help.contains(code), "{code} not in {help}");
     }
     let help = String::from_utf8(amca(&["run", "--help"]).stdout).unwrap();
-    for col in ["tau1 tau2", "sat1 sat2", "frame", "N·m", "rad/s", "px"] {
+    for col in [
+        "tau1 tau2",
+        "sat1 sat2",
+        "frame",
+        "N·m",
+        "rad/s",
+        "px",
+        "lyapunov",
+    ] {
         assert!(help.contains(col), "{col} not in {help}");
     }
 }

@@ -75,6 +75,27 @@ fn plot_draws_the_figure_set_with_a_legend_entry_per_run() {
     }
     let v = std::fs::read_to_string(figs.join("fig6-voltage-v1.svg")).unwrap();
     assert!(v.contains("±V_max = 10 V"));
+    // A run whose lyapunov column is empty (voltage mode) is read and drawn too.
+    let volt = dir.join("voltage");
+    let paper = repo().join("scenarios/paper.toml");
+    let o = amca(&[
+        "run",
+        s(&paper),
+        "--out",
+        s(&volt),
+        "--set",
+        "task.duration=2",
+        "--set",
+        "controller.mode=voltage",
+    ]);
+    assert!(o.status.success(), "{}", out(&o));
+    let csv = std::fs::read_to_string(volt.join("run.csv")).unwrap();
+    assert!(
+        csv.lines().nth(1).unwrap().ends_with(','),
+        "empty lyapunov cell"
+    );
+    let o = amca(&["plot", s(&a), s(&volt), "--out", s(&dir.join("figs-v"))]);
+    assert!(o.status.success(), "{}", out(&o));
     // A folder that is not a run: exit 2, naming the file.
     let o = amca(&["plot", s(&dir), "--out", s(&figs)]);
     assert_eq!(o.status.code(), Some(2));

@@ -539,16 +539,53 @@ pub(crate) trait LoopLaw: Law + Send + std::fmt::Debug + 'static {
     /// The closed-loop form that integrates the law's continuous state with the plant, or
     /// `None` when the law has no continuous state.
     fn coupled(self) -> Option<Box<dyn LawInLoop>>;
+
+    /// The record's analysis columns that need the truth (sim only): the law's Lyapunov
+    /// function, where it has one. Called with the output of this step, before `advance`.
+    fn analyse(&self, _out: &amca::Output<Self::Signals>, _truth: &Truth<'_>, _r: &mut StepRecord) {
+    }
+}
+
+/// Whether an arm model's output is a torque (the Lyapunov function (44) is the torque
+/// form's).
+pub(crate) trait OutputKind {
+    const TORQUE: bool;
+}
+
+impl OutputKind for robot_model::Torque {
+    const TORQUE: bool = true;
+}
+
+impl OutputKind for robot_model::Voltage {
+    const TORQUE: bool = false;
 }
 
 impl<A, const P: usize> LoopLaw for Amca<A, P>
 where
     A: robot_model::ArmModel<P> + Send + std::fmt::Debug + 'static,
-    A::Output: amca::Actuation,
+    A::Output: amca::Actuation + OutputKind,
 {
     fn coupled(self) -> Option<Box<dyn LawInLoop>> {
         let state = self.initial_state();
         Some(Box::new(Coupled { law: self, state }))
+    }
+
+    /// V = ½ s_rᵀ H(q) s_r + ½ θ̃ᵀ Γ⁻¹ θ̃ of spec (44), with the true H, q and θ (θ̃ = θ̂ − θ in
+    /// the law's parameterisation); none in voltage mode or without adaptation.
+    fn analyse(&self, out: &amca::Output<Self::Signals>, truth: &Truth<'_>, r: &mut StepRecord) {
+        let gamma = self.config().gains.gamma;
+        if !A::Output::TORQUE || !self.config().adaptive || truth.theta.len() != P {
+            return;
+        }
+        let s_r = out.signals.s_r;
+        let h = robot_model::mass_matrix(truth.plant.theta(), &truth.x.q);
+        let tilde: f64 = r
+            .theta()
+            .iter()
+            .zip(truth.theta)
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum();
+        r.lyapunov = Some(0.5 * s_r.dot(&(h * s_r)) + 0.5 * tilde / gamma);
     }
 }
 
@@ -657,7 +694,8 @@ impl<L: LoopLaw> LawInLoop for Discrete<L> {
         truth: &Truth<'_>,
     ) -> Result<Command, amca::Error> {
         let out = self.law.evaluate(&self.state, m, r)?;
-        let cmd = command(&out, self.law.parameters(&self.state), truth);
+        let mut cmd = command(&out, self.law.parameters(&self.state), truth);
+        self.law.analyse(&out, truth, &mut cmd.record);
         self.law.advance(&mut self.state, m, &out);
         Ok(cmd)
     }
@@ -719,7 +757,7 @@ pub(crate) struct Coupled<L: Law> {
     state: L::State,
 }
 
-impl<L: ContinuousLaw + Send + std::fmt::Debug> LawInLoop for Coupled<L> {
+impl<L: ContinuousLaw + LoopLaw> LawInLoop for Coupled<L> {
     fn command(
         &mut self,
         m: &Measurement,
@@ -727,7 +765,8 @@ impl<L: ContinuousLaw + Send + std::fmt::Debug> LawInLoop for Coupled<L> {
         truth: &Truth<'_>,
     ) -> Result<Command, amca::Error> {
         let out = self.law.evaluate(&self.state, m, r)?;
-        let cmd = command(&out, self.law.parameters(&self.state), truth);
+        let mut cmd = command(&out, self.law.parameters(&self.state), truth);
+        self.law.analyse(&out, truth, &mut cmd.record);
         self.law.advance_discrete(&mut self.state, m, &out);
         Ok(cmd)
     }

@@ -87,6 +87,9 @@ pub struct StepRecord {
     pub theta_hat: ThetaHat,
     /// Whether a new frame arrived at this instant.
     pub new_frame: bool,
+    /// The Lyapunov function V = ½ s_rᵀ H s_r + ½ θ̃ᵀ Γ⁻¹ θ̃ of spec (44) with the true H
+    /// and θ, J (None where the law has none: the baselines, voltage mode, no adaptation).
+    pub lyapunov: Option<f64>,
 }
 
 impl StepRecord {
@@ -308,6 +311,13 @@ pub const RUN_COLUMNS: &[RunColumn] = &[
         "whether a new camera frame arrived at this step",
         |s, _| bit(s.new_frame),
     ),
+    col(
+        "lyapunov",
+        Span::One,
+        "J",
+        "V = ½ s_rᵀ H s_r + ½ θ̃ᵀ Γ⁻¹ θ̃ of spec (44), true H and θ; empty where the law has none (baselines, voltage mode, adaptation off)",
+        |s, _| s.lyapunov,
+    ),
 ];
 
 /// The columns of `run.csv` for `n_theta` parameters, in file order: (name, field, element).
@@ -451,8 +461,12 @@ impl<W: Write> Recorder for CsvRecorder<W> {
                 flag(s.saturated[1]),
                 b',',
                 flag(s.new_frame),
-                b'\n',
+                b',',
             ]);
+            if let Some(v) = s.lyapunov {
+                crate::shortest::push(row, v);
+            }
+            row.push(b'\n');
             self.out.write_all(row)?;
         }
         self.seen += 1;
@@ -705,6 +719,7 @@ mod tests {
             tau: [5.0, 6.0],
             theta_hat: ThetaHat::from_slice(theta),
             new_frame: true,
+            lyapunov: Some(0.75),
         }
     }
 
@@ -721,8 +736,8 @@ mod tests {
             let header = lines.next().unwrap();
             let row = lines.next().unwrap();
             assert_eq!(header, csv_header(n));
-            assert_eq!(header.split(',').count(), 20 + n, "{header}");
-            assert_eq!(row.split(',').count(), 20 + n, "{row}");
+            assert_eq!(header.split(',').count(), 21 + n, "{header}");
+            assert_eq!(row.split(',').count(), 21 + n, "{row}");
             assert_eq!(row, csv_row_from_schema(&s));
             if n > 0 {
                 assert!(header.contains(&format!(",theta{n},yt1")));

@@ -203,36 +203,17 @@ fn an_output_above_the_limit_is_refused_before_anything_is_written() {
 struct DisplayRows(Vec<String>);
 
 impl sim::Recorder for DisplayRows {
+    /// Every column of the schema with Rust's `{}` (flags as 0/1, an empty cell empty).
     fn record(&mut self, s: &sim::StepRecord) -> std::io::Result<()> {
-        let mut r = format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            s.t,
-            s.q[0],
-            s.q[1],
-            s.qd[0],
-            s.qd[1],
-            s.y[0],
-            s.y[1],
-            s.y_d[0],
-            s.y_d[1],
-            s.e[0],
-            s.e[1],
-            s.u[0],
-            s.u[1],
-            s.tau[0],
-            s.tau[1]
-        );
-        for th in s.theta() {
-            r += &format!(",{th}");
-        }
-        r += &format!(",{},{}", s.y_true[0], s.y_true[1]);
-        r += &format!(
-            ",{},{},{}",
-            u8::from(s.saturated[0]),
-            u8::from(s.saturated[1]),
-            u8::from(s.new_frame)
-        );
-        self.0.push(r);
+        let cells: Vec<String> = sim::run_columns(s.theta().len())
+            .into_iter()
+            .map(|(_, c, i)| match (c.value)(s, i) {
+                Some(x) if c.flag => u8::from(x != 0.0).to_string(),
+                Some(x) => format!("{x}"),
+                None => String::new(),
+            })
+            .collect();
+        self.0.push(cells.join(","));
         Ok(())
     }
 }
@@ -270,6 +251,12 @@ fn csv_rows_are_byte_identical_to_display_formatting() {
             assert_eq!(*a, sim::csv_row_from_schema(r));
         }
         // Saturated and frame flags are really written (the v_max case saturates).
-        assert!(rows.iter().any(|r| r.ends_with(",1")));
+        let header = sim::csv_header(sc.n_theta());
+        let at = |name: &str| header.split(',').position(|c| c == name).unwrap();
+        let flag_set = |k: usize| rows.iter().any(|r| r.split(',').nth(k) == Some("1"));
+        assert!(flag_set(at("frame")));
+        if set.iter().any(|s| s.starts_with("amplifier.v_max")) {
+            assert!(flag_set(at("sat1")) || flag_set(at("sat2")));
+        }
     }
 }
