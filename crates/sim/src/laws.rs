@@ -9,10 +9,10 @@
 //! arm of [`LawSpec::dispatch`].
 
 use crate::SimError;
+use crate::StepRecord;
 use crate::plant::{JointState, Scheme, TruePlant, rk4};
 use crate::report::Report;
 use crate::scenario::ScenarioFile;
-use crate::{StepRecord, ThetaHat};
 use amca::baselines::PdGravity;
 use amca::ibvs::Ibvs;
 use amca::{
@@ -578,7 +578,7 @@ where
             return;
         }
         let s_r = out.signals.s_r;
-        let h = robot_model::mass_matrix(truth.plant.theta(), &truth.x.q);
+        let h = robot_model::mass_matrix_trig(truth.plant.theta(), &truth.trig);
         let tilde: f64 = r
             .theta()
             .iter()
@@ -608,13 +608,10 @@ where
 }
 
 /// What the loop records of a command.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Command {
     /// The amplifier command after saturation, V (held over the period).
     pub volts: Vector2<f64>,
-    /// The law's part of this step's record: u, sat, θ̂, and what the plant does with the
-    /// command (τ). The simulator adds the time, the state and the image.
-    pub record: StepRecord,
 }
 
 /// What the loop knows at t_k that the law does not: the true plant and state, and the
@@ -625,33 +622,39 @@ pub(crate) struct Truth<'a> {
     pub t: f64,
     /// The true joint state (q, q̇) at t_k.
     pub x: JointState,
+    /// The sines and cosines of the true q (computed once per step by the loop).
+    pub trig: robot_model::Trig,
     pub theta: &'a [f64],
 }
 
-fn command<S>(out: &amca::Output<S>, parameters: &[f64], truth: &Truth<'_>) -> Command {
+/// The command, and the law's part of the record `r`: u, sat, θ̂, and what the plant does
+/// with the command (τ). The simulator has set the time, the state and the image.
+#[inline]
+fn command<S>(
+    out: &amca::Output<S>,
+    parameters: &[f64],
+    truth: &Truth<'_>,
+    r: &mut StepRecord,
+) -> Command {
     debug_assert_eq!(parameters.len(), truth.theta.len());
     let tau = truth.plant.applied_torque(&out.volts, truth.t, &truth.x.qd);
-    Command {
-        volts: out.volts,
-        record: StepRecord {
-            u: [out.volts[0], out.volts[1]],
-            saturated: out.saturated,
-            tau: [tau[0], tau[1]],
-            theta_hat: ThetaHat::from_slice(parameters),
-            ..StepRecord::default()
-        },
-    }
+    r.u = [out.volts[0], out.volts[1]];
+    r.saturated = out.saturated;
+    r.tau = [tau[0], tau[1]];
+    r.theta_hat.set(parameters);
+    Command { volts: out.volts }
 }
 
 /// A law with its state inside the closed loop: the command of one control period, then
 /// the period's integration of the plant (and of the law's state, where it is coupled).
 pub(crate) trait LawInLoop: Send + std::fmt::Debug {
-    /// The command at t_k (spec 2.2 steps 2–4) and the law's part of the record.
+    /// The command at t_k (spec 2.2 steps 2–4); fills the law's part of `record`.
     fn command(
         &mut self,
         m: &Measurement,
         r: &Reference,
         truth: &Truth<'_>,
+        record: &mut StepRecord,
     ) -> Result<Command, amca::Error>;
 
     /// Spec 2.2 step 5: the plant (and the law's continuous state) over [t0, t0 + h].
@@ -692,11 +695,17 @@ impl<L: LoopLaw> LawInLoop for Discrete<L> {
         m: &Measurement,
         r: &Reference,
         truth: &Truth<'_>,
+        record: &mut StepRecord,
     ) -> Result<Command, amca::Error> {
-        let out = self.law.evaluate(&self.state, m, r)?;
-        let mut cmd = command(&out, self.law.parameters(&self.state), truth);
-        self.law.analyse(&out, truth, &mut cmd.record);
-        self.law.advance(&mut self.state, m, &out);
+        // Borrowed from the result, not moved out of it (the output is large).
+        let res = self.law.evaluate(&self.state, m, r);
+        let out = match &res {
+            Ok(out) => out,
+            Err(e) => return Err(*e),
+        };
+        let cmd = command(out, self.law.parameters(&self.state), truth, record);
+        self.law.analyse(out, truth, record);
+        self.law.advance(&mut self.state, m, out);
         Ok(cmd)
     }
 
@@ -763,11 +772,17 @@ impl<L: ContinuousLaw + LoopLaw> LawInLoop for Coupled<L> {
         m: &Measurement,
         r: &Reference,
         truth: &Truth<'_>,
+        record: &mut StepRecord,
     ) -> Result<Command, amca::Error> {
-        let out = self.law.evaluate(&self.state, m, r)?;
-        let mut cmd = command(&out, self.law.parameters(&self.state), truth);
-        self.law.analyse(&out, truth, &mut cmd.record);
-        self.law.advance_discrete(&mut self.state, m, &out);
+        // Borrowed from the result, not moved out of it (the output is large).
+        let res = self.law.evaluate(&self.state, m, r);
+        let out = match &res {
+            Ok(out) => out,
+            Err(e) => return Err(*e),
+        };
+        let cmd = command(out, self.law.parameters(&self.state), truth, record);
+        self.law.analyse(out, truth, record);
+        self.law.advance_discrete(&mut self.state, m, out);
         Ok(cmd)
     }
 

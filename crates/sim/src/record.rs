@@ -7,7 +7,7 @@ use std::io::{self, Write};
 use std::path::Path;
 
 /// Parameters a [`ThetaHat`] holds without allocating (the arm models here have 8 to 11).
-pub const INLINE_THETA: usize = 16;
+pub const INLINE_THETA: usize = 12;
 
 /// θ̂ of one step, of any length: inline up to [`INLINE_THETA`] values (no allocation),
 /// on the heap beyond.
@@ -22,6 +22,7 @@ enum ThetaRepr {
 
 impl ThetaHat {
     /// A copy of `values`.
+    #[inline]
     pub fn from_slice(values: &[f64]) -> Self {
         if values.len() <= INLINE_THETA {
             let mut a = [0.0; INLINE_THETA];
@@ -32,7 +33,24 @@ impl ThetaHat {
         }
     }
 
+    /// Sets the values to `values` (in place when they fit inline: no allocation).
+    #[inline]
+    pub fn set(&mut self, values: &[f64]) {
+        match &mut self.0 {
+            ThetaRepr::Inline(a, n) if values.len() <= INLINE_THETA => {
+                a[..values.len()].copy_from_slice(values);
+                *n = values.len();
+            }
+            ThetaRepr::Heap(v) => {
+                v.clear();
+                v.extend_from_slice(values);
+            }
+            _ => *self = Self::from_slice(values),
+        }
+    }
+
     /// The values.
+    #[inline]
     pub fn as_slice(&self) -> &[f64] {
         match &self.0 {
             ThetaRepr::Inline(a, n) => &a[..*n],
@@ -55,6 +73,7 @@ impl std::fmt::Debug for ThetaHat {
 
 impl std::ops::Deref for ThetaHat {
     type Target = [f64];
+    #[inline]
     fn deref(&self) -> &[f64] {
         self.as_slice()
     }
@@ -104,6 +123,7 @@ impl StepRecord {
     }
 
     /// θ̂ as a slice.
+    #[inline]
     pub fn theta(&self) -> &[f64] {
         self.theta_hat.as_slice()
     }

@@ -28,6 +28,8 @@ pub struct Simulation<'a> {
     camera: CameraClock,
     /// The true parameters in the law's parameterisation.
     true_theta: Vec<f64>,
+    /// The record of the last step (reused: no copy per step).
+    record: StepRecord,
 }
 
 impl<'a> Simulation<'a> {
@@ -54,6 +56,7 @@ impl<'a> Simulation<'a> {
             task: Task::new(sc.target(), sc.t_f()),
             camera: sc.camera_clock_with(pipeline),
             true_theta: sc.true_parameters(),
+            record: StepRecord::default(),
         })
     }
 
@@ -85,7 +88,7 @@ impl<'a> Simulation<'a> {
 
     /// One control step at t_k; returns what happened at t_k. After an error the
     /// simulation must not be stepped again.
-    pub fn step(&mut self) -> Result<StepRecord, SimError> {
+    pub fn step(&mut self) -> Result<&StepRecord, SimError> {
         let sc = self.sc;
         let h = sc.period();
         let t = self.time();
@@ -94,7 +97,12 @@ impl<'a> Simulation<'a> {
         let new_frame = self.camera.due(t);
         // The true projection at t_k: the camera's frame (when due) and the record.
         let geometry = sc.geometry();
-        let y_true = sc.camera().project(&geometry.forward_kinematics(&q));
+        // One set of sines and cosines of the true q for the step: the projection, the
+        // frame's image velocity and the law's truth.
+        let trig = robot_model::Trig::new(&q);
+        let y_true = sc
+            .camera()
+            .project(&geometry.forward_kinematics_trig(&trig));
         if new_frame {
             if !sc.camera().contains(&y_true) {
                 return Err(SimError::LeftFieldOfView {
@@ -107,7 +115,7 @@ impl<'a> Simulation<'a> {
                 y_dot: sc
                     .camera()
                     .scaling
-                    .image_velocity(&(geometry.jacobian(&q) * qd)),
+                    .image_velocity(&(geometry.jacobian_trig(&trig) * qd)),
             };
             self.camera.capture(t, &truth)?;
         }
@@ -132,10 +140,10 @@ impl<'a> Simulation<'a> {
             plant: sc.plant(),
             t,
             x: self.x,
+            trig,
             theta: &self.true_theta,
         };
-        let mut cmd = self.law.command(&m, &reference, &truth)?;
-        let record = StepRecord {
+        self.record = StepRecord {
             t,
             q: [q[0], q[1]],
             qd: [qd[0], qd[1]],
@@ -144,8 +152,10 @@ impl<'a> Simulation<'a> {
             y_d: [reference.y_d[0], reference.y_d[1]],
             e: [y[0] - reference.y_d[0], y[1] - reference.y_d[1]],
             new_frame,
-            ..std::mem::take(&mut cmd.record)
+            // u, sat, τ, θ̂ and the analysis columns: the law's part, filled by the law
+            ..StepRecord::default()
         };
+        let cmd = self.law.command(&m, &reference, &truth, &mut self.record)?;
         // 5. The plant over [t_k, t_k + h] with V held.
         let path = self.task.path().copied().ok_or(SimError::Unsupported {
             what: "the desired path was not started",
@@ -182,14 +192,14 @@ impl<'a> Simulation<'a> {
                 });
             }
         }
-        Ok(record)
+        Ok(&self.record)
     }
 
     /// Steps until t ≥ `t_end` or the scenario's end, passing each record to `rec`.
     pub fn run_until(&mut self, t_end: f64, rec: &mut impl Recorder) -> Result<(), RunError> {
         while !self.is_done() && self.time() < t_end - 1e-12 {
             let r = self.step()?;
-            rec.record(&r)?;
+            rec.record(r)?;
         }
         Ok(())
     }
@@ -266,13 +276,13 @@ pub fn run_logged(
             while !sim.is_done() {
                 match sim.step() {
                     Ok(r) => {
-                        acc.add(&r);
-                        if sim.steps_taken() % 1000 == 0 {
-                            progress(sim.steps_taken(), sc.steps());
-                        }
-                        if let Err(e) = rec.record(&r) {
+                        acc.add(r);
+                        if let Err(e) = rec.record(r) {
                             error = Some(RunError::Io(e));
                             break;
+                        }
+                        if sim.steps_taken() % 1000 == 0 {
+                            progress(sim.steps_taken(), sc.steps());
                         }
                     }
                     Err(e) => {
