@@ -1,21 +1,6 @@
-//! Output folders written safely: one writer at a time, files committed together.
-//!
-//! A run writes `run.csv`, `summary.json` and `scenario.toml` (the resolved scenario)
-//! into its output folder through an [`OutputDir`]:
-//!
-//! - **one writer**: [`OutputDir::lock`] takes an exclusive lock on `<dir>/.amca.lock`
-//!   (an OS file lock, released when the process ends, also when it is killed); a second
-//!   writer fails at once with [`OutputError::Locked`];
-//! - **unique temporaries**: every file is first written to a temporary created
-//!   exclusively (`O_EXCL`, a random name `.amca-<name>.<random>.tmp`) in the folder
-//!   itself, so a symlink planted at any name is never followed, and it is removed on
-//!   every error path (dropped unless committed); temporaries left by a killed writer are
-//!   removed by the next one, under the lock;
-//! - **committed together**: [`OutputDir::commit`] removes the marker
-//!   [`MARKER_FILE`] (`complete.json`), renames every temporary into place, then writes
-//!   the marker last. It lists each file with its size. **Readers check the marker**
-//!   ([`read_complete`]): a folder without it, or whose files differ in size from what
-//!   it lists, holds an interrupted or concurrent write.
+//! A run's output folder: written through the one writer of the workspace, the
+//! [`records`] crate (locked folder, exclusive temporaries, `complete.json` last — see its
+//! docs), plus run.csv's size limit ([`MAX_OUTPUT_BYTES`], [`OutputError::TooLarge`]).
 //!
 //! ```
 //! let dir = std::env::temp_dir().join(format!("amca-doc-{}", std::process::id()));
@@ -27,32 +12,9 @@
 //! # drop(out); std::fs::remove_dir_all(&dir).unwrap();
 //! ```
 
-use std::fs::File;
-use std::io::{self, BufWriter, Write};
-use std::path::{Path, PathBuf};
-
-/// The lock file of an output folder.
-pub const LOCK_FILE: &str = ".amca.lock";
-/// The marker written last by [`OutputDir::commit`]: the committed files and sizes.
-pub const MARKER_FILE: &str = "complete.json";
-/// Prefix of every temporary file.
-const TMP_PREFIX: &str = ".amca-";
-/// Suffix of every temporary file.
-const TMP_SUFFIX: &str = ".tmp";
-
-/// A new temporary `.amca-<name>.<random>.tmp` in `dir`, created exclusively, readable
-/// like a file made by `File::create` (0o666 less the umask; tempfile's default is 0o600).
-fn new_temp(dir: &Path, name: &str) -> io::Result<tempfile::NamedTempFile> {
-    let prefix = format!("{TMP_PREFIX}{name}.");
-    let mut b = tempfile::Builder::new();
-    b.prefix(&prefix).suffix(TMP_SUFFIX);
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        b.permissions(std::fs::Permissions::from_mode(0o666));
-    }
-    b.tempfile_in(dir)
-}
+pub use records::{LOCK_FILE, MARKER_FILE, OutputDir, StagedFile, read_complete, write_atomic};
+use std::io;
+use std::path::PathBuf;
 
 /// The largest estimated `run.csv` written without `--allow-large-output`, bytes (2 GB).
 pub const MAX_OUTPUT_BYTES: u64 = 2_000_000_000;
@@ -104,213 +66,15 @@ fn human_bytes(b: u64) -> String {
     }
 }
 
-/// An output folder held exclusively by this process until dropped.
-#[derive(Debug)]
-pub struct OutputDir {
-    dir: PathBuf,
-    _lock: File,
-}
-
-/// A file being written into an [`OutputDir`]: a unique temporary, removed if dropped
-/// before [`OutputDir::commit`].
-#[derive(Debug)]
-pub struct StagedFile {
-    name: String,
-    out: BufWriter<tempfile::NamedTempFile>,
-}
-
-impl Write for StagedFile {
-    #[inline]
-    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
-        self.out.write(buf)
-    }
-    #[inline]
-    fn write_all(&mut self, buf: &[u8]) -> io::Result<()> {
-        self.out.write_all(buf)
-    }
-    fn flush(&mut self) -> io::Result<()> {
-        self.out.flush()
-    }
-}
-
-impl StagedFile {
-    /// The final name in the folder.
-    pub fn name(&self) -> &str {
-        &self.name
-    }
-}
-
-impl OutputDir {
-    /// Creates `dir` if needed and locks it; fails at once if another process holds it.
-    /// Removes temporaries a killed writer left behind.
-    pub fn lock(dir: &Path) -> Result<Self, OutputError> {
-        let io_at = |path: &Path| {
-            let path = path.to_path_buf();
-            move |source| OutputError::Io { path, source }
-        };
-        std::fs::create_dir_all(dir).map_err(io_at(dir))?;
-        let lock_path = dir.join(LOCK_FILE);
-        let lock = std::fs::OpenOptions::new()
-            .create(true)
-            .truncate(false)
-            .write(true)
-            .open(&lock_path)
-            .map_err(io_at(&lock_path))?;
-        match lock.try_lock() {
-            Ok(()) => {}
-            Err(std::fs::TryLockError::WouldBlock) => {
-                return Err(OutputError::Locked {
-                    dir: dir.to_path_buf(),
-                });
-            }
-            Err(std::fs::TryLockError::Error(e)) => return Err(io_at(&lock_path)(e)),
-        }
-        let out = Self {
-            dir: dir.to_path_buf(),
-            _lock: lock,
-        };
-        out.remove_stale_temporaries();
-        Ok(out)
-    }
-
-    /// The folder.
-    pub fn path(&self) -> &Path {
-        &self.dir
-    }
-
-    fn remove_stale_temporaries(&self) {
-        let Ok(entries) = std::fs::read_dir(&self.dir) else {
-            return;
-        };
-        for entry in entries.flatten() {
-            let name = entry.file_name();
-            let name = name.to_string_lossy();
-            if name.starts_with(TMP_PREFIX) && name.ends_with(TMP_SUFFIX) {
-                // Removes a file or a symlink itself, never what a symlink points to.
-                let _ = std::fs::remove_file(entry.path());
-            }
+impl From<records::OutputError> for OutputError {
+    fn from(e: records::OutputError) -> Self {
+        match e {
+            records::OutputError::Locked { dir } => OutputError::Locked { dir },
+            records::OutputError::Io { path, source } => OutputError::Io { path, source },
+            other => OutputError::Io {
+                path: PathBuf::new(),
+                source: io::Error::other(other.to_string()),
+            },
         }
     }
-
-    /// Starts writing `name` (a plain file name): an exclusively created temporary with a
-    /// unique name in the folder.
-    pub fn create(&self, name: &str) -> Result<StagedFile, OutputError> {
-        let tmp = new_temp(&self.dir, name).map_err(|source| OutputError::Io {
-            path: self.dir.join(name),
-            source,
-        })?;
-        Ok(StagedFile {
-            name: name.to_string(),
-            out: BufWriter::with_capacity(1 << 16, tmp),
-        })
-    }
-
-    /// Starts `name` with `bytes` as its whole content.
-    pub fn create_with(&self, name: &str, bytes: &[u8]) -> Result<StagedFile, OutputError> {
-        let mut f = self.create(name)?;
-        f.write_all(bytes).map_err(|source| OutputError::Io {
-            path: self.dir.join(name),
-            source,
-        })?;
-        Ok(f)
-    }
-
-    /// Commits `files` together: flushes and syncs them, removes the marker, renames each
-    /// into place (replacing a file or symlink of that name, never writing through it),
-    /// then writes the marker listing them. On an error, the temporaries not yet renamed
-    /// are removed and the marker is absent.
-    pub fn commit(&self, files: Vec<StagedFile>) -> Result<(), OutputError> {
-        let io_at = |name: &str| {
-            let path = self.dir.join(name);
-            move |source| OutputError::Io { path, source }
-        };
-        let mut ready = Vec::with_capacity(files.len());
-        for f in files {
-            let name = f.name;
-            let tmp = f
-                .out
-                .into_inner()
-                .map_err(|e| io_at(&name)(e.into_error()))?;
-            tmp.as_file().sync_all().map_err(io_at(&name))?;
-            let bytes = tmp.as_file().metadata().map_err(io_at(&name))?.len();
-            ready.push((name, bytes, tmp));
-        }
-        match std::fs::remove_file(self.dir.join(MARKER_FILE)) {
-            Err(e) if e.kind() != io::ErrorKind::NotFound => return Err(io_at(MARKER_FILE)(e)),
-            _ => {}
-        }
-        let mut listed = Vec::with_capacity(ready.len());
-        for (name, bytes, tmp) in ready {
-            tmp.persist(self.dir.join(&name))
-                .map_err(|e| io_at(&name)(e.error))?;
-            listed.push(serde_json::json!({ "name": name, "bytes": bytes }));
-        }
-        let marker = serde_json::to_string_pretty(&serde_json::json!({ "files": listed }))
-            .map_err(|e| io_at(MARKER_FILE)(io::Error::other(e)))?;
-        let mut m = self.create(MARKER_FILE)?;
-        m.write_all(format!("{marker}\n").as_bytes())
-            .map_err(io_at(MARKER_FILE))?;
-        let tmp = m
-            .out
-            .into_inner()
-            .map_err(|e| io_at(MARKER_FILE)(e.into_error()))?;
-        tmp.as_file().sync_all().map_err(io_at(MARKER_FILE))?;
-        tmp.persist(self.dir.join(MARKER_FILE))
-            .map_err(|e| io_at(MARKER_FILE)(e.error))?;
-        // Make the renames durable (best effort: not every platform can sync a folder).
-        if let Ok(d) = File::open(&self.dir) {
-            let _ = d.sync_all();
-        }
-        Ok(())
-    }
-}
-
-/// The files of a complete output folder with their sizes, from its marker; an error if
-/// the marker is missing or a file's size differs from it (an interrupted or concurrent
-/// write).
-pub fn read_complete(dir: &Path) -> io::Result<Vec<(String, u64)>> {
-    let text = std::fs::read_to_string(dir.join(MARKER_FILE)).map_err(|e| {
-        io::Error::new(
-            e.kind(),
-            format!(
-                "{} has no {MARKER_FILE}: its output is incomplete ({e})",
-                dir.display()
-            ),
-        )
-    })?;
-    let bad = |why: String| io::Error::new(io::ErrorKind::InvalidData, why);
-    let v: serde_json::Value =
-        serde_json::from_str(&text).map_err(|e| bad(format!("{MARKER_FILE}: {e}")))?;
-    let mut files = Vec::new();
-    for f in v["files"].as_array().into_iter().flatten() {
-        let (Some(name), Some(bytes)) = (f["name"].as_str(), f["bytes"].as_u64()) else {
-            return Err(bad(format!("{MARKER_FILE}: malformed entry {f}")));
-        };
-        let actual = std::fs::metadata(dir.join(name))?.len();
-        if actual != bytes {
-            return Err(bad(format!(
-                "{name} has {actual} bytes, {MARKER_FILE} says {bytes}: the folder was changed after it was written"
-            )));
-        }
-        files.push((name.to_string(), bytes));
-    }
-    Ok(files)
-}
-
-/// Writes `bytes` to `path` atomically: a temporary created exclusively with a unique name
-/// in the same folder (never following a symlink), synced, then renamed over `path`; the
-/// temporary is removed on error.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    let name = path
-        .file_name()
-        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
-    let mut tmp = new_temp(dir, &name)?;
-    tmp.write_all(bytes)?;
-    tmp.as_file().sync_all()?;
-    tmp.persist(path).map_err(|e| e.error)?;
-    Ok(())
 }

@@ -1756,8 +1756,9 @@ pub const RUNS: &str = "runs.csv";
 pub const PARTIAL: &str = "runs.csv.partial";
 /// The summary's file name.
 pub const SUMMARY: &str = "summary.md";
-/// The lock file held while a process writes the folder.
-pub const LOCK: &str = ".lock";
+/// The lock file held while a process writes the folder (the one lock of every output
+/// folder, [`records::LOCK_FILE`]).
+pub const LOCK: &str = records::LOCK_FILE;
 
 /// Why a sweep, a shard or a merge could not be done.
 #[derive(Debug, thiserror::Error)]
@@ -1793,56 +1794,26 @@ impl SweepError {
     }
 }
 
-/// Writes `bytes` to `path` atomically: a uniquely named temporary file in the same folder,
-/// then rename.
+/// Writes `bytes` to `path` atomically ([`records::write_atomic`]: an exclusive temporary,
+/// synced, renamed; never through a symlink).
 fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SweepError> {
-    let dir = path.parent().unwrap_or(Path::new("."));
-    let mut f = temp_in(dir).map_err(|e| SweepError::io(path.into(), e))?;
-    f.write_all(bytes)
-        .and_then(|()| f.flush())
-        .map_err(|e| SweepError::io(path.into(), e))?;
-    f.persist(path)
-        .map_err(|e| SweepError::io(path.into(), e.error))?;
-    Ok(())
+    records::write_atomic(path, bytes).map_err(|e| SweepError::io(path.into(), e))
 }
 
-/// A uniquely named temporary file in `dir`, readable by all as an ordinary output file
-/// (tempfile's default is 0600).
-fn temp_in(dir: &Path) -> io::Result<tempfile::NamedTempFile> {
-    let f = tempfile::Builder::new()
-        .prefix(".amca-")
-        .suffix(".tmp")
-        .tempfile_in(dir)?;
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        f.as_file()
-            .set_permissions(std::fs::Permissions::from_mode(0o644))?;
-    }
-    Ok(f)
-}
-
-/// An exclusive lock on an output folder, held while it lives.
+/// An exclusive lock on an output folder ([`records::OutputDir`]), held while it lives.
 #[derive(Debug)]
 pub struct DirLock {
-    _file: File,
+    dir: records::OutputDir,
 }
 
 impl DirLock {
     /// Creates `dir` if needed and locks it; fails at once if another process holds it.
     pub fn acquire(dir: &Path) -> Result<Self, SweepError> {
-        std::fs::create_dir_all(dir).map_err(|e| SweepError::io(dir.into(), e))?;
-        let path = dir.join(LOCK);
-        let file = File::options()
-            .create(true)
-            .truncate(false)
-            .write(true)
-            .open(&path)
-            .map_err(|e| SweepError::io(path.clone(), e))?;
-        match file.try_lock() {
-            Ok(()) => Ok(Self { _file: file }),
-            Err(std::fs::TryLockError::WouldBlock) => Err(SweepError::Locked { dir: dir.into() }),
-            Err(std::fs::TryLockError::Error(e)) => Err(SweepError::io(path, e)),
+        match records::OutputDir::lock(dir) {
+            Ok(dir) => Ok(Self { dir }),
+            Err(records::OutputError::Locked { dir }) => Err(SweepError::Locked { dir }),
+            Err(records::OutputError::Io { path, source }) => Err(SweepError::io(path, source)),
+            Err(e) => Err(SweepError::io(dir.into(), io::Error::other(e.to_string()))),
         }
     }
 }
@@ -1914,13 +1885,10 @@ pub fn run_to_dir(
         }
     }
     let mut out = if resumed > 0 {
-        File::options()
-            .append(true)
-            .open(&partial)
-            .map_err(io_err)?
+        records::open_partial(&partial, true).map_err(io_err)?
     } else {
         manifest.write(dir)?;
-        let mut f = File::create(&partial).map_err(io_err)?;
+        let mut f = records::open_partial(&partial, false).map_err(io_err)?;
         writeln!(f, "{}", csv_header(sweep)).map_err(io_err)?;
         f
     };
@@ -2232,11 +2200,14 @@ pub fn merge_dirs(inputs: &[PathBuf], out: &Path) -> Result<MergeOutcome, SweepE
             )));
         }
     }
-    let _lock = DirLock::acquire(out)?;
+    let lock = DirLock::acquire(out)?;
     let runs_path = out.join(RUNS);
     let io_out = |e| SweepError::io(runs_path.clone(), e);
-    let tmp = temp_in(out).map_err(io_out)?;
-    let mut w = csv_writer(io::BufWriter::with_capacity(1 << 16, tmp));
+    let staged = lock
+        .dir
+        .create(RUNS)
+        .map_err(|e| io_out(io::Error::other(e)))?;
+    let mut w = csv_writer(staged);
     w.write_record(sweep.columns())
         .map_err(|e| io_out(e.into()))?;
     let mut stats = SweepStats::new(&sweep);
@@ -2285,13 +2256,9 @@ pub fn merge_dirs(inputs: &[PathBuf], out: &Path) -> Result<MergeOutcome, SweepE
             )));
         }
     }
-    let tmp = w
+    let runs = w
         .into_inner()
-        .map_err(|e| io_out(io::Error::other(e.to_string())))?
-        .into_inner()
-        .map_err(|e| io_out(e.into_error()))?;
-    tmp.persist(&runs_path).map_err(|e| io_out(e.error))?;
-    write_atomic(&out.join(SUMMARY), stats.markdown(&title).as_bytes())?;
+        .map_err(|e| io_out(io::Error::other(e.to_string())))?;
     let mut manifest = first.clone();
     manifest.title = title;
     manifest.shard = 1;
@@ -2300,7 +2267,21 @@ pub fn merge_dirs(inputs: &[PathBuf], out: &Path) -> Result<MergeOutcome, SweepE
     manifest.end_run = first.runs_total;
     manifest.done = first.runs_total;
     manifest.complete = true;
-    manifest.write(out)?;
+    // runs.csv, summary.md and manifest.json committed together, complete.json last.
+    let json = serde_json::to_string_pretty(&manifest).map_err(io::Error::other);
+    let json = json.map_err(|e| SweepError::io(out.join(MANIFEST), e))?;
+    let commit_err = |e: records::OutputError| SweepError::io(out.into(), io::Error::other(e));
+    let summary = lock
+        .dir
+        .create_with(SUMMARY, stats.markdown(&manifest.title).as_bytes())
+        .map_err(commit_err)?;
+    let manifest_file = lock
+        .dir
+        .create_with(MANIFEST, format!("{json}\n").as_bytes())
+        .map_err(commit_err)?;
+    lock.dir
+        .commit(vec![runs, summary, manifest_file])
+        .map_err(commit_err)?;
     Ok(MergeOutcome { stats, manifest })
 }
 

@@ -9,7 +9,7 @@
 use crate::{Image, MAX_PIXELS};
 use std::fmt;
 use std::fs::File;
-use std::io::{BufReader, BufWriter, Read, Write};
+use std::io::{BufReader, Read, Write};
 use std::path::{Path, PathBuf};
 
 /// A file that could not be read or written, and why.
@@ -217,37 +217,14 @@ fn read_pnm(path: &Path, file: File) -> Result<Image, IoError> {
     Image::from_raw(w, h, bits, data).map_err(|e| err(path, e))
 }
 
-/// Writes `bytes` to `path` atomically: a uniquely named temporary file in the same
-/// folder, then a rename over the target.
+/// Writes `path` atomically through the workspace's one writer
+/// ([`records::write_atomic_with`]: an exclusive temporary, never through a planted
+/// symlink, synced, renamed over the target; nothing left behind on an error).
 pub fn write_atomic(
     path: &Path,
     write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
 ) -> Result<(), IoError> {
-    use std::sync::atomic::{AtomicU64, Ordering};
-    static COUNTER: AtomicU64 = AtomicU64::new(0);
-    let dir = path
-        .parent()
-        .filter(|d| !d.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .ok_or_else(|| err(path, "not a file name"))?
-        .to_string_lossy();
-    let tmp = dir.join(format!(
-        ".{name}.{}.{}.tmp",
-        std::process::id(),
-        COUNTER.fetch_add(1, Ordering::Relaxed)
-    ));
-    let result = (|| {
-        let mut out = BufWriter::new(File::create(&tmp)?);
-        write(&mut out)?;
-        out.into_inner().map_err(|e| e.into_error())?.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    result.map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        err(path, e)
-    })
+    records::write_atomic_with(path, write).map_err(|e| err(path, e))
 }
 
 /// Writes a grey PNG: 8-bit for images of up to 8 bits, else 16-bit (levels unscaled).

@@ -1,0 +1,401 @@
+//! # records: the one way this workspace writes files
+//!
+//! Output folders written safely: one writer at a time, files committed together; and
+//! single files written atomically. Every writer of the workspace goes through here (a
+//! run's folder, a sweep's shard, a render, `amca drive`, the reproduction; `tune`,
+//! `track` and the figures' files through [`write_atomic`]), so the rules below hold for
+//! all of them. A run writes `run.csv`, `summary.json` and `scenario.toml` into its
+//! output folder through an [`OutputDir`]:
+//!
+//! - **one writer**: [`OutputDir::lock`] takes an exclusive lock on `<dir>/.amca.lock`
+//!   (an OS file lock, released when the process ends, also when it is killed); a second
+//!   writer fails at once with [`OutputError::Locked`];
+//! - **unique temporaries**: every file is first written to a temporary created
+//!   exclusively (`O_EXCL`, a random name `.amca-<name>.<random>.tmp`) in the folder
+//!   itself, so a symlink planted at any name is never followed, and it is removed on
+//!   every error path (dropped unless committed); temporaries left by a killed writer are
+//!   removed by the next one, under the lock;
+//! - **committed together**: [`OutputDir::commit`] removes the marker
+//!   [`MARKER_FILE`] (`complete.json`), renames every temporary into place, then writes
+//!   the marker last. It lists each file with its size. **Readers check the marker**
+//!   ([`read_complete`]): a folder without it, or whose files differ in size from what
+//!   it lists, holds an interrupted or concurrent write.
+//!
+//! ```
+//! let dir = std::env::temp_dir().join(format!("amca-doc-{}", std::process::id()));
+//! let out = records::OutputDir::lock(&dir).unwrap();
+//! let mut a = out.create("a.txt").unwrap();
+//! std::io::Write::write_all(&mut a, b"hello").unwrap();
+//! out.commit(vec![a]).unwrap();
+//! assert_eq!(records::read_complete(&dir).unwrap(), vec![("a.txt".to_string(), 5)]);
+//! # drop(out); std::fs::remove_dir_all(&dir).unwrap();
+//! ```
+
+use std::fs::File;
+use std::io::{self, BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// The lock file of an output folder.
+pub const LOCK_FILE: &str = ".amca.lock";
+/// The marker written last by [`OutputDir::commit`]: the committed files and sizes.
+pub const MARKER_FILE: &str = "complete.json";
+/// Prefix of every temporary file.
+const TMP_PREFIX: &str = ".amca-";
+/// Suffix of every temporary file.
+const TMP_SUFFIX: &str = ".tmp";
+
+/// A new temporary `.amca-<name>.<random>.tmp` in `dir`, created exclusively, readable
+/// like a file made by `File::create` (0o666 less the umask; tempfile's default is 0o600).
+fn new_temp(dir: &Path, name: &str) -> io::Result<tempfile::NamedTempFile> {
+    let prefix = format!("{TMP_PREFIX}{name}.");
+    let mut b = tempfile::Builder::new();
+    b.prefix(&prefix).suffix(TMP_SUFFIX);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        b.permissions(std::fs::Permissions::from_mode(0o666));
+    }
+    b.tempfile_in(dir)
+}
+
+/// Why an output folder could not be written.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum OutputError {
+    /// Another process holds the folder's lock.
+    #[error(
+        "{} is being written by another amca process (it holds the lock {}); wait for it or choose another --out",
+        dir.display(), dir.join(LOCK_FILE).display()
+    )]
+    Locked {
+        /// The folder.
+        dir: PathBuf,
+    },
+    /// A file could not be created, written or renamed.
+    #[error("cannot write {}: {source}", path.display())]
+    Io {
+        /// The file or folder.
+        path: PathBuf,
+        /// The I/O error.
+        #[source]
+        source: io::Error,
+    },
+}
+
+/// An output folder held exclusively by this process until dropped.
+#[derive(Debug)]
+pub struct OutputDir {
+    dir: PathBuf,
+    _lock: File,
+}
+
+/// A file being written into an [`OutputDir`]: a unique temporary, removed if dropped
+/// before [`OutputDir::commit`].
+#[derive(Debug)]
+pub struct StagedFile {
+    name: String,
+    out: BufWriter<tempfile::NamedTempFile>,
+}
+
+impl Write for StagedFile {
+    #[inline]
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        self.out.write(buf)
+    }
+    #[inline]
+    fn write_all(&mut self, buf: &[u8]) -> io::Result<()> {
+        self.out.write_all(buf)
+    }
+    fn flush(&mut self) -> io::Result<()> {
+        self.out.flush()
+    }
+}
+
+impl StagedFile {
+    /// The final name in the folder.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+}
+
+impl OutputDir {
+    /// Creates `dir` if needed and locks it; fails at once if another process holds it.
+    /// Removes temporaries a killed writer left behind.
+    pub fn lock(dir: &Path) -> Result<Self, OutputError> {
+        let io_at = |path: &Path| {
+            let path = path.to_path_buf();
+            move |source| OutputError::Io { path, source }
+        };
+        std::fs::create_dir_all(dir).map_err(io_at(dir))?;
+        let lock_path = dir.join(LOCK_FILE);
+        let lock = std::fs::OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(&lock_path)
+            .map_err(io_at(&lock_path))?;
+        match lock.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => {
+                return Err(OutputError::Locked {
+                    dir: dir.to_path_buf(),
+                });
+            }
+            Err(std::fs::TryLockError::Error(e)) => return Err(io_at(&lock_path)(e)),
+        }
+        let out = Self {
+            dir: dir.to_path_buf(),
+            _lock: lock,
+        };
+        out.remove_stale_temporaries();
+        Ok(out)
+    }
+
+    /// The folder.
+    pub fn path(&self) -> &Path {
+        &self.dir
+    }
+
+    fn remove_stale_temporaries(&self) {
+        let Ok(entries) = std::fs::read_dir(&self.dir) else {
+            return;
+        };
+        for entry in entries.flatten() {
+            let name = entry.file_name();
+            let name = name.to_string_lossy();
+            if name.starts_with(TMP_PREFIX) && name.ends_with(TMP_SUFFIX) {
+                // Removes a file or a symlink itself, never what a symlink points to.
+                let _ = std::fs::remove_file(entry.path());
+            }
+        }
+    }
+
+    /// Starts writing `name` (a plain file name): an exclusively created temporary with a
+    /// unique name in the folder.
+    pub fn create(&self, name: &str) -> Result<StagedFile, OutputError> {
+        let tmp = new_temp(&self.dir, name).map_err(|source| OutputError::Io {
+            path: self.dir.join(name),
+            source,
+        })?;
+        Ok(StagedFile {
+            name: name.to_string(),
+            out: BufWriter::with_capacity(1 << 16, tmp),
+        })
+    }
+
+    /// Starts `name` with `bytes` as its whole content.
+    pub fn create_with(&self, name: &str, bytes: &[u8]) -> Result<StagedFile, OutputError> {
+        let mut f = self.create(name)?;
+        f.write_all(bytes).map_err(|source| OutputError::Io {
+            path: self.dir.join(name),
+            source,
+        })?;
+        Ok(f)
+    }
+
+    /// Commits `files` together: flushes and syncs them, removes the marker, renames each
+    /// into place (replacing a file or symlink of that name, never writing through it),
+    /// then writes the marker listing them. On an error, the temporaries not yet renamed
+    /// are removed and the marker is absent.
+    pub fn commit(&self, files: Vec<StagedFile>) -> Result<(), OutputError> {
+        let io_at = |name: &str| {
+            let path = self.dir.join(name);
+            move |source| OutputError::Io { path, source }
+        };
+        let mut ready = Vec::with_capacity(files.len());
+        for f in files {
+            let name = f.name;
+            let tmp = f
+                .out
+                .into_inner()
+                .map_err(|e| io_at(&name)(e.into_error()))?;
+            tmp.as_file().sync_all().map_err(io_at(&name))?;
+            let bytes = tmp.as_file().metadata().map_err(io_at(&name))?.len();
+            ready.push((name, bytes, tmp));
+        }
+        match std::fs::remove_file(self.dir.join(MARKER_FILE)) {
+            Err(e) if e.kind() != io::ErrorKind::NotFound => return Err(io_at(MARKER_FILE)(e)),
+            _ => {}
+        }
+        let mut listed = Vec::with_capacity(ready.len());
+        for (name, bytes, tmp) in ready {
+            tmp.persist(self.dir.join(&name))
+                .map_err(|e| io_at(&name)(e.error))?;
+            listed.push(serde_json::json!({ "name": name, "bytes": bytes }));
+        }
+        let marker = serde_json::to_string_pretty(&serde_json::json!({ "files": listed }))
+            .map_err(|e| io_at(MARKER_FILE)(io::Error::other(e)))?;
+        let mut m = self.create(MARKER_FILE)?;
+        m.write_all(format!("{marker}\n").as_bytes())
+            .map_err(io_at(MARKER_FILE))?;
+        let tmp = m
+            .out
+            .into_inner()
+            .map_err(|e| io_at(MARKER_FILE)(e.into_error()))?;
+        tmp.as_file().sync_all().map_err(io_at(MARKER_FILE))?;
+        tmp.persist(self.dir.join(MARKER_FILE))
+            .map_err(|e| io_at(MARKER_FILE)(e.error))?;
+        // Make the renames durable (best effort: not every platform can sync a folder).
+        if let Ok(d) = File::open(&self.dir) {
+            let _ = d.sync_all();
+        }
+        Ok(())
+    }
+}
+
+/// The files of a complete output folder with their sizes, from its marker; an error if
+/// the marker is missing or a file's size differs from it (an interrupted or concurrent
+/// write).
+pub fn read_complete(dir: &Path) -> io::Result<Vec<(String, u64)>> {
+    let text = std::fs::read_to_string(dir.join(MARKER_FILE)).map_err(|e| {
+        io::Error::new(
+            e.kind(),
+            format!(
+                "{} has no {MARKER_FILE}: its output is incomplete ({e})",
+                dir.display()
+            ),
+        )
+    })?;
+    let bad = |why: String| io::Error::new(io::ErrorKind::InvalidData, why);
+    let v: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| bad(format!("{MARKER_FILE}: {e}")))?;
+    let mut files = Vec::new();
+    for f in v["files"].as_array().into_iter().flatten() {
+        let (Some(name), Some(bytes)) = (f["name"].as_str(), f["bytes"].as_u64()) else {
+            return Err(bad(format!("{MARKER_FILE}: malformed entry {f}")));
+        };
+        let actual = std::fs::metadata(dir.join(name))?.len();
+        if actual != bytes {
+            return Err(bad(format!(
+                "{name} has {actual} bytes, {MARKER_FILE} says {bytes}: the folder was changed after it was written"
+            )));
+        }
+        files.push((name.to_string(), bytes));
+    }
+    Ok(files)
+}
+
+/// Writes `bytes` to `path` atomically: a temporary created exclusively with a unique name
+/// in the same folder (never following a symlink), synced, then renamed over `path`; the
+/// temporary is removed on error.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let name = path
+        .file_name()
+        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+    let mut tmp = new_temp(dir, &name)?;
+    tmp.write_all(bytes)?;
+    tmp.as_file().sync_all()?;
+    tmp.persist(path).map_err(|e| e.error)?;
+    Ok(())
+}
+
+/// [`write_atomic`] streaming: `write` fills a buffered writer over the temporary, which is
+/// then synced and renamed over `path`; nothing is left behind on an error.
+pub fn write_atomic_with(
+    path: &Path,
+    write: impl FnOnce(&mut dyn Write) -> io::Result<()>,
+) -> io::Result<()> {
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let name = path
+        .file_name()
+        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+    let tmp = new_temp(dir, &name)?;
+    let mut out = BufWriter::new(tmp);
+    write(&mut out)?;
+    let tmp = out.into_inner().map_err(|e| e.into_error())?;
+    tmp.as_file().sync_all()?;
+    tmp.persist(path).map_err(|e| e.error)?;
+    Ok(())
+}
+
+/// A resumable file that grows in place (a sweep shard's `runs.csv.partial`): created
+/// exclusively when fresh (whatever stood at `path`, a file or a planted symlink, is
+/// removed first, never followed), or opened for appending with `resume` — refusing a
+/// symlink. The caller renames it into place when complete.
+pub fn open_partial(path: &Path, resume: bool) -> io::Result<File> {
+    let is_link = std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink());
+    if resume {
+        if is_link {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                format!(
+                    "{} is a symbolic link; refusing to append through it",
+                    path.display()
+                ),
+            ));
+        }
+        return File::options().append(true).open(path);
+    }
+    match std::fs::remove_file(path) {
+        Err(e) if e.kind() != io::ErrorKind::NotFound => return Err(e),
+        _ => {}
+    }
+    File::options().write(true).create_new(true).open(path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scratch(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("records-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn no_writer_follows_a_planted_symlink() {
+        let d = scratch("symlink");
+        let victim = d.join("victim");
+        std::fs::write(&victim, b"keep").unwrap();
+        for (k, write) in [
+            |p: &Path| write_atomic(p, b"new"),
+            |p: &Path| write_atomic_with(p, |w| w.write_all(b"new")),
+            |p: &Path| open_partial(p, false).and_then(|mut f| f.write_all(b"new")),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let link = d.join(format!("out{k}"));
+            std::os::unix::fs::symlink(&victim, &link).unwrap();
+            write(&link).unwrap();
+            assert_eq!(std::fs::read(&victim).unwrap(), b"keep", "writer {k}");
+            assert_eq!(std::fs::read(&link).unwrap(), b"new", "writer {k}");
+            assert!(
+                !std::fs::symlink_metadata(&link)
+                    .unwrap()
+                    .file_type()
+                    .is_symlink()
+            );
+        }
+        let link = d.join("resume");
+        std::os::unix::fs::symlink(&victim, &link).unwrap();
+        assert!(open_partial(&link, true).is_err());
+        assert_eq!(std::fs::read(&victim).unwrap(), b"keep");
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn a_failed_streaming_write_leaves_the_old_file_and_no_temporary() {
+        let d = scratch("fail");
+        let p = d.join("a.csv");
+        std::fs::write(&p, b"old").unwrap();
+        let e = write_atomic_with(&p, |w| {
+            w.write_all(b"half")?;
+            Err(io::Error::other("disk full"))
+        });
+        assert!(e.is_err());
+        assert_eq!(std::fs::read(&p).unwrap(), b"old");
+        assert_eq!(std::fs::read_dir(&d).unwrap().count(), 1);
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+}
