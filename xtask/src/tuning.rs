@@ -57,7 +57,7 @@ pub fn scenario(overrides: &[String]) -> Result<(sim::ScenarioFile, Scenario), S
 
 fn simulate(overrides: &[String]) -> Result<(tuning::Margins, Verdict), String> {
     let (_, sc) = scenario(overrides)?;
-    let m = tuning::margins(&tuning::design(&sc)).map_err(|e| e.to_string())?;
+    let m = tuning::margins(&sc.design()).map_err(|e| e.to_string())?;
     let outcome = sim::run(&sc, &mut ());
     Ok((m, outcome.summary.verdict))
 }
@@ -453,7 +453,7 @@ pub fn family_member(i: usize) -> ArmResult {
         Ok(x) => x,
         Err(e) => return ArmResult::Invalid(e),
     };
-    let d = tuning::design(&sc);
+    let d = sc.design();
     let before = match tuning::margins(&d) {
         Ok(m) => m,
         Err(e) => return ArmResult::Invalid(e.to_string()),
@@ -471,7 +471,7 @@ pub fn family_member(i: usize) -> ArmResult {
         Ok(x) => x,
         Err(e) => return ArmResult::Invalid(e),
     };
-    let after = match tuning::margins(&tuning::design(&tuned_sc)) {
+    let after = match tuning::margins(&tuned_sc.design()) {
         Ok(m) => m,
         Err(e) => return ArmResult::Invalid(e.to_string()),
     };

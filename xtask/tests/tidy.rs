@@ -157,6 +157,61 @@ fn math_crates_do_no_io_and_stay_independent() {
 }
 
 #[test]
+fn no_glob_re_exports_hide_the_graph() {
+    for f in all_rust_files() {
+        let text = std::fs::read_to_string(&f).unwrap();
+        for (i, line) in text.lines().enumerate() {
+            let l = line.trim_start();
+            assert!(
+                !(l.starts_with("pub use") && l.trim_end().ends_with("::*;")),
+                "{}:{}: `{l}` re-exports a glob; name the items",
+                f.display(),
+                i + 1
+            );
+        }
+    }
+}
+
+#[test]
+fn the_crate_graph_of_docs_architecture_holds() {
+    // docs/architecture.md, "Crate graph": tuning depends on the math crates only (sim is
+    // its dev-dependency); records and figures depend on no workspace crate; vision
+    // depends on none but records (its io feature).
+    let packages = normal_dependencies();
+    let workspace: Vec<&str> = packages.iter().map(|(n, _)| n.as_str()).collect();
+    let deps_of = |krate: &str| -> Vec<&str> {
+        packages
+            .iter()
+            .find(|(n, _)| n == krate)
+            .unwrap_or_else(|| panic!("{krate} is not a workspace package"))
+            .1
+            .iter()
+            .map(String::as_str)
+            .filter(|d| workspace.contains(d))
+            .collect()
+    };
+    for (krate, allowed) in [
+        (
+            "tuning",
+            &["robot-model", "camera-model", "trajectory", "amca"][..],
+        ),
+        ("records", &[][..]),
+        ("figures", &[][..]),
+        ("vision", &["records"][..]),
+    ] {
+        for d in deps_of(krate) {
+            assert!(
+                allowed.contains(&d),
+                "{krate} depends on {d}: docs/architecture.md says only {allowed:?}"
+            );
+        }
+    }
+    // The check can fail: sim depends on records, tuning on amca.
+    assert!(deps_of("sim").contains(&"records"));
+    assert!(deps_of("tuning").contains(&"amca"));
+}
+
+#[test]
 fn every_figure_a_doc_links_exists() {
     // The committed studies and report link SVG and PNG figures under docs/figures/.
     for doc in ["reproduction.md", "baselines.md", "robustness.md"] {

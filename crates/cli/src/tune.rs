@@ -74,7 +74,7 @@ fn scenario_margins(sc: &Scenario) -> Result<tuning::Margins, String> {
             kind.as_str()
         ));
     }
-    tuning::margins(&tuning::design(sc)).map_err(|e| e.to_string())
+    tuning::margins(&sc.design()).map_err(|e| e.to_string())
 }
 
 /// Prints the margins as TOML comments after `amca check`'s resolved scenario, and one
@@ -98,7 +98,7 @@ pub fn print_margins(sc: &Scenario) {
 pub fn tune(args: &TuneArgs) -> Result<(), Failure> {
     let (original, sc) = Scenario::load_file(&args.scenario, &args.set).map_err(Failure::input)?;
     let before = scenario_margins(&sc).map_err(Failure::input)?;
-    let gains = tuning::tune(&tuning::design(&sc)).map_err(Failure::input)?;
+    let gains = tuning::tune(&sc.design()).map_err(Failure::input)?;
     let mut file = original.clone();
     file.gains = gains;
     let tuned = Scenario::build(&file).map_err(Failure::input)?;

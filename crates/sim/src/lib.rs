@@ -46,6 +46,7 @@ mod scenario;
 pub mod shortest;
 mod simulator;
 pub mod sweep;
+mod tuning_design;
 pub mod verdict;
 mod vision_sections;
 
@@ -63,7 +64,11 @@ pub use record::{
     csv_row_from_schema, run_columns, run_columns_help, run_columns_markdown,
 };
 pub use report::{Issue, Report};
-pub use scenario::*;
+pub use scenario::{
+    AmplifierSection, DEFAULT_SCENARIO_TOML, DEFAULT_TARGET_OFFSET, DisturbanceSection, Integrator,
+    LimitsSection, MAX_STEPS, MIN_CONTROL_PERIOD, NEAR_SINGULAR_SIN_Q2, NoiseSection, RatesSection,
+    RecordSection, RobotSection, Scenario, ScenarioFile, TaskSection,
+};
 pub use simulator::{RunError, RunOutcome, Simulation, run, run_logged, run_with_progress};
 pub use verdict::{Check, Criterion, Verdict, VerdictAccumulator, VerdictContext, VerdictCriteria};
 pub use vision_sections::{

@@ -35,9 +35,7 @@
 //! ```
 
 pub use amca::Gains;
-pub use scenario::design;
 
-mod scenario;
 use camera_model::Camera;
 use nalgebra::{Matrix2, Vector2};
 use robot_model::{Geometry, Theta};
