@@ -52,7 +52,7 @@ impl Exit {
                 "bad input: arguments, a scenario or sweep file, a `--set` override, an output too large"
             }
             Exit::VerdictFailed => {
-                "the task verdict failed under `run --strict` (target missed, saturation, chatter, θ̂ drift, timing)"
+                "the task verdict failed under `run --strict` (its failed criteria: summary.json `verdict.failed`)"
             }
             Exit::Output => {
                 "the output could not be written (folder locked by another `amca`, disk full, permission)"

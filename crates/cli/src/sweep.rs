@@ -51,7 +51,7 @@ SHARDS: --shard K/N runs the K-th of N contiguous blocks of run indices
 and writes what the unsharded sweep writes. --resume keeps the complete rows an
 interrupted run left in DIR/runs.csv.partial. DIR is locked while a process writes it.
 
-EXIT CODES: 0 done (failed runs are rows, not errors), 2 bad input, 4 output not written."#;
+EXIT CODES: those of every command (amca --help); failed runs are rows, not errors."#;
 
 /// [`SWEEP_FORMAT`] with runs.csv's columns ([`sim::runs_csv::FIGURES`]).
 fn sweep_format() -> String {

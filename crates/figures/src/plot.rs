@@ -613,24 +613,29 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) -> Resul
     root.present().map_err(|e| format!("{e:?}"))
 }
 
-/// A unique temporary name next to `path` (same folder, so the rename is atomic).
-fn temp_name(path: &Path, ext: &str) -> PathBuf {
+/// A new folder of this process next to `path` (same folder, so the rename is atomic),
+/// created exclusively: a name that exists — a planted symlink included — is an error, never
+/// followed, and nothing else writes inside it. plotters writes to a path, so the figure is
+/// drawn into this folder and renamed out of it.
+fn temp_dir(path: &Path) -> Result<PathBuf, String> {
     use std::sync::atomic::{AtomicU64, Ordering};
     static N: AtomicU64 = AtomicU64::new(0);
     let stem = path
         .file_stem()
         .map_or_else(|| "figure".into(), |s| s.to_string_lossy().into_owned());
-    path.with_file_name(format!(
-        ".{stem}.{}.{}.tmp.{ext}",
+    let dir = path.with_file_name(format!(
+        ".amca-{stem}.{}.{}.tmp",
         std::process::id(),
         N.fetch_add(1, Ordering::Relaxed)
-    ))
+    ));
+    std::fs::create_dir(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    Ok(dir)
 }
 
 fn publish(tmp: &Path, path: &Path, drawn: Result<(), String>) -> Result<(), String> {
     let done = drawn.and_then(|()| std::fs::rename(tmp, path).map_err(|e| e.to_string()));
-    if done.is_err() {
-        let _ = std::fs::remove_file(tmp);
+    if let Some(dir) = tmp.parent() {
+        let _ = std::fs::remove_dir_all(dir);
     }
     done.map_err(|e| format!("{}: {e}", path.display()))
 }
@@ -646,11 +651,11 @@ pub fn render(fig: &Figure, dir: &Path) -> Result<[PathBuf; 2], String> {
         ));
     }
     let svg = dir.join(format!("{}.svg", fig.name));
-    let tmp = temp_name(&svg, "svg");
+    let tmp = temp_dir(&svg)?.join("figure.svg");
     let drawn = draw(SVGBackend::new(&tmp, fig.size).into_drawing_area(), fig);
     publish(&tmp, &svg, drawn)?;
     let png = dir.join(format!("{}.png", fig.name));
-    let tmp = temp_name(&png, "png");
+    let tmp = temp_dir(&png)?.join("figure.png");
     let drawn = draw(
         TextFix(BitMapBackend::new(&tmp, fig.size)).into_drawing_area(),
         fig,
@@ -662,6 +667,45 @@ pub fn render(fig: &Figure, dir: &Path) -> Result<[PathBuf; 2], String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[cfg(unix)]
+    #[test]
+    fn rendering_replaces_a_planted_symlink_and_never_writes_through_it() {
+        let dir = std::env::temp_dir().join(format!("figures-symlink-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let victim = dir.join("victim");
+        std::fs::write(&victim, b"keep").unwrap();
+        std::os::unix::fs::symlink(&victim, dir.join("f.svg")).unwrap();
+        let mut p = Panel::new("c", "x", "y");
+        p.lines.push(Line::new(
+            "a",
+            vec![(0.0, 0.0), (1.0, 1.0)],
+            colors::BLUE,
+            Stroke::Solid,
+            1,
+        ));
+        let fig = Figure {
+            name: "f".into(),
+            panels: vec![p],
+            size: (400, 300),
+        };
+        render(&fig, &dir).unwrap();
+        assert_eq!(std::fs::read(&victim).unwrap(), b"keep");
+        assert!(
+            std::fs::read_to_string(dir.join("f.svg"))
+                .unwrap()
+                .contains("<svg")
+        );
+        // No temporary folder is left behind.
+        let left: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .flatten()
+            .filter(|e| e.file_name().to_string_lossy().starts_with('.'))
+            .collect();
+        assert!(left.is_empty(), "{left:?}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
     use proptest::prelude::*;
 
     #[test]

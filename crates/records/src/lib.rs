@@ -1,10 +1,11 @@
 //! # records: the one way this workspace writes files
 //!
 //! Output folders written safely: one writer at a time, files committed together; and
-//! single files written atomically. Every writer of the workspace goes through here (a
-//! run's folder, a sweep's shard, a render, `amca drive`, the reproduction; `tune`,
-//! `track` and the figures' files through [`write_atomic`]), so the rules below hold for
-//! all of them. A run writes `run.csv`, `summary.json` and `scenario.toml` into its
+//! single files written atomically. The writers of the workspace go through here (a run's
+//! folder, a sweep's shard and merge, a render, `amca drive`, the reproduction; `tune`,
+//! `track`, `view` and the vision crate's images through [`write_atomic`] /
+//! [`write_atomic_with`]); the figures crate renders its SVG/PNG into an exclusive
+//! temporary folder of its own (plotters writes to a path). A run writes `run.csv`, `summary.json` and `scenario.toml` into its
 //! output folder through an [`OutputDir`]:
 //!
 //! - **one writer**: [`OutputDir::lock`] takes an exclusive lock on `<dir>/.amca.lock`
@@ -279,18 +280,7 @@ pub fn read_complete(dir: &Path) -> io::Result<Vec<(String, u64)>> {
 /// in the same folder (never following a symlink), synced, then renamed over `path`; the
 /// temporary is removed on error.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    let name = path
-        .file_name()
-        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
-    let mut tmp = new_temp(dir, &name)?;
-    tmp.write_all(bytes)?;
-    tmp.as_file().sync_all()?;
-    tmp.persist(path).map_err(|e| e.error)?;
-    Ok(())
+    write_atomic_with(path, |w| w.write_all(bytes))
 }
 
 /// [`write_atomic`] streaming: `write` fills a buffered writer over the temporary, which is

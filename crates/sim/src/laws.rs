@@ -645,6 +645,31 @@ fn command<S>(
     Command { volts: out.volts }
 }
 
+/// One control step of a law in the loop: evaluate, fill the law's part of the record
+/// (command, analysis columns), then advance the state by `advance` (the discrete update,
+/// or only its discrete part under the coupled integrator).
+#[inline]
+fn step_law<L: LoopLaw>(
+    law: &L,
+    state: &mut L::State,
+    m: &Measurement,
+    r: &Reference,
+    truth: &Truth<'_>,
+    record: &mut StepRecord,
+    advance: impl FnOnce(&L, &mut L::State, &Measurement, &amca::Output<L::Signals>),
+) -> Result<Command, amca::Error> {
+    // Borrowed from the result, not moved out of it (the output is large).
+    let res = law.evaluate(state, m, r);
+    let out = match &res {
+        Ok(out) => out,
+        Err(e) => return Err(*e),
+    };
+    let cmd = command(out, law.parameters(state), truth, record);
+    law.analyse(out, truth, record);
+    advance(law, state, m, out);
+    Ok(cmd)
+}
+
 /// A law with its state inside the closed loop: the command of one control period, then
 /// the period's integration of the plant (and of the law's state, where it is coupled).
 pub(crate) trait LawInLoop: Send + std::fmt::Debug {
@@ -697,16 +722,7 @@ impl<L: LoopLaw> LawInLoop for Discrete<L> {
         truth: &Truth<'_>,
         record: &mut StepRecord,
     ) -> Result<Command, amca::Error> {
-        // Borrowed from the result, not moved out of it (the output is large).
-        let res = self.law.evaluate(&self.state, m, r);
-        let out = match &res {
-            Ok(out) => out,
-            Err(e) => return Err(*e),
-        };
-        let cmd = command(out, self.law.parameters(&self.state), truth, record);
-        self.law.analyse(out, truth, record);
-        self.law.advance(&mut self.state, m, out);
-        Ok(cmd)
+        step_law(&self.law, &mut self.state, m, r, truth, record, L::advance)
     }
 
     #[inline]
@@ -774,16 +790,15 @@ impl<L: ContinuousLaw + LoopLaw> LawInLoop for Coupled<L> {
         truth: &Truth<'_>,
         record: &mut StepRecord,
     ) -> Result<Command, amca::Error> {
-        // Borrowed from the result, not moved out of it (the output is large).
-        let res = self.law.evaluate(&self.state, m, r);
-        let out = match &res {
-            Ok(out) => out,
-            Err(e) => return Err(*e),
-        };
-        let cmd = command(out, self.law.parameters(&self.state), truth, record);
-        self.law.analyse(out, truth, record);
-        self.law.advance_discrete(&mut self.state, m, out);
-        Ok(cmd)
+        step_law(
+            &self.law,
+            &mut self.state,
+            m,
+            r,
+            truth,
+            record,
+            L::advance_discrete,
+        )
     }
 
     fn integrate(

@@ -23,11 +23,8 @@ pub const MAX_OUTPUT_BYTES: u64 = 2_000_000_000;
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum OutputError {
-    /// Another process holds the folder's lock.
-    #[error(
-        "{} is being written by another amca process (it holds the lock {}); wait for it or choose another --out",
-        dir.display(), dir.join(LOCK_FILE).display()
-    )]
+    /// Another process holds the folder's lock (the message is records').
+    #[error("{}", records::OutputError::Locked { dir: dir.clone() })]
     Locked {
         /// The folder.
         dir: PathBuf,

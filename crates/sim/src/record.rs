@@ -11,10 +11,18 @@ pub const INLINE_THETA: usize = 12;
 
 /// θ̂ of one step, of any length: inline up to [`INLINE_THETA`] values (no allocation),
 /// on the heap beyond.
-#[derive(Clone, PartialEq)]
+#[derive(Clone)]
 pub struct ThetaHat(ThetaRepr);
 
-#[derive(Clone, PartialEq)]
+/// Equal when the values are (whatever a shorter [`ThetaHat::set`] left in the inline
+/// buffer beyond them).
+impl PartialEq for ThetaHat {
+    fn eq(&self, other: &Self) -> bool {
+        self.as_slice() == other.as_slice()
+    }
+}
+
+#[derive(Clone)]
 enum ThetaRepr {
     Inline([f64; INLINE_THETA], usize),
     Heap(Vec<f64>),
@@ -353,9 +361,8 @@ pub fn run_columns(n_theta: usize) -> Vec<(String, &'static RunColumn, usize)> {
     out
 }
 
-/// The CSV header for `n_theta` parameters (from [`RUN_COLUMNS`]): `t,q1,q2,qd1,qd2,y1,y2,
-/// yd1,yd2,e1,e2,u1,u2,tau1,tau2,theta1,…,thetaN,yt1,yt2,sat1,sat2,frame`. Units: README,
-/// section "run.csv".
+/// The CSV header for `n_theta` parameters: the names of [`RUN_COLUMNS`] in order (`t,q1,
+/// q2,…,theta1,…,thetaN,…`). Units: README, section "run.csv", or `amca run --help`.
 pub fn csv_header(n_theta: usize) -> String {
     let names: Vec<String> = run_columns(n_theta).into_iter().map(|c| c.0).collect();
     names.join(",")
@@ -494,7 +501,8 @@ impl<W: Write> Recorder for CsvRecorder<W> {
     }
 }
 
-/// Whether a run reached its end (`status` in summary.json: `"ok"` or `"failed"`).
+/// Whether a run reached its end (`status` in summary.json: `"ok"`, `"failed"` or, for a
+/// robot run, `"safety-stop"`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum RunStatus {
@@ -507,7 +515,7 @@ pub enum RunStatus {
 }
 
 impl RunStatus {
-    /// `"ok"` or `"failed"`.
+    /// `"ok"`, `"failed"` or `"safety-stop"`.
     pub fn as_str(self) -> &'static str {
         match self {
             RunStatus::Ok => "ok",
@@ -560,8 +568,9 @@ pub struct Summary {
     pub true_theta: Vec<f64>,
     /// Wall-clock time of the run, s (the only non-deterministic field).
     pub wall_time: f64,
-    /// The task verdict (reached, settled, saturation, chatter, drift, timing, finished)
-    /// and the settling time ([`Verdict::settling_time`](crate::Verdict::settling_time)).
+    /// The task verdict (every [`Criterion`](crate::Criterion) judged, with its measured
+    /// value and threshold) and the settling time
+    /// ([`Verdict::settling_time`](crate::Verdict::settling_time)).
     #[serde(default)]
     pub verdict: crate::verdict::Verdict,
 }

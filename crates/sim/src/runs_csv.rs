@@ -240,7 +240,7 @@ pub const FIGURES: &[Figure] = &[
         name: "verdict_failed",
         kind: Kind::Text,
         unit: "",
-        what: "the failed verdict criteria, `;`-separated (empty when it passes)",
+        what: "the failed verdict criteria, `;`-separated (empty when it passes; `invalid` for an invalid run)",
         of: |s| match s.verdict.failed_names(";") {
             names if names.is_empty() => Cell::Empty,
             names => Cell::Text(names),
@@ -249,7 +249,9 @@ pub const FIGURES: &[Figure] = &[
     },
 ];
 
-/// The position of the figure `name` in [`FIGURES`] (a compile-time error when it has none).
+/// The position of the figure `name` in [`FIGURES`]; panics when it has none (a compile-time
+/// error where it is evaluated in a `const`; the statistics' names are checked by a test
+/// that runs every figure through them).
 pub const fn position(name: &str) -> usize {
     let mut i = 0;
     while i < FIGURES.len() {

@@ -1767,12 +1767,8 @@ pub enum SweepError {
     /// Bad input: inconsistent shards, a partial output of another sweep, bad rows.
     #[error("{0}")]
     Input(String),
-    /// Another process holds the output folder.
-    #[error(
-        "{} is being written by another amca process (it holds the lock {}); wait for it or choose another --out",
-        dir.display(),
-        dir.join(LOCK).display()
-    )]
+    /// Another process holds the output folder (the message is records').
+    #[error("{}", records::OutputError::Locked { dir: dir.clone() })]
     Locked {
         /// The folder.
         dir: PathBuf,
@@ -1985,6 +1981,13 @@ fn read_rows(
     let bad = |what: String| SweepError::Input(format!("{}: {what}", path.display()));
     let io_err = |e| SweepError::io(path.to_path_buf(), e);
     if cut_torn {
+        // Never cut through a planted symlink (records::open_partial refuses one too).
+        if std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink()) {
+            return Err(bad(
+                "is a symbolic link; refusing to resume through it (remove it, or drop --resume)"
+                    .into(),
+            ));
+        }
         let mut f = File::options()
             .read(true)
             .write(true)

@@ -189,13 +189,21 @@ impl PartialEq<&str> for Criterion {
 pub struct Check {
     /// The criterion.
     pub criterion: Criterion,
-    /// The measured value (unit: [`Criterion::unit`]; NaN when it could not be measured).
+    /// The measured value (unit: [`Criterion::unit`]; NaN when it could not be measured,
+    /// `null` in JSON, read back as NaN).
+    #[serde(deserialize_with = "number_or_nan")]
     pub measured: f64,
     /// The threshold: a bound on `measured` (at most, or for `settled`, `timing` and
     /// `finished`, at least).
+    #[serde(deserialize_with = "number_or_nan")]
     pub threshold: f64,
     /// Whether the criterion holds.
     pub holds: bool,
+}
+
+/// A number, or NaN for JSON's `null` (what serde_json writes for NaN and ±∞).
+fn number_or_nan<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
 }
 
 impl Check {
@@ -682,6 +690,18 @@ mod tests {
             acc.add(&path(k));
         }
         assert!(acc.finish(true).pass);
+    }
+
+    #[test]
+    fn a_nan_check_survives_summary_json() {
+        // serde_json writes NaN as null; it reads back as NaN, not as a lost verdict.
+        let v = judge(|k| step(k, [f64::NAN, 200.0], [0.0; 2], 0.5), 200);
+        assert!(v.fails(Criterion::Reached));
+        let json = serde_json::to_string(&v).unwrap();
+        assert!(json.contains("null"), "{json}");
+        let back: Verdict = serde_json::from_str(&json).unwrap();
+        assert!(back.measured(Criterion::Reached).is_nan());
+        assert_eq!(back.failed, v.failed);
     }
 
     #[test]

@@ -565,6 +565,27 @@ fn a_killed_shard_resumes_to_the_same_output() {
         let again = run_to_dir(&s, &dir, &o, |_, _| {}).unwrap();
         assert_eq!(again.ran, 0);
     }
+    // A symlink planted at the partial file: --resume refuses it and the target is intact.
+    #[cfg(unix)]
+    {
+        let dir = tmp("resume-symlink");
+        run_to_dir(&s, &dir, &opts(shard, 1), |_, _| {}).unwrap();
+        let mut m = Manifest::read(&dir).unwrap();
+        m.complete = false;
+        std::fs::write(dir.join(MANIFEST), serde_json::to_string(&m).unwrap()).unwrap();
+        std::fs::remove_file(dir.join(RUNS)).unwrap();
+        let victim = dir.join("victim");
+        std::fs::write(&victim, "no newline at all").unwrap();
+        std::os::unix::fs::symlink(&victim, dir.join(PARTIAL)).unwrap();
+        let mut o = opts(shard, 1);
+        o.resume = true;
+        let e = run_to_dir(&s, &dir, &o, |_, _| {}).unwrap_err();
+        assert!(e.to_string().contains("symbolic link"), "{e}");
+        assert_eq!(
+            std::fs::read_to_string(&victim).unwrap(),
+            "no newline at all"
+        );
+    }
     // Killed before the header was complete: starts afresh.
     let dir = tmp("resume-header");
     run_to_dir(&s, &dir, &opts(shard, 1), |_, _| {}).unwrap();
