@@ -178,7 +178,7 @@ fn drive_summary<'a>(
     let context = sim::VerdictContext {
         duration,
         measured_position: true,
-        ..sim::VerdictContext::of(sc)
+        ..sc.verdict_context()
     };
     let mut acc = sim::SummaryAccumulator::new(sc.t_f(), [target[0], target[1]])
         .with_verdict(*sc.verdict_criteria(), context);

@@ -57,7 +57,7 @@ pub use laws::{
     ArmModelKind, ControllerKind, ControllerSection, DynServo, GainsSection, LawTraits, Mode,
     PdGains, ServoCommand, SignKind,
 };
-pub use plant::{JointState, Scheme, TruePlant, rk4};
+pub use plant::{DisturbanceSection, JointState, Scheme, TruePlant, rk4};
 pub use record::{
     CLAIM_FINAL_ERROR_PX, CsvRecorder, INLINE_THETA, RUN_COLUMNS, Recorder, RunColumn, RunStatus,
     Series, Span, StepRecord, Summary, SummaryAccumulator, ThetaHat, csv_header,
@@ -65,9 +65,9 @@ pub use record::{
 };
 pub use report::{Issue, Report};
 pub use scenario::{
-    AmplifierSection, DEFAULT_SCENARIO_TOML, DEFAULT_TARGET_OFFSET, DisturbanceSection, Integrator,
-    LimitsSection, MAX_STEPS, MIN_CONTROL_PERIOD, NEAR_SINGULAR_SIN_Q2, NoiseSection, RatesSection,
-    RecordSection, RobotSection, Scenario, ScenarioFile, TaskSection,
+    AmplifierSection, DEFAULT_SCENARIO_TOML, DEFAULT_TARGET_OFFSET, Integrator, LimitsSection,
+    MAX_STEPS, MIN_CONTROL_PERIOD, NEAR_SINGULAR_SIN_Q2, NoiseSection, RatesSection, RecordSection,
+    RobotSection, Scenario, ScenarioFile, TaskSection,
 };
 pub use simulator::{RunError, RunOutcome, Simulation, run, run_logged, run_with_progress};
 pub use verdict::{Check, Criterion, Verdict, VerdictAccumulator, VerdictContext, VerdictCriteria};

@@ -2,10 +2,10 @@
 //! (τ = K_a sat(V)) and the disturbances, integrated by the one RK4 of the workspace.
 
 use crate::SimError;
-use crate::scenario::DisturbanceSection;
 use amca::Integrable;
 use nalgebra::Vector2;
 use robot_model::{Plant, TwoLinkPlant};
+use serde::{Deserialize, Serialize};
 
 /// The joint state (q, q̇) of the true arm.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -102,6 +102,20 @@ pub enum Scheme {
     Rk4,
     /// Explicit Euler (for studies of the discretisation only).
     Euler,
+}
+
+/// The disturbance torques the plant receives (a scenario's `[disturbance]`): added to the motor torque (the negative of τ_p in (1)).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(default, deny_unknown_fields)]
+pub struct DisturbanceSection {
+    /// Constant torque, N·m.
+    pub constant: [f64; 2],
+    /// Amplitude of a sinusoidal torque, N·m.
+    pub sine_amplitude: [f64; 2],
+    /// Its frequency, Hz.
+    pub sine_frequency: f64,
+    /// Unmodelled Coulomb friction levels F_c, N·m: adds −F_c sign(q̇).
+    pub coulomb: [f64; 2],
 }
 
 /// The true plant of a scenario.

@@ -6,7 +6,7 @@ use crate::image_pipeline::ImagePipeline;
 use crate::laws::{
     ControllerSection, DynServo, LawContext, LawInLoop, LawSpec, LoopBuilder, PdGains, ServoBuilder,
 };
-use crate::plant::{Scheme, TruePlant};
+use crate::plant::{DisturbanceSection, Scheme, TruePlant};
 use crate::report::{Issue, Report};
 use crate::vision_sections::{
     CameraSection, ImageSection, ImageSettings, PipelineKind, TargetSection, build_image_settings,
@@ -177,20 +177,6 @@ impl Default for RatesSection {
             integrator: Integrator::Rk4,
         }
     }
-}
-
-/// `[disturbance]`: torques added to the motor torque (the negative of τ_p in (1)).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
-#[serde(default, deny_unknown_fields)]
-pub struct DisturbanceSection {
-    /// Constant torque, N·m.
-    pub constant: [f64; 2],
-    /// Amplitude of a sinusoidal torque, N·m.
-    pub sine_amplitude: [f64; 2],
-    /// Its frequency, Hz.
-    pub sine_frequency: f64,
-    /// Unmodelled Coulomb friction levels F_c, N·m: adds −F_c sign(q̇).
-    pub coulomb: [f64; 2],
 }
 
 /// `[noise]`.
@@ -521,6 +507,22 @@ impl Scenario {
     /// The thresholds of the task verdict (`[verdict]`).
     pub fn verdict_criteria(&self) -> &crate::verdict::VerdictCriteria {
         &self.verdict
+    }
+
+    /// What the verdict needs to know about a run of this scenario besides its records.
+    pub fn verdict_context(&self) -> crate::verdict::VerdictContext {
+        let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let target = self.target();
+        crate::verdict::VerdictContext {
+            target: [target[0], target[1]],
+            t_f: self.t_f(),
+            duration: self.duration(),
+            period: self.period(),
+            v_max: self.v_max(),
+            theta_norm: norm(&self.true_parameters()),
+            theta_hat0_norm: norm(self.theta_hat0()),
+            measured_position: false,
+        }
     }
 
     /// The scenario's controller for use outside the simulator (a real robot, Python, the

@@ -259,10 +259,8 @@ pub fn run_logged(
 ) -> RunOutcome {
     let start = Instant::now();
     let target = sc.target();
-    let mut acc = SummaryAccumulator::new(sc.t_f(), [target[0], target[1]]).with_verdict(
-        *sc.verdict_criteria(),
-        crate::verdict::VerdictContext::of(sc),
-    );
+    let mut acc = SummaryAccumulator::new(sc.t_f(), [target[0], target[1]])
+        .with_verdict(*sc.verdict_criteria(), sc.verdict_context());
     let mut error = None;
     let sim = sc.frame_pipeline().and_then(|p| {
         let p = match log {

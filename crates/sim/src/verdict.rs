@@ -268,24 +268,6 @@ pub struct VerdictContext {
     pub measured_position: bool,
 }
 
-impl VerdictContext {
-    /// The context of a scenario.
-    pub fn of(sc: &crate::Scenario) -> Self {
-        let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
-        let target = sc.target();
-        Self {
-            target: [target[0], target[1]],
-            t_f: sc.t_f(),
-            duration: sc.duration(),
-            period: sc.period(),
-            v_max: sc.v_max(),
-            theta_norm: norm(&sc.true_parameters()),
-            theta_hat0_norm: norm(sc.theta_hat0()),
-            measured_position: false,
-        }
-    }
-}
-
 /// The task verdict of one run (`summary.json` → `verdict`).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default)]
