@@ -4,7 +4,7 @@ use crate::Failure;
 use clap::{Args, ValueEnum};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use vision::io::{read_image, write_atomic};
+use vision::io::read_image;
 use vision::{Background, Image, Polarity, Threshold, Tracker, TrackerConfig, Weights};
 
 /// Arguments of `amca track`.
@@ -157,8 +157,8 @@ pub fn track(args: &TrackArgs) -> Result<(), Failure> {
         };
     }
     match &args.out {
-        Some(out) => write_atomic(out, |w| w.write_all(csv.as_bytes()))
-            .map_err(|e| Failure::output(format!("cannot write {e}")))?,
+        Some(out) => records::write_atomic(out, csv.as_bytes())
+            .map_err(|e| Failure::output(format!("cannot write {}: {e}", out.display())))?,
         None => print!("{csv}"),
     }
     Ok(())

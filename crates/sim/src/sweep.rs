@@ -1739,7 +1739,9 @@ impl Manifest {
     fn write(&self, dir: &Path) -> Result<(), SweepError> {
         let json = serde_json::to_string_pretty(self).map_err(io::Error::other);
         let json = json.map_err(|e| SweepError::io(dir.join(MANIFEST), e))?;
-        write_atomic(&dir.join(MANIFEST), format!("{json}\n").as_bytes())
+        let path = dir.join(MANIFEST);
+        records::write_atomic(&path, format!("{json}\n").as_bytes())
+            .map_err(|e| SweepError::io(path, e))
     }
 }
 
@@ -1790,26 +1792,12 @@ impl SweepError {
     }
 }
 
-/// Writes `bytes` to `path` atomically ([`records::write_atomic`]: an exclusive temporary,
-/// synced, renamed; never through a symlink).
-fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SweepError> {
-    records::write_atomic(path, bytes).map_err(|e| SweepError::io(path.into(), e))
-}
-
-/// An exclusive lock on an output folder ([`records::OutputDir`]), held while it lives.
-#[derive(Debug)]
-pub struct DirLock {
-    dir: records::OutputDir,
-}
-
-impl DirLock {
-    /// Creates `dir` if needed and locks it; fails at once if another process holds it.
-    pub fn acquire(dir: &Path) -> Result<Self, SweepError> {
-        match records::OutputDir::lock(dir) {
-            Ok(dir) => Ok(Self { dir }),
-            Err(records::OutputError::Locked { dir }) => Err(SweepError::Locked { dir }),
-            Err(records::OutputError::Io { path, source }) => Err(SweepError::io(path, source)),
-            Err(e) => Err(SweepError::io(dir.into(), io::Error::other(e.to_string()))),
+impl From<records::OutputError> for SweepError {
+    fn from(e: records::OutputError) -> Self {
+        match e {
+            records::OutputError::Locked { dir } => SweepError::Locked { dir },
+            records::OutputError::Io { path, source } => SweepError::io(path, source),
+            other => SweepError::io(PathBuf::new(), io::Error::other(other.to_string())),
         }
     }
 }
@@ -1852,7 +1840,7 @@ pub fn run_to_dir(
     options: &RunOptions,
     mut progress: impl FnMut(u64, u64),
 ) -> Result<ShardOutcome, SweepError> {
-    let _lock = DirLock::acquire(dir)?;
+    let _lock = records::OutputDir::lock(dir)?;
     let mut manifest = Manifest::new(sweep, &options.title, options.shard);
     let range = manifest.first_run..manifest.end_run;
     let mut stats = SweepStats::for_runs(sweep, range.end - range.start);
@@ -1922,10 +1910,9 @@ pub fn run_to_dir(
     out.sync_all().map_err(io_err)?;
     drop(out);
     std::fs::rename(&partial, dir.join(RUNS)).map_err(|e| SweepError::io(dir.join(RUNS), e))?;
-    write_atomic(
-        &dir.join(SUMMARY),
-        stats.markdown(&options.title).as_bytes(),
-    )?;
+    let summary = dir.join(SUMMARY);
+    records::write_atomic(&summary, stats.markdown(&options.title).as_bytes())
+        .map_err(|e| SweepError::io(summary, e))?;
     manifest.done = done;
     manifest.complete = true;
     manifest.write(dir)?;
@@ -2203,13 +2190,10 @@ pub fn merge_dirs(inputs: &[PathBuf], out: &Path) -> Result<MergeOutcome, SweepE
             )));
         }
     }
-    let lock = DirLock::acquire(out)?;
+    let lock = records::OutputDir::lock(out)?;
     let runs_path = out.join(RUNS);
     let io_out = |e| SweepError::io(runs_path.clone(), e);
-    let staged = lock
-        .dir
-        .create(RUNS)
-        .map_err(|e| io_out(io::Error::other(e)))?;
+    let staged = lock.create(RUNS)?;
     let mut w = csv_writer(staged);
     w.write_record(sweep.columns())
         .map_err(|e| io_out(e.into()))?;
@@ -2273,18 +2257,9 @@ pub fn merge_dirs(inputs: &[PathBuf], out: &Path) -> Result<MergeOutcome, SweepE
     // runs.csv, summary.md and manifest.json committed together, complete.json last.
     let json = serde_json::to_string_pretty(&manifest).map_err(io::Error::other);
     let json = json.map_err(|e| SweepError::io(out.join(MANIFEST), e))?;
-    let commit_err = |e: records::OutputError| SweepError::io(out.into(), io::Error::other(e));
-    let summary = lock
-        .dir
-        .create_with(SUMMARY, stats.markdown(&manifest.title).as_bytes())
-        .map_err(commit_err)?;
-    let manifest_file = lock
-        .dir
-        .create_with(MANIFEST, format!("{json}\n").as_bytes())
-        .map_err(commit_err)?;
-    lock.dir
-        .commit(vec![runs, summary, manifest_file])
-        .map_err(commit_err)?;
+    let summary = lock.create_with(SUMMARY, stats.markdown(&manifest.title).as_bytes())?;
+    let manifest_file = lock.create_with(MANIFEST, format!("{json}\n").as_bytes())?;
+    lock.commit(vec![runs, summary, manifest_file])?;
     Ok(MergeOutcome { stats, manifest })
 }
 

@@ -621,7 +621,7 @@ fn outputs_do_not_depend_on_jobs_and_a_second_writer_fails_at_once() {
             "{f}"
         );
     }
-    let lock = DirLock::acquire(&a).unwrap();
+    let lock = records::OutputDir::lock(&a).unwrap();
     let e = run_to_dir(&s, &a, &opts(Shard::ALL, 1), |_, _| {}).unwrap_err();
     assert!(matches!(e, SweepError::Locked { .. }), "{e}");
     assert!(e.to_string().contains("another amca process"));

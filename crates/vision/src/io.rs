@@ -9,7 +9,7 @@
 use crate::{Image, MAX_PIXELS};
 use std::fmt;
 use std::fs::File;
-use std::io::{BufReader, Read, Write};
+use std::io::{BufReader, Read};
 use std::path::{Path, PathBuf};
 
 /// A file that could not be read or written, and why.
@@ -217,19 +217,9 @@ fn read_pnm(path: &Path, file: File) -> Result<Image, IoError> {
     Image::from_raw(w, h, bits, data).map_err(|e| err(path, e))
 }
 
-/// Writes `path` atomically through the workspace's one writer
-/// ([`records::write_atomic_with`]: an exclusive temporary, never through a planted
-/// symlink, synced, renamed over the target; nothing left behind on an error).
-pub fn write_atomic(
-    path: &Path,
-    write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
-) -> Result<(), IoError> {
-    records::write_atomic_with(path, write).map_err(|e| err(path, e))
-}
-
 /// Writes a grey PNG: 8-bit for images of up to 8 bits, else 16-bit (levels unscaled).
 pub fn write_png(path: &Path, image: &Image) -> Result<(), IoError> {
-    write_atomic(path, |out| {
+    records::write_atomic_with(path, |out| {
         let mut enc = png::Encoder::new(out, image.width(), image.height());
         enc.set_color(png::ColorType::Grayscale);
         let wide = image.bits() > 8;
@@ -247,11 +237,13 @@ pub fn write_png(path: &Path, image: &Image) -> Result<(), IoError> {
         w.write_image_data(&bytes).map_err(std::io::Error::other)?;
         w.finish().map_err(std::io::Error::other)
     })
+    .map_err(|e| err(path, e))
 }
 
-/// Writes a binary PGM (P5) with maxval 2^bits − 1.
+/// Writes a binary PGM (P5) with maxval 2^bits − 1, atomically (records::write_atomic_with:
+/// an exclusive temporary, never through a planted symlink, synced, renamed).
 pub fn write_pgm(path: &Path, image: &Image) -> Result<(), IoError> {
-    write_atomic(path, |out| {
+    records::write_atomic_with(path, |out| {
         write!(
             out,
             "P5\n{} {}\n{}\n",
@@ -267,4 +259,5 @@ pub fn write_pgm(path: &Path, image: &Image) -> Result<(), IoError> {
             out.write_all(&bytes)
         }
     })
+    .map_err(|e| err(path, e))
 }
