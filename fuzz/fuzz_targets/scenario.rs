@@ -13,11 +13,11 @@ fuzz_target!(|data: &[u8]| {
     let mut parts = text.split('\0');
     let file = parts.next().unwrap_or("");
     let overrides: Vec<String> = parts.map(str::to_string).collect();
-    match sim::ScenarioFile::from_toml_with(file, &overrides) {
+    match scenario::ScenarioFile::from_toml_with(file, &overrides) {
         Ok(f) => {
-            let _ = sim::resolved::to_commented_toml(&f);
-            if let Ok(sc) = sim::Scenario::build(&f) {
-                let _ = sim::estimate_csv(&sc);
+            let _ = scenario::resolved::to_commented_toml(&f);
+            if let Ok(sc) = scenario::Scenario::build(&f) {
+                let _ = study::estimate_csv(&sc);
             }
         }
         Err(e) => assert!(e.to_string().len() < 64 * 1024, "message of {} bytes", e.to_string().len()),

@@ -14,7 +14,7 @@ fuzz_target!(|data: &[u8]| {
     if text.contains("base") {
         return;
     }
-    if let Ok(sweep) = sim::sweep::Sweep::from_toml(text, Path::new("/nonexistent-amca-fuzz")) {
+    if let Ok(sweep) = study::sweep::Sweep::from_toml(text, Path::new("/nonexistent-amca-fuzz")) {
         for i in 0..sweep.len().min(4) {
             let _ = sweep.scenario(i);
         }

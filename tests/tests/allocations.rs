@@ -104,8 +104,8 @@ fn plant_and_simulation_steps_do_not_allocate() {
         ],
         vec!["controller.kind=pd-gravity".into()],
     ] {
-        let sc = sim::Scenario::from_toml_with("", &overrides).unwrap();
-        let mut s = sim::Simulation::new(&sc).unwrap();
+        let sc = scenario::Scenario::from_toml_with("", &overrides).unwrap();
+        let mut s = sc.simulation().unwrap();
         s.step().unwrap();
         let n = allocations_during(|| {
             for _ in 0..2000 {
@@ -119,7 +119,7 @@ fn plant_and_simulation_steps_do_not_allocate() {
         // A whole run into a pre-sized series allocates only up front, not per step.
         let mut series = sim::Series::new(1, sc.steps() as usize);
         let n = allocations_during(|| {
-            std::hint::black_box(sim::run(&sc, &mut series));
+            std::hint::black_box(scenario::run(&sc, &mut series));
         });
         assert!(n < 20, "{n} allocations in a whole run");
     }

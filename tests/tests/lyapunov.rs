@@ -92,7 +92,7 @@ fn camera_and_arm_compose() {
 /// state to round-off (both implement spec 2.2 with RK4 × 4).
 #[test]
 fn simulator_matches_the_independent_loop() {
-    let sc = sim::Scenario::from_toml_with(
+    let sc = scenario::Scenario::from_toml_with(
         "",
         &[
             "camera.frame_rate=1000".into(),
@@ -101,7 +101,7 @@ fn simulator_matches_the_independent_loop() {
     )
     .unwrap();
     let mut series = sim::Series::new(1, 10_000);
-    assert!(sim::run(&sc, &mut series).is_ok());
+    assert!(scenario::run(&sc, &mut series).is_ok());
     let last = series.rows.last().unwrap();
     // The sim records the state at t_k before integrating; compare one step earlier.
     let mut lp = IdealLoop::new(
@@ -125,7 +125,7 @@ fn simulator_matches_the_independent_loop() {
 /// baseline and in voltage mode.
 #[test]
 fn the_lyapunov_column_is_v_along_the_simulated_run() {
-    let sc = sim::Scenario::from_toml_with(
+    let sc = scenario::Scenario::from_toml_with(
         "",
         &[
             "camera.frame_rate=1000".into(),
@@ -134,7 +134,7 @@ fn the_lyapunov_column_is_v_along_the_simulated_run() {
     )
     .unwrap();
     let mut series = sim::Series::new(1, 10_000);
-    assert!(sim::run(&sc, &mut series).is_ok());
+    assert!(scenario::run(&sc, &mut series).is_ok());
     let mut lp = IdealLoop::new(
         PhysicalParams::default(),
         Config {
@@ -164,10 +164,10 @@ fn the_lyapunov_column_is_v_along_the_simulated_run() {
         "controller.mode=voltage",
         "controller.kind=fixed",
     ] {
-        let sc =
-            sim::Scenario::from_toml_with("", &["task.duration=0.2".into(), set.into()]).unwrap();
+        let sc = scenario::Scenario::from_toml_with("", &["task.duration=0.2".into(), set.into()])
+            .unwrap();
         let mut series = sim::Series::new(1, 200);
-        assert!(sim::run(&sc, &mut series).is_ok());
+        assert!(scenario::run(&sc, &mut series).is_ok());
         assert!(series.rows.iter().all(|r| r.lyapunov.is_none()), "{set}");
     }
 }

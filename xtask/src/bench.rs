@@ -129,7 +129,7 @@ pub fn run(root: &std::path::Path) -> Result<String, String> {
     let targets = [
         ("robot-model", "dynamics"),
         ("amca", "step"),
-        ("sim", "paper_run"),
+        ("scenario", "paper_run"),
     ];
     let mut all = Vec::new();
     for (pkg, bench) in targets {

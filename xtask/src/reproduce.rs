@@ -2,7 +2,8 @@
 //! recorded runs and check each of the paper's claims with a number.
 
 use figures::{Figure, RunSeries, overview, paper_figures, render};
-use sim::{CsvRecorder, Scenario, Series, StepRecord, Summary};
+use scenario::Scenario;
+use sim::{CsvRecorder, Series, StepRecord, Summary};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -59,7 +60,7 @@ pub struct Run {
     /// The scenario.
     pub scenario: Scenario,
     /// The scenario file resolved (every default filled in), for the parameter table.
-    pub resolved: sim::ScenarioFile,
+    pub resolved: scenario::ScenarioFile,
     /// Every control step.
     pub rows: Vec<StepRecord>,
     /// Its figures of merit.
@@ -108,7 +109,7 @@ fn run_scenario(name: &'static str, file: &'static str, opts: &Options) -> Resul
     let (resolved, scenario) =
         Scenario::load_file(&path, &[]).map_err(|e| format!("{file}: {e}"))?;
     let mut series = Series::new(1, scenario.steps() as usize);
-    let outcome = sim::run(&scenario, &mut series);
+    let outcome = scenario::run(&scenario, &mut series);
     if let Some(e) = outcome.error {
         return Err(format!("{file}: the simulation failed: {e}"));
     }
@@ -381,7 +382,7 @@ fn summary_rows(runs: &[Run]) -> String {
     t
 }
 
-fn parameters_table(f: &sim::ScenarioFile, sc: &Scenario) -> String {
+fn parameters_table(f: &scenario::ScenarioFile, sc: &Scenario) -> String {
     let g = &f.gains;
     let r = &f.robot.params;
     let mut t = String::from("| symbol | value | source |\n|---|---|---|\n");
@@ -593,7 +594,7 @@ fn report(rep: &Reproduction, opts: &Options) -> String {
     let coupled = workspace_root().join(paper.file);
     let continuous = Scenario::load(&coupled, &["rates.integrator=coupled-rk4".into()])
         .ok()
-        .map(|sc| sim::run(&sc, &mut ()).summary);
+        .map(|sc| scenario::run(&sc, &mut ()).summary);
     if let Some(c) = continuous {
         md += &format!(
             "- **Part of the ripple is the 1 kHz law, not the camera.** Integrating plant and controller state together with the law \
@@ -641,7 +642,7 @@ pub fn reproduce(opts: &Options) -> Result<Reproduction, String> {
         for r in &runs {
             let dir = out.join("runs").join(r.name);
             // as `amca run` writes a folder: locked, committed together, complete.json last
-            let folder = sim::output::OutputDir::lock(&dir).map_err(|e| e.to_string())?;
+            let folder = records::OutputDir::lock(&dir).map_err(|e| e.to_string())?;
             let mut rec = CsvRecorder::new(Vec::new(), r.scenario.n_theta(), 1);
             for row in &r.rows {
                 sim::Recorder::record(&mut rec, row).map_err(|e| e.to_string())?;
@@ -684,7 +685,8 @@ pub fn reproduce(opts: &Options) -> Result<Reproduction, String> {
         println!("[4/4] writing {}", out.join(&opts.report_name).display());
     }
     let md = report(&rep, opts);
-    sim::write_atomic(&out.join(&opts.report_name), md.as_bytes()).map_err(|e| e.to_string())?;
+    records::write_atomic(&out.join(&opts.report_name), md.as_bytes())
+        .map_err(|e| e.to_string())?;
     rep.files.push(PathBuf::from(&opts.report_name));
     Ok(rep)
 }

@@ -2,10 +2,11 @@
 //! `docs/baselines.md`, `docs/robustness.md` and their figures under `docs/figures/`.
 
 use figures::{Figure, Legend, Line, Panel, Stroke, colors, render, thin};
-use sim::sweep::{RunRow, Sweep, SweepStats, run_sweep};
-use sim::{Scenario, Series, StepRecord, Summary};
+use scenario::Scenario;
+use sim::{Series, StepRecord, Summary};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+use study::sweep::{RunRow, Sweep, SweepStats, run_sweep};
 
 /// A controller under study: a name and the overrides that select it (from
 /// `xtask/contenders.toml`).
@@ -238,7 +239,7 @@ pub fn baselines(fig_dir: &Path) -> Result<(String, &'static Contender), String>
             set.push(&pl);
             let sc = scenario(&set)?;
             let mut series = Series::new(1, sc.steps() as usize);
-            let out = sim::run(&sc, &mut series);
+            let out = scenario::run(&sc, &mut series);
             let s = &out.summary;
             sc_duration = sc_duration.max(s.simulated_time);
             let p = Point { summary: s.clone() };
@@ -312,7 +313,7 @@ pub fn baselines(fig_dir: &Path) -> Result<(String, &'static Contender), String>
            steady error: it is the one controller for which the payload breaks the claims.\n";
     md += "- The options: feature prediction removes the voltage ripple of the 33 Hz camera (max |V| drops to the ideal-camera level); voltage mode with K_p \
            scaled to volts performs like torque mode. Voltage mode with the paper's K_p = 7 read literally in volts is 4× (joint 2) and 2.5× (joint 3) stiffer and \
-           chatters into saturation (tested in `crates/sim/tests/closed_loop.rs`).\n";
+           chatters into saturation (tested in `crates/scenario/tests/closed_loop.rs`).\n";
     Ok((md, best))
 }
 
@@ -617,7 +618,7 @@ pub fn robustness(fig_dir: &Path, best: &'static Contender, jobs: usize) -> Resu
     // Two diagnostic runs behind the narrative: the α_λ-overestimate failure is the
     // discrete-time velocity loop, not the camera.
     let diag = |set: &[&str]| -> Result<f64, String> {
-        let out = sim::run(&scenario(set)?, &mut ());
+        let out = scenario::run(&scenario(set)?, &mut ());
         Ok(out.summary.max_abs_volts[0].max(out.summary.max_abs_volts[1]))
     };
     let v_2khz = diag(&[
@@ -804,12 +805,12 @@ pub fn run(out: &Path, jobs: usize) -> Result<Vec<PathBuf>, String> {
     std::fs::create_dir_all(&fig_dir).map_err(|e| e.to_string())?;
     println!("[1/3] baselines");
     let (md, best) = baselines(&fig_dir)?;
-    sim::write_atomic(&out.join("baselines.md"), md.as_bytes()).map_err(|e| e.to_string())?;
+    records::write_atomic(&out.join("baselines.md"), md.as_bytes()).map_err(|e| e.to_string())?;
     println!("[2/3] robustness sweeps (AMCA and {})", best.name);
     let mut rob = robustness(&fig_dir, best, jobs)?;
     println!("[3/3] Monte Carlo, 2 × 1 000 runs");
     rob += &monte_carlo(&fig_dir, best, jobs)?;
-    sim::write_atomic(&out.join("robustness.md"), rob.as_bytes()).map_err(|e| e.to_string())?;
+    records::write_atomic(&out.join("robustness.md"), rob.as_bytes()).map_err(|e| e.to_string())?;
     Ok(vec![out.join("baselines.md"), out.join("robustness.md")])
 }
 

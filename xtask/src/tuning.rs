@@ -6,7 +6,8 @@ use figures::{Figure, Legend, Line, Panel, Stroke, colors, render};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
-use sim::{Criterion, Scenario, Verdict};
+use scenario::Scenario;
+use sim::{Criterion, Verdict};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -49,8 +50,8 @@ impl Point {
 }
 
 /// The resolved file and the scenario of the default task with `overrides`.
-pub fn scenario(overrides: &[String]) -> Result<(sim::ScenarioFile, Scenario), String> {
-    let file = sim::ScenarioFile::from_toml_with("", overrides).map_err(|e| e.to_string())?;
+pub fn scenario(overrides: &[String]) -> Result<(scenario::ScenarioFile, Scenario), String> {
+    let file = scenario::ScenarioFile::from_toml_with("", overrides).map_err(|e| e.to_string())?;
     let sc = Scenario::build(&file).map_err(|e| e.to_string())?;
     Ok((file, sc))
 }
@@ -58,7 +59,7 @@ pub fn scenario(overrides: &[String]) -> Result<(sim::ScenarioFile, Scenario), S
 fn simulate(overrides: &[String]) -> Result<(tuning::Margins, Verdict), String> {
     let (_, sc) = scenario(overrides)?;
     let m = tuning::margins(&sc.design()).map_err(|e| e.to_string())?;
-    let outcome = sim::run(&sc, &mut ());
+    let outcome = scenario::run(&sc, &mut ());
     Ok((m, outcome.summary.verdict))
 }
 
@@ -478,8 +479,8 @@ pub fn family_member(i: usize) -> ArmResult {
     ArmResult::Ran(Box::new(Ran {
         before,
         after,
-        paper: sim::run(&sc, &mut ()).summary.verdict,
-        tuned: sim::run(&tuned_sc, &mut ()).summary.verdict,
+        paper: scenario::run(&sc, &mut ()).summary.verdict,
+        tuned: scenario::run(&tuned_sc, &mut ()).summary.verdict,
         frame_rate: a.frame_rate,
     }))
 }
@@ -680,6 +681,6 @@ pub fn run(out: &Path, jobs: usize) -> Result<Vec<PathBuf>, String> {
         pool.current_num_threads()
     );
     let path = out.join("tuning.md");
-    sim::write_atomic(&path, md.as_bytes()).map_err(|e| e.to_string())?;
+    records::write_atomic(&path, md.as_bytes()).map_err(|e| e.to_string())?;
     Ok(vec![path])
 }

@@ -423,7 +423,7 @@ pub fn run(out: &Path) -> Result<Vec<PathBuf>, String> {
         - Halo: with intensity weights and motion blur or defocus, use `halo` ≈ 2 + |ẏ| T_e/2 + 3σ_b px \
         so the soft rim is counted.\n";
     let path = out.join("vision.md");
-    sim::write_atomic(&path, md.as_bytes()).map_err(|e| e.to_string())?;
+    records::write_atomic(&path, md.as_bytes()).map_err(|e| e.to_string())?;
     Ok(vec![path])
 }
 

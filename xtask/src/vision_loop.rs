@@ -5,7 +5,8 @@
 
 use figures::{Figure, Legend, Line, Panel, Stroke, colors, render};
 use rayon::prelude::*;
-use sim::{Recorder, Scenario, StepRecord, Summary};
+use scenario::Scenario;
+use sim::{Recorder, StepRecord, Summary};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -47,7 +48,7 @@ fn run(text: &str, set: &[String]) -> Result<LoopRun, String> {
         tracking_error: vec![],
         k: 0,
     };
-    let outcome = sim::run(&sc, &mut rec);
+    let outcome = scenario::run(&sc, &mut rec);
     let s = outcome.summary;
     Ok(LoopRun {
         final_error: s.final_abs_error[0].max(s.final_abs_error[1]),
@@ -327,7 +328,7 @@ pub fn section(fig_dir: &Path) -> Result<String, String> {
     let image_sc = Scenario::from_toml(&image).map_err(|e| e.to_string())?;
     let alpha_lambda = image_sc.camera().scaling.alpha_lambda;
     let period_ms = 1e3 / image_sc.frame_rate();
-    let file = sim::ScenarioFile::from_toml_with(&image, &[]).map_err(|e| e.to_string())?;
+    let file = scenario::ScenarioFile::from_toml_with(&image, &[]).map_err(|e| e.to_string())?;
     let contrast = (file.target.level - file.target.background).abs();
     let shape_tolerance = file.image.shape_tolerance;
     // why the first noise level past the limit fails, in the words of the tables

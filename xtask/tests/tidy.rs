@@ -108,8 +108,7 @@ fn normal_dependencies() -> Vec<(String, Vec<String>)> {
 #[test]
 fn math_crates_do_no_io_and_stay_independent() {
     // robot-model and camera-model never depend on each other; the math crates depend on
-    // no I/O, parsing or Python crate; they never touch files, TOML or the clock (only
-    // sim, cli and xtask do).
+    // no I/O, parsing or Python crate; they never touch files, TOML or the clock.
     let packages = normal_dependencies();
     let deps_of = |krate: &str| -> &Vec<String> {
         &packages
@@ -174,10 +173,28 @@ fn no_glob_re_exports_hide_the_graph() {
 
 #[test]
 fn the_crate_graph_of_docs_architecture_holds() {
-    // docs/architecture.md, "Crate graph": tuning depends on the math crates only (sim is
-    // its dev-dependency); records and figures depend on no workspace crate; vision
-    // depends on none but records (its io feature).
+    // docs/architecture.md, "Crate graph": tuning depends on the math crates only (sim and
+    // scenario are its dev-dependencies); sim is the loop only (the math crates and vision:
+    // no scenario, study, records, TOML or file crate); scenario builds on sim and tuning
+    // but not on study or records; records and figures depend on no workspace crate;
+    // vision depends on none but records (its io feature).
     let packages = normal_dependencies();
+    let all_deps_of = |krate: &str| -> Vec<&str> {
+        packages
+            .iter()
+            .find(|(n, _)| n == krate)
+            .unwrap_or_else(|| panic!("{krate} is not a workspace package"))
+            .1
+            .iter()
+            .map(String::as_str)
+            .collect()
+    };
+    for d in ["toml", "toml_edit", "tempfile", "csv", "records", "rayon"] {
+        assert!(
+            !all_deps_of("sim").contains(&d),
+            "sim depends on {d}: docs/architecture.md says the loop knows no files or TOML"
+        );
+    }
     let workspace: Vec<&str> = packages.iter().map(|(n, _)| n.as_str()).collect();
     let deps_of = |krate: &str| -> Vec<&str> {
         packages
@@ -196,6 +213,28 @@ fn the_crate_graph_of_docs_architecture_holds() {
             &["robot-model", "camera-model", "trajectory", "amca"][..],
         ),
         ("records", &[][..]),
+        (
+            "sim",
+            &[
+                "robot-model",
+                "camera-model",
+                "trajectory",
+                "amca",
+                "vision",
+            ][..],
+        ),
+        (
+            "scenario",
+            &[
+                "robot-model",
+                "camera-model",
+                "trajectory",
+                "amca",
+                "vision",
+                "sim",
+                "tuning",
+            ][..],
+        ),
         ("figures", &[][..]),
         ("vision", &["records"][..]),
     ] {
@@ -206,8 +245,10 @@ fn the_crate_graph_of_docs_architecture_holds() {
             );
         }
     }
-    // The check can fail: sim depends on records, tuning on amca.
-    assert!(deps_of("sim").contains(&"records"));
+    // The check can fail: study depends on records, scenario on sim, tuning on amca.
+    assert!(deps_of("study").contains(&"records"));
+    assert!(deps_of("scenario").contains(&"sim"));
+    assert!(all_deps_of("scenario").contains(&"toml"));
     assert!(deps_of("tuning").contains(&"amca"));
 }
 

@@ -168,7 +168,7 @@ fn main() -> ExitCode {
         } => run(&scenario, &out, &set, allow_large_output, strict),
         Command::Tune(args) => tune::tune(&args),
         Command::Check { scenario, set } => check(&scenario, &set),
-        Command::Scenario => out(sim::DEFAULT_SCENARIO_TOML),
+        Command::Scenario => out(scenario::DEFAULT_SCENARIO_TOML),
         Command::Model(args) => model::model(&args),
         Command::Sweep(args) => sweep::sweep(&args),
         Command::Merge(args) => sweep::merge(&args),
@@ -183,11 +183,11 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => exit::Exit::Done.into(),
         Err(f) => {
-            let mut shown = sim::input::clip_lines(&f.error.to_string(), 1024);
+            let mut shown = scenario::input::clip_lines(&f.error.to_string(), 1024);
             eprintln!("error: {shown}");
             let mut source = f.error.source();
             while let Some(cause) = source {
-                let text = sim::input::clip_lines(&cause.to_string(), 1024);
+                let text = scenario::input::clip_lines(&cause.to_string(), 1024);
                 // A cause already quoted by the message above it is not repeated.
                 if !shown.contains(&text) {
                     eprintln!("  caused by: {text}");
@@ -200,9 +200,12 @@ fn main() -> ExitCode {
     }
 }
 
-fn load(path: &Path, set: &[String]) -> Result<(sim::ScenarioFile, sim::Scenario), Failure> {
-    sim::Scenario::load_file(path, set).map_err(|e| {
-        if matches!(e, sim::ScenarioError::Parse { .. }) && looks_like_a_sweep(path) {
+fn load(
+    path: &Path,
+    set: &[String],
+) -> Result<(scenario::ScenarioFile, scenario::Scenario), Failure> {
+    scenario::Scenario::load_file(path, set).map_err(|e| {
+        if matches!(e, scenario::ScenarioError::Parse { .. }) && looks_like_a_sweep(path) {
             Failure::input(format!(
                 "{} looks like a sweep file (it has `base`, `vary`, `samples` or `variants`): run it with `amca sweep {}`\n{e}",
                 path.display(),
@@ -216,7 +219,7 @@ fn load(path: &Path, set: &[String]) -> Result<(sim::ScenarioFile, sim::Scenario
 
 /// Whether `path` is TOML whose top level has keys only a sweep file has.
 fn looks_like_a_sweep(path: &Path) -> bool {
-    sim::input::read_file(path)
+    scenario::input::read_file(path)
         .ok()
         .and_then(|t| t.parse::<toml::Table>().ok())
         .is_some_and(|t| {
@@ -235,10 +238,10 @@ fn run(
 ) -> Result<(), Failure> {
     let (file, scenario) = load(path, set)?;
     tune::check_timing(&scenario)?;
-    let options = sim::RunOptions {
+    let options = study::RunOptions {
         allow_large_output: allow_large,
         file: Some(&file),
-        ..sim::RunOptions::default()
+        ..study::RunOptions::default()
     };
     let start = Instant::now();
     // A bar only on a terminal, and only once a run has taken more than a second.
@@ -248,14 +251,14 @@ fn run(
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let on_terminal = std::io::stderr().is_terminal();
-    let outcome = sim::run_to_dir_with(&scenario, out_dir, &options, |done, _| {
+    let outcome = study::run_to_dir_with(&scenario, out_dir, &options, |done, _| {
         if on_terminal && bar.is_hidden() && start.elapsed() > Duration::from_secs(1) {
             bar.set_draw_target(ProgressDrawTarget::stderr());
         }
         bar.set_position(done);
     })
     .map_err(|e| match e {
-        sim::OutputError::TooLarge { .. } => Failure::input(e),
+        study::OutputError::TooLarge { .. } => Failure::input(e),
         e => Failure::output(e),
     })?;
     bar.finish_and_clear();
@@ -333,7 +336,7 @@ fn check(path: &Path, set: &[String]) -> Result<(), Failure> {
         ))
     })?;
     tune::check_timing(&scenario)?;
-    let text = sim::resolved::to_commented_toml(&file);
+    let text = scenario::resolved::to_commented_toml(&file);
     let theta: Vec<String> = scenario.theta().iter().map(|v| significant(*v)).collect();
     out(&format!(
         "# {} is valid; resolved with every default:\n{text}\n# derived: y(0) = ({:.3}, {:.3}) px, target y_f = ({:.3}, {:.3}) px, {} control steps, θ = [{}]\n",

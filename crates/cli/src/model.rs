@@ -57,7 +57,7 @@ fn rows<const R: usize, const C: usize>(m: &nalgebra::SMatrix<f64, R, C>) -> Vec
 
 pub fn model(args: &ModelArgs) -> Result<(), Failure> {
     let params = match &args.scenario {
-        Some(path) => sim::Scenario::load(path, &[])
+        Some(path) => scenario::Scenario::load(path, &[])
             .map_err(Failure::input)?
             .physical_params()
             .to_owned(),

@@ -48,7 +48,7 @@ pub fn render(args: &RenderArgs) -> Result<(), Failure> {
         // the same check with the image pipeline on names the fields
         let mut set = args.set.clone();
         set.push("camera.pipeline=\"image\"".into());
-        let why = match sim::Scenario::load(&args.scenario, &set) {
+        let why = match scenario::Scenario::load(&args.scenario, &set) {
             Err(e) => format!(":\n{e}"),
             Ok(_) => String::new(),
         };
@@ -81,14 +81,14 @@ pub fn render(args: &RenderArgs) -> Result<(), Failure> {
     }
     let run_dir = args.out.clone().unwrap_or_else(|| args.frames.join("run"));
     let log = sim::FrameLog::new(args.every, kept as usize);
-    let options = sim::RunOptions {
+    let options = study::RunOptions {
         file: Some(&file),
         frame_log: Some(&log),
-        ..sim::RunOptions::default()
+        ..study::RunOptions::default()
     };
     let outcome =
-        sim::run_to_dir_with(&scenario, &run_dir, &options, |_, _| {}).map_err(|e| match e {
-            sim::OutputError::TooLarge { .. } => Failure::input(e),
+        study::run_to_dir_with(&scenario, &run_dir, &options, |_, _| {}).map_err(|e| match e {
+            study::OutputError::TooLarge { .. } => Failure::input(e),
             e => Failure::output(e),
         })?;
     let frames = log.frames();
@@ -117,10 +117,10 @@ pub fn render(args: &RenderArgs) -> Result<(), Failure> {
 /// the PNGs, then frames.csv last. The folder is locked while written.
 fn write_frames(
     dir: &Path,
-    settings: &sim::ImageSettings,
+    settings: &scenario::ImageSettings,
     frames: &[sim::FrameRecord],
 ) -> Result<(), Failure> {
-    let lock = sim::output::OutputDir::lock(dir).map_err(Failure::output)?;
+    let lock = records::OutputDir::lock(dir).map_err(Failure::output)?;
     let index = dir.join("frames.csv");
     // an index left by an earlier render must not vouch for these frames
     match std::fs::remove_file(&index) {
@@ -169,7 +169,7 @@ fn write_frames(
             num(y[1]),
         );
     }
-    sim::output::write_atomic(&index, csv.as_bytes())
+    records::write_atomic(&index, csv.as_bytes())
         .map_err(|e| Failure::output(format!("cannot write {}: {e}", index.display())))?;
     drop(lock);
     Ok(())

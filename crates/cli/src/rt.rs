@@ -230,7 +230,7 @@ pub fn drive(a: &DriveArgs) -> Result<(), Failure> {
     }
     let addr = address(&a.robot, "--robot")?;
     // the output folder as `amca run` writes one: locked while written, committed together
-    let folder = sim::output::OutputDir::lock(&a.out).map_err(Failure::output)?;
+    let folder = records::OutputDir::lock(&a.out).map_err(Failure::output)?;
     let mut hw = UdpRobot::connect(addr)
         .map_err(|e| Failure::input(format!("cannot open a UDP socket to {addr}: {e}")))?;
     let mut servo = l

@@ -45,8 +45,8 @@ pub struct Meta {
 
 impl Meta {
     /// Reads the values from a resolved scenario file and its validated scenario (the one
-    /// place that knows `sim::Scenario`'s shape).
-    fn from_scenario(f: &sim::ScenarioFile, sc: &sim::Scenario, from_file: bool) -> Self {
+    /// place that knows `scenario::Scenario`'s shape).
+    fn from_scenario(f: &scenario::ScenarioFile, sc: &scenario::Scenario, from_file: bool) -> Self {
         let cam = &f.camera;
         let p = sc.physical_params();
         let target = sc.target();
@@ -68,9 +68,9 @@ impl Meta {
     }
 
     /// Parses and validates scenario text (`""`: the defaults).
-    fn from_toml(text: &str, from_file: bool) -> Result<Self, sim::ScenarioError> {
-        let f = sim::ScenarioFile::from_toml_with(text, &[])?;
-        let sc = sim::Scenario::build(&f)?;
+    fn from_toml(text: &str, from_file: bool) -> Result<Self, scenario::ScenarioError> {
+        let f = scenario::ScenarioFile::from_toml_with(text, &[])?;
+        let sc = scenario::Scenario::build(&f)?;
         Ok(Self::from_scenario(&f, &sc, from_file))
     }
 }
@@ -115,15 +115,15 @@ impl RunDir {
         }
         // A folder `amca run` wrote has its marker: say so when the files are not the ones
         // it wrote (edited since, or a write interrupted), and read them as they are.
-        if dir.join(sim::output::MARKER_FILE).is_file() {
-            if let Err(e) = sim::output::read_complete(dir) {
+        if dir.join(records::MARKER_FILE).is_file() {
+            if let Err(e) = records::read_complete(dir) {
                 eprintln!("warning: {}: {e}; reading it as it is", dir.display());
             }
         } else {
             eprintln!(
                 "warning: {} has no {}: not written by `amca run`, or its writing was interrupted; reading it as it is",
                 dir.display(),
-                sim::output::MARKER_FILE
+                records::MARKER_FILE
             );
         }
         let csv_path = dir.join("run.csv");

@@ -4,10 +4,10 @@
 use crate::Failure;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use sim::sweep::{self, RunOptions, Shard, Sweep, SweepError, SweepOptions};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+use study::sweep::{self, RunOptions, Shard, Sweep, SweepError, SweepOptions};
 
 /// The sweep file format, for `amca sweep --help` (`{FIGURES}`: runs.csv's columns).
 const SWEEP_FORMAT: &str = r#"SWEEP FILE (TOML):
@@ -53,9 +53,9 @@ interrupted run left in DIR/runs.csv.partial. DIR is locked while a process writ
 
 EXIT CODES: those of every command (amca --help); failed runs are rows, not errors."#;
 
-/// [`SWEEP_FORMAT`] with runs.csv's columns ([`sim::runs_csv::FIGURES`]).
+/// [`SWEEP_FORMAT`] with runs.csv's columns ([`study::runs_csv::FIGURES`]).
 fn sweep_format() -> String {
-    SWEEP_FORMAT.replace("{FIGURES}", &sim::runs_csv::names_wrapped(88))
+    SWEEP_FORMAT.replace("{FIGURES}", &study::runs_csv::names_wrapped(88))
 }
 
 /// Arguments of `amca sweep`.
@@ -111,7 +111,7 @@ pub fn sweep(args: &SweepArgs) -> Result<(), Failure> {
         max_runs: args.max_runs,
     };
     let sweep = Sweep::load_with(&args.sweep, &options).map_err(|e| {
-        if matches!(e, sim::ScenarioError::Parse { .. }) && looks_like_a_scenario(&args.sweep) {
+        if matches!(e, scenario::ScenarioError::Parse { .. }) && looks_like_a_scenario(&args.sweep) {
             Failure::input(format!(
                 "{} looks like a scenario file (it has scenario sections such as [controller], [gains] or [task]): run it with `amca run {}`, or name it as `base` in a sweep file\n{e}",
                 args.sweep.display(),
@@ -190,7 +190,7 @@ pub fn merge(args: &MergeArgs) -> Result<(), Failure> {
 
 /// Whether `path` is TOML whose top level has sections only a scenario file has.
 fn looks_like_a_scenario(path: &Path) -> bool {
-    sim::input::read_file(path)
+    scenario::input::read_file(path)
         .ok()
         .and_then(|t| t.parse::<toml::Table>().ok())
         .is_some_and(|t| {

@@ -1,7 +1,8 @@
 //! `amca tune`, the margins `amca check` prints, and the task verdict of `amca run`.
 
 use crate::Failure;
-use sim::{Scenario, Verdict};
+use scenario::Scenario;
+use sim::Verdict;
 use std::path::{Path, PathBuf};
 
 /// Arguments of `amca tune`.
@@ -110,7 +111,7 @@ pub fn tune(args: &TuneArgs) -> Result<(), Failure> {
     match &args.out {
         None => print!("{text}"),
         Some(path) => {
-            sim::write_atomic(path, text.as_bytes())
+            records::write_atomic(path, text.as_bytes())
                 .map_err(|e| Failure::output(format!("cannot write {}: {e}", path.display())))?;
             println!("wrote {}", path.display());
         }
@@ -120,7 +121,7 @@ pub fn tune(args: &TuneArgs) -> Result<(), Failure> {
 
 fn tuned_text(
     source: &Path,
-    file: &sim::ScenarioFile,
+    file: &scenario::ScenarioFile,
     old: &tuning::Gains,
     before: &tuning::Margins,
     after: &tuning::Margins,

@@ -231,10 +231,10 @@ pub fn runs_data(runs: &[RunDir], max: usize) -> Result<String, Failure> {
     Ok(out)
 }
 
-/// Whether a runs.csv column is a result (the run index or a [`sim::runs_csv::FIGURES`]
+/// Whether a runs.csv column is a result (the run index or a [`study::runs_csv::FIGURES`]
 /// entry), not a varied value.
 fn is_result(name: &str) -> bool {
-    name == "run" || sim::runs_csv::FIGURES.iter().any(|f| f.name == name)
+    name == "run" || study::runs_csv::FIGURES.iter().any(|f| f.name == name)
 }
 
 /// The page's data for a sweep folder.
@@ -276,11 +276,11 @@ pub fn sweep_data(dir: &Path) -> Result<String, Failure> {
         }
         string(&mut out, n);
         out.push(':');
-        let kind = sim::runs_csv::FIGURES
+        let kind = study::runs_csv::FIGURES
             .iter()
             .find(|f| f.name == n)
             .map(|f| f.kind);
-        if kind == Some(sim::runs_csv::Kind::Bool) {
+        if kind == Some(study::runs_csv::Kind::Bool) {
             // true / false as 1 / 0, so it can be drawn.
             array(
                 &mut out,
@@ -360,7 +360,7 @@ pub fn view(args: &ViewArgs) -> Result<(), Failure> {
         std::fs::create_dir_all(parent)
             .map_err(|e| output_failure(format!("cannot create {}: {e}", parent.display())))?;
     }
-    sim::write_atomic(&out, html.as_bytes())
+    records::write_atomic(&out, html.as_bytes())
         .map_err(|e| output_failure(format!("cannot write {}: {e}", out.display())))?;
     println!(
         "wrote {} ({:.2} MB); open it in a browser",

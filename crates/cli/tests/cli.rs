@@ -362,7 +362,7 @@ fn messages_name_one_path_a_line_and_print_once() {
 #[test]
 fn a_locked_output_folder_is_exit_4_and_a_huge_output_exit_2() {
     let dir = tmp("locked");
-    let _held = sim::output::OutputDir::lock(&dir).unwrap();
+    let _held = records::OutputDir::lock(&dir).unwrap();
     let o = amca(&[
         "run",
         &paper(),

@@ -148,7 +148,7 @@ fn sweep_help_documents_the_file_format_and_set_overrides_the_base() {
         assert!(help.contains(needle), "{needle} not in --help");
     }
     // runs.csv's columns, from its schema.
-    for f in sim::runs_csv::FIGURES {
+    for f in study::runs_csv::FIGURES {
         assert!(help.contains(f.name), "{} not in --help", f.name);
     }
     let dir = tmp("set");

@@ -21,7 +21,8 @@ use numpy::{IntoPyArray, PyArray1};
 use pyo3::exceptions::{PyOSError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
-use sim::{Recorder, Scenario, ScenarioFile, StepRecord};
+use scenario::{Scenario, ScenarioFile};
+use sim::{Recorder, StepRecord};
 use std::io;
 use std::path::{Path, PathBuf};
 
@@ -37,10 +38,10 @@ pyo3::create_exception!(
 );
 
 /// Converts a sim scenario error into `amca.ScenarioError`, with `issues` set.
-fn scenario_error(py: Python<'_>, e: &sim::ScenarioError) -> PyErr {
+fn scenario_error(py: Python<'_>, e: &scenario::ScenarioError) -> PyErr {
     let err = ScenarioError::new_err(e.to_string());
     let issues: Vec<(String, String)> = match e {
-        sim::ScenarioError::Invalid(list) => list
+        scenario::ScenarioError::Invalid(list) => list
             .iter()
             .map(|i| (i.path.clone(), i.reason.clone()))
             .collect(),
@@ -158,7 +159,7 @@ pub(crate) fn load_scenario(
     overrides: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<(ScenarioFile, Scenario)> {
     let set = override_specs(overrides)?;
-    let from_text = |text: &str| -> Result<(ScenarioFile, Scenario), sim::ScenarioError> {
+    let from_text = |text: &str| -> Result<(ScenarioFile, Scenario), scenario::ScenarioError> {
         let file = ScenarioFile::from_toml_with(text, &set)?;
         let sc = Scenario::build(&file)?;
         Ok((file, sc))
@@ -261,7 +262,7 @@ fn run<'py>(
     let capacity = usize::try_from(sc.steps() / u64::from(decimation.max(1)) + 1).unwrap_or(0);
     let (names, cols, outcome) = py.detach(|| {
         let mut rec = Columns::new(n_theta, decimation, capacity);
-        let outcome = sim::run(&sc, &mut rec);
+        let outcome = scenario::run(&sc, &mut rec);
         let names: Vec<String> = rec.columns.into_iter().map(|c| c.0).collect();
         (names, rec.cols, outcome)
     });
@@ -380,10 +381,10 @@ fn from_toml<'py>(py: Python<'py>, v: &toml::Value) -> PyResult<Bound<'py, PyAny
 /// One typed `runs.csv` cell as a Python object: an empty number is NaN, empty text None.
 fn from_cell<'py>(
     py: Python<'py>,
-    cell: &sim::runs_csv::Cell,
-    kind: Option<sim::runs_csv::Kind>,
+    cell: &study::runs_csv::Cell,
+    kind: Option<study::runs_csv::Kind>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    use sim::runs_csv::{Cell, Kind};
+    use study::runs_csv::{Cell, Kind};
     Ok(match cell {
         Cell::Empty if kind == Some(Kind::Number) => f64::NAN.into_pyobject(py)?.into_any(),
         Cell::Empty => py.None().into_bound(py),
@@ -405,12 +406,12 @@ fn sweep<'py>(
     path: PathBuf,
     jobs: Option<usize>,
 ) -> PyResult<Vec<Bound<'py, PyDict>>> {
-    let sw = sim::sweep::Sweep::load(&path).map_err(|e| scenario_error(py, &e))?;
+    let sw = study::sweep::Sweep::load(&path).map_err(|e| scenario_error(py, &e))?;
     let columns = sw.columns();
-    let first_figure = columns.len() - sim::runs_csv::FIGURES.len();
+    let first_figure = columns.len() - study::runs_csv::FIGURES.len();
     let rows = py.detach(|| {
         let mut rows = Vec::new();
-        sim::sweep::run_sweep(&sw, jobs.unwrap_or(0), |r| {
+        study::sweep::run_sweep(&sw, jobs.unwrap_or(0), |r| {
             rows.push(sw.cells(r));
             Ok(())
         })
@@ -423,7 +424,7 @@ fn sweep<'py>(
         for (k, (name, cell)) in columns.iter().zip(&cells).enumerate() {
             let kind = k
                 .checked_sub(first_figure)
-                .map(|f| sim::runs_csv::FIGURES[f].kind);
+                .map(|f| study::runs_csv::FIGURES[f].kind);
             d.set_item(name, from_cell(py, cell, kind)?)?;
         }
         out.push(d);
@@ -447,7 +448,7 @@ fn check<'py>(
 }
 
 /// For the performance comparison (docs/performance.md): the wall time, in seconds, of the
-/// Rust in-memory run of a loaded scenario (`sim::run` into `sim::Series`, every step
+/// Rust in-memory run of a loaded scenario (`scenario::run` into `sim::Series`, every step
 /// recorded, as the `sim` criterion bench), `repeats` times, GIL released.
 #[pyfunction]
 #[pyo3(signature = (scenario=None, overrides=None, repeats=1))]
@@ -464,7 +465,7 @@ fn _rust_run_seconds<'py>(
             .map(|_| {
                 let start = std::time::Instant::now();
                 let mut series = sim::Series::new(1, capacity);
-                let out = sim::run(&sc, &mut series);
+                let out = scenario::run(&sc, &mut series);
                 std::hint::black_box((series.rows.len(), out.summary.steps));
                 start.elapsed().as_secs_f64()
             })
@@ -476,7 +477,7 @@ fn _rust_run_seconds<'py>(
 #[pymodule]
 fn _amca(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ScenarioError", m.py().get_type::<ScenarioError>())?;
-    m.add("DEFAULT_SCENARIO_TOML", sim::DEFAULT_SCENARIO_TOML)?;
+    m.add("DEFAULT_SCENARIO_TOML", scenario::DEFAULT_SCENARIO_TOML)?;
     m.add_class::<servo::Controller>()?;
     m.add_class::<servo::Step>()?;
     m.add_class::<servo::Plant>()?;

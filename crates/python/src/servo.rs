@@ -1,5 +1,5 @@
 //! `amca.Controller` (the scenario's law, state and desired path, one measurement at a
-//! time: `sim::DynServo`), its per-step result `amca.Step`, and `amca.Plant` (the
+//! time: `scenario::DynServo`), its per-step result `amca.Step`, and `amca.Plant` (the
 //! scenario's true arm, amplifiers and camera: `sim::TruePlant`), so that a Python loop
 //! can reproduce the simulator or drive another plant.
 
@@ -70,7 +70,7 @@ type Layout = Arc<Vec<(&'static str, usize, usize)>>;
 pub struct Controller {
     // A Mutex makes the class Sync (Python objects may be shared between threads); the
     // `&mut self` methods reach the servo with `get_mut`, without locking.
-    servo: Mutex<Box<dyn sim::DynServo>>,
+    servo: Mutex<Box<dyn scenario::DynServo>>,
     layout: Layout,
     values: usize,
     period: f64,
@@ -78,7 +78,7 @@ pub struct Controller {
 }
 
 impl Controller {
-    fn locked(&self) -> MutexGuard<'_, Box<dyn sim::DynServo>> {
+    fn locked(&self) -> MutexGuard<'_, Box<dyn scenario::DynServo>> {
         self.servo.lock().unwrap_or_else(|p| p.into_inner())
     }
 }
@@ -324,7 +324,7 @@ type JointArrays<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
 /// integrated exactly as the simulator does, and the true camera.
 #[pyclass(module = "amca", name = "Plant")]
 pub struct Plant {
-    sc: sim::Scenario,
+    sc: scenario::Scenario,
 }
 
 #[pymethods]
@@ -359,7 +359,7 @@ impl Plant {
         };
         let volts = two(volts, "volts")?;
         let scheme = match self.sc.integrator() {
-            sim::Integrator::Euler => sim::Scheme::Euler,
+            scenario::Integrator::Euler => sim::Scheme::Euler,
             _ => sim::Scheme::Rk4,
         };
         let h = h.unwrap_or(self.sc.period());

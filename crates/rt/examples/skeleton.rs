@@ -81,7 +81,7 @@ impl Hardware for MyArm {
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let scenario = sim::Scenario::from_toml("")?;
+    let scenario = scenario::Scenario::from_toml("")?;
     let mut servo = scenario.servo()?;
     let config = RuntimeConfig {
         realtime: false,

@@ -130,7 +130,7 @@ impl RuntimeConfig {
 }
 
 /// Splits a scenario text into its `[runtime]` section (parsed and validated; defaults when
-/// absent) and the rest, re-serialised as TOML for [`sim::Scenario::from_toml_with`].
+/// absent) and the rest, re-serialised as TOML for [`scenario::Scenario::from_toml_with`].
 ///
 /// ```
 /// let (rt, rest) = rt::split_runtime("[runtime]\nmax_joint_speed = 3.0\n[task]\nt_f = 2.0\n").unwrap();
@@ -159,9 +159,9 @@ pub struct Loaded {
     /// The `[runtime]` section.
     pub runtime: RuntimeConfig,
     /// The scenario file as resolved (without `[runtime]`).
-    pub file: sim::ScenarioFile,
+    pub file: scenario::ScenarioFile,
     /// The validated scenario.
-    pub scenario: sim::Scenario,
+    pub scenario: scenario::Scenario,
 }
 
 /// Why a scenario with a `[runtime]` section could not be loaded.
@@ -172,7 +172,7 @@ pub enum LoadError {
     Runtime(#[from] ConfigError),
     /// The rest of the scenario.
     #[error(transparent)]
-    Scenario(#[from] sim::ScenarioError),
+    Scenario(#[from] scenario::ScenarioError),
 }
 
 impl Loaded {
@@ -180,8 +180,8 @@ impl Loaded {
     /// (which apply to the scenario, not to `[runtime]`).
     pub fn from_toml_with(text: &str, overrides: &[String]) -> Result<Self, LoadError> {
         let (runtime, rest) = split_runtime(text)?;
-        let file = sim::ScenarioFile::from_toml_with(&rest, overrides)?;
-        let scenario = sim::Scenario::build(&file)?;
+        let file = scenario::ScenarioFile::from_toml_with(&rest, overrides)?;
+        let scenario = scenario::Scenario::build(&file)?;
         Ok(Self {
             runtime,
             file,

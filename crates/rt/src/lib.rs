@@ -2,7 +2,7 @@
 //!
 //! A [`Hardware`] trait (encoders, the camera's latest feature with its capture time, the
 //! amplifier command, fault counters), a [`Runner`] that calls a scenario's law
-//! ([`sim::DynServo`]) at a fixed period on absolute deadlines start + k h (no
+//! ([`scenario::DynServo`]) at a fixed period on absolute deadlines start + k h (no
 //! accumulated drift; sleep, then a short spin), real-time scheduling, memory locking and
 //! CPU pinning when the process is allowed to ([`RealtimeSetup`] records what was
 //! granted), the safety limits and watchdogs of a `[runtime]` section
@@ -15,7 +15,7 @@
 //! ```no_run
 //! use std::net::UdpSocket;
 //! let (runtime, rest) = rt::split_runtime("").unwrap();
-//! let scenario = sim::Scenario::from_toml(&rest).unwrap();
+//! let scenario = scenario::Scenario::from_toml(&rest).unwrap();
 //! let socket = UdpSocket::bind("127.0.0.1:0").unwrap();
 //! let addr = socket.local_addr().unwrap();
 //! let sc = scenario.clone();

@@ -5,8 +5,9 @@ use crate::hardware::{FaultCounters, Hardware};
 use crate::os::{RealtimeSetup, make_normal, make_realtime};
 use crate::timing::{Histogram, Timing};
 use nalgebra::Vector2;
+use scenario::DynServo;
 use serde::{Deserialize, Serialize};
-use sim::{DynServo, StepRecord, ThetaHat};
+use sim::{StepRecord, ThetaHat};
 use std::time::{Duration, Instant};
 
 /// Most control steps a run records (10 min at 1 kHz, ~150 MB; the record buffer is
@@ -100,7 +101,7 @@ pub fn sleep_until(deadline: Instant, spin: Duration) {
 
 impl Runner {
     /// A runner for `scenario` (period, camera rate and latency, v_max) over `duration` s.
-    pub fn new(config: RuntimeConfig, scenario: &sim::Scenario, duration: f64) -> Self {
+    pub fn new(config: RuntimeConfig, scenario: &scenario::Scenario, duration: f64) -> Self {
         Self {
             v_max: config.max_volts.unwrap_or(scenario.v_max()),
             config,

@@ -5,8 +5,9 @@
 use crate::protocol::{CommandMsg, FLAG_STOP, STATE_LEN, StateMsg};
 use crate::runner::sleep_until;
 use nalgebra::Vector2;
+use scenario::Scenario;
 use serde::{Deserialize, Serialize};
-use sim::{FramePipeline, JointState, Scenario, Scheme, TrueImage};
+use sim::{FramePipeline, JointState, Scheme, TrueImage};
 use std::net::UdpSocket;
 use std::time::{Duration, Instant};
 

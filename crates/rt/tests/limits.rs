@@ -70,7 +70,7 @@ impl Hardware for Held {
 }
 
 fn run(config: RuntimeConfig, arm: &mut Held) -> rt::RunReport {
-    let scenario = sim::Scenario::from_toml("").expect("default scenario");
+    let scenario = scenario::Scenario::from_toml("").expect("default scenario");
     let mut servo = scenario.servo().expect("servo");
     let config = RuntimeConfig {
         realtime: false,

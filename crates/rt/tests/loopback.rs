@@ -83,7 +83,7 @@ fn offline_y(rows: &[sim::StepRecord], h: f64, t: f64) -> [f64; 2] {
 fn deviation(l: &Loaded, report: &RunReport) -> f64 {
     let sc = &l.scenario;
     let mut series = sim::Series::new(1, sc.steps() as usize);
-    assert!(sim::run(sc, &mut series).is_ok());
+    assert!(scenario::run(sc, &mut series).is_ok());
     let h = sc.period();
     let mut max_dev = 0.0f64;
     for r in &report.records {
@@ -250,7 +250,7 @@ fn a_joint_limit_crossed_stops_the_run() {
     // The limit halfway along the offline motion of joint 1.
     let base = loaded("");
     let mut series = sim::Series::new(1, base.scenario.steps() as usize);
-    assert!(sim::run(&base.scenario, &mut series).is_ok());
+    assert!(scenario::run(&base.scenario, &mut series).is_ok());
     let q0 = base.scenario.q0()[0];
     let q_end = series.rows.last().expect("rows").q[0];
     let mid = 0.5 * (q0 + q_end);

@@ -2,7 +2,7 @@
 //! and the camera clock of spec 2.2 step 1 (frames on their own schedule, delivered after
 //! a latency and held).
 
-use crate::{MAX_LATENCY_FRAMES, SimError};
+use crate::SimError;
 use nalgebra::Vector2;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -68,6 +68,9 @@ impl FramePipeline for GeometricPipeline {
         Ok(y)
     }
 }
+
+/// Largest camera latency the clock holds, in frames.
+pub const MAX_LATENCY_FRAMES: u32 = 15;
 
 const RING: usize = MAX_LATENCY_FRAMES as usize + 1;
 

@@ -1,6 +1,7 @@
 //! The image pipeline of spec 5 as a [`FramePipeline`]: frame due → render → track → y.
 
-use crate::{FramePipeline, SimError, TrueImage};
+use crate::SimError;
+use crate::camera::{FramePipeline, TrueImage};
 use nalgebra::Vector2;
 use vision::{Pipeline, RenderConfig, TrackerConfig};
 

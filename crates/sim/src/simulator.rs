@@ -3,13 +3,56 @@
 
 use crate::SimError;
 use crate::camera::{CameraClock, FramePipeline, TrueImage};
-use crate::laws::{LawInLoop, Truth};
-use crate::plant::JointState;
-use crate::record::{Recorder, StepRecord, Summary, SummaryAccumulator};
-use crate::scenario::Scenario;
+use crate::law_loop::{LawInLoop, Truth};
+use crate::plant::{JointState, Scheme, TruePlant};
+use crate::record::{Recorder, Summary, SummaryAccumulator};
+use crate::step::StepRecord;
 use amca::{Measurement, Task};
+use camera_model::Camera;
+use nalgebra::Vector2;
+use robot_model::Geometry;
 use std::time::Instant;
 use trajectory::Quintic;
+
+/// What the closed loop runs besides its law and camera pipeline: the true plant and
+/// camera, the clocks, the initial state, the task and the stop limit. A scenario builds it
+/// (crate `scenario`); the loop knows nothing else of where it came from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoopSetup {
+    /// The true plant (arm, amplifier, disturbances).
+    pub plant: TruePlant,
+    /// The true arm's geometry (link lengths), for the camera's projection.
+    pub geometry: Geometry,
+    /// The true camera.
+    pub camera: Camera,
+    /// The control period h, s.
+    pub period: f64,
+    /// Control steps of the run (its duration over h, rounded).
+    pub steps: u64,
+    /// RK4 (or Euler) substeps of the plant per control period.
+    pub substeps: u32,
+    /// The plant's scheme under a held command.
+    pub scheme: Scheme,
+    /// Camera frames per second.
+    pub frame_rate: f64,
+    /// Frames of latency between exposure and delivery.
+    pub latency_frames: u32,
+    /// Encoder quantum, rad (0: exact).
+    pub encoder_resolution: f64,
+    /// Initial joint positions, rad.
+    pub q0: Vector2<f64>,
+    /// Initial joint velocities, rad/s.
+    pub qd0: Vector2<f64>,
+    /// The target y_f, px.
+    pub target: Vector2<f64>,
+    /// The time of the move to the target, s.
+    pub t_f: f64,
+    /// The run stops when a joint is faster, rad/s.
+    pub max_joint_speed: f64,
+    /// The true parameters in the law's parameterisation (for the record's truth columns
+    /// and the summary's θ).
+    pub true_theta: Vec<f64>,
+}
 
 /// A closed-loop simulation in progress: step it, or run it to the end.
 ///
@@ -17,53 +60,50 @@ use trajectory::Quintic;
 /// a frame if one is due (the camera sees the true plant, its pipeline measures the
 /// feature, and it is delivered after the configured latency); evaluate the reference;
 /// step the law; integrate the plant over [t_k, t_k + h] with the command held. The law is
-/// the scenario's, behind one virtual call per control step.
+/// behind one virtual call per control step.
 #[derive(Debug)]
 pub struct Simulation<'a> {
-    sc: &'a Scenario,
+    sc: &'a LoopSetup,
     k: u64,
     x: JointState,
     law: Box<dyn LawInLoop>,
     task: Task,
     camera: CameraClock,
-    /// The true parameters in the law's parameterisation.
-    true_theta: Vec<f64>,
     /// The record of the last step (reused: no copy per step).
     record: StepRecord,
 }
 
 impl<'a> Simulation<'a> {
-    /// A simulation at t = 0 with the scenario's initial state and camera pipeline.
-    pub fn new(sc: &'a Scenario) -> Result<Self, SimError> {
-        Self::with_pipeline(sc, sc.frame_pipeline()?)
-    }
-
-    /// A simulation at t = 0 whose frames are measured by `pipeline` (on the scenario's
-    /// camera clock: its rate and latency) instead of the scenario's own: a seam for other
-    /// cameras, and for observing the frames (`amca render` wraps the scenario's).
-    pub fn with_pipeline(
-        sc: &'a Scenario,
+    /// A simulation of `setup` at t = 0 with `law`, whose frames are measured by `pipeline`
+    /// on the setup's camera clock (its rate and latency).
+    pub fn new(
+        setup: &'a LoopSetup,
+        law: Box<dyn LawInLoop>,
         pipeline: Box<dyn FramePipeline>,
-    ) -> Result<Self, SimError> {
-        Ok(Self {
-            sc,
+    ) -> Self {
+        Self {
+            sc: setup,
             k: 0,
             x: JointState {
-                q: sc.q0(),
-                qd: sc.qd0(),
+                q: setup.q0,
+                qd: setup.qd0,
             },
-            law: sc.law_in_loop()?,
-            task: Task::new(sc.target(), sc.t_f()),
-            camera: sc.camera_clock_with(pipeline),
-            true_theta: sc.true_parameters(),
+            law,
+            task: Task::new(setup.target, setup.t_f),
+            camera: CameraClock::new(setup.frame_rate, setup.latency_frames, pipeline),
             record: StepRecord::default(),
-        })
+        }
+    }
+
+    /// What this simulation runs.
+    pub fn setup(&self) -> &'a LoopSetup {
+        self.sc
     }
 
     /// The time of the next control instant, t_k = k h (from the integer k, never
     /// accumulated).
     pub fn time(&self) -> f64 {
-        self.k as f64 * self.sc.period()
+        self.k as f64 * self.sc.period
     }
 
     /// Control steps taken.
@@ -71,9 +111,9 @@ impl<'a> Simulation<'a> {
         self.k
     }
 
-    /// Whether the scenario's duration is reached.
+    /// Whether the run's duration is reached.
     pub fn is_done(&self) -> bool {
-        self.k >= self.sc.steps()
+        self.k >= self.sc.steps
     }
 
     /// The true joint state (q, q̇).
@@ -90,21 +130,19 @@ impl<'a> Simulation<'a> {
     /// simulation must not be stepped again.
     pub fn step(&mut self) -> Result<&StepRecord, SimError> {
         let sc = self.sc;
-        let h = sc.period();
+        let h = sc.period;
         let t = self.time();
         let (q, qd) = (self.x.q, self.x.qd);
         // 1. Read q, q̇; take a frame if due (frame n at the first t_k ≥ n/f − 1e-9).
         let new_frame = self.camera.due(t);
         // The true projection at t_k: the camera's frame (when due) and the record.
-        let geometry = sc.geometry();
+        let geometry = sc.geometry;
         // One set of sines and cosines of the true q for the step: the projection, the
         // frame's image velocity and the law's truth.
         let trig = robot_model::Trig::new(&q);
-        let y_true = sc
-            .camera()
-            .project(&geometry.forward_kinematics_trig(&trig));
+        let y_true = sc.camera.project(&geometry.forward_kinematics_trig(&trig));
         if new_frame {
-            if !sc.camera().contains(&y_true) {
+            if !sc.camera.contains(&y_true) {
                 return Err(SimError::LeftFieldOfView {
                     t,
                     y: [y_true[0], y_true[1]],
@@ -113,14 +151,14 @@ impl<'a> Simulation<'a> {
             let truth = TrueImage {
                 y: y_true,
                 y_dot: sc
-                    .camera()
+                    .camera
                     .scaling
                     .image_velocity(&(geometry.jacobian_trig(&trig) * qd)),
             };
             self.camera.capture(t, &truth)?;
         }
         let (frame_time, y) = self.camera.delivered();
-        let res = sc.encoder_resolution();
+        let res = sc.encoder_resolution;
         let q_meas = if res > 0.0 {
             q.map(|v| (v / res).round() * res)
         } else {
@@ -137,11 +175,11 @@ impl<'a> Simulation<'a> {
             frame_time,
         };
         let truth = Truth {
-            plant: sc.plant(),
+            plant: &sc.plant,
             t,
             x: self.x,
             trig,
-            theta: &self.true_theta,
+            theta: &sc.true_theta,
         };
         self.record = StepRecord {
             t,
@@ -161,15 +199,15 @@ impl<'a> Simulation<'a> {
             what: "the desired path was not started",
         })?;
         self.law.integrate(
-            sc.plant(),
+            &sc.plant,
             &mut self.x,
             &cmd,
             &m,
             &path,
             t,
             h,
-            sc.substeps(),
-            sc.scheme(),
+            sc.substeps,
+            sc.scheme,
         )?;
         self.k += 1;
         let t_next = self.time();
@@ -181,7 +219,7 @@ impl<'a> Simulation<'a> {
                 qd: [qd[0], qd[1]],
             });
         }
-        let limit = sc.max_joint_speed();
+        let limit = sc.max_joint_speed;
         for i in 0..2 {
             if qd[i].abs() > limit {
                 return Err(SimError::JointSpeed {
@@ -195,7 +233,7 @@ impl<'a> Simulation<'a> {
         Ok(&self.record)
     }
 
-    /// Steps until t ≥ `t_end` or the scenario's end, passing each record to `rec`.
+    /// Steps until t ≥ `t_end` or the run's end, passing each record to `rec`.
     pub fn run_until(&mut self, t_end: f64, rec: &mut impl Recorder) -> Result<(), RunError> {
         while !self.is_done() && self.time() < t_end - 1e-12 {
             let r = self.step()?;
@@ -233,43 +271,21 @@ impl RunOutcome {
     }
 }
 
-/// Runs a scenario from t = 0 to its duration, feeding every step to `rec` and to the
-/// summary; a divergence stops the run with an error naming the time and cause, keeping
-/// everything recorded so far.
-pub fn run(sc: &Scenario, rec: &mut impl Recorder) -> RunOutcome {
-    run_with_progress(sc, rec, |_, _| {})
-}
-
-/// [`run`], calling `progress(steps_done, steps_total)` every 1000 steps (for a progress
-/// bar).
-pub fn run_with_progress(
-    sc: &Scenario,
-    rec: &mut impl Recorder,
-    progress: impl FnMut(u64, u64),
-) -> RunOutcome {
-    run_logged(sc, rec, progress, None)
-}
-
-/// [`run_with_progress`], logging the camera's frames into `log` when given.
-pub fn run_logged(
-    sc: &Scenario,
+/// Runs a simulation from t = 0 to the end of `setup`, feeding every step to `rec` and
+/// to `acc` (the summary and verdict); a divergence stops the run with an error naming the
+/// time and cause, keeping everything recorded so far. `start` is the simulation as built
+/// (`Err` when it could not be: the outcome then carries that error);
+/// `progress(steps_done, steps_total)` is called every 1000 steps (for a progress bar).
+pub fn run_loop(
+    start: Result<Simulation<'_>, SimError>,
+    setup: &LoopSetup,
+    mut acc: SummaryAccumulator,
     rec: &mut impl Recorder,
     mut progress: impl FnMut(u64, u64),
-    log: Option<&crate::FrameLog>,
 ) -> RunOutcome {
-    let start = Instant::now();
-    let target = sc.target();
-    let mut acc = SummaryAccumulator::new(sc.t_f(), [target[0], target[1]])
-        .with_verdict(*sc.verdict_criteria(), sc.verdict_context());
+    let clock = Instant::now();
     let mut error = None;
-    let sim = sc.frame_pipeline().and_then(|p| {
-        let p = match log {
-            Some(log) => log.wrap(p),
-            None => p,
-        };
-        Simulation::with_pipeline(sc, p)
-    });
-    match sim {
+    match start {
         Ok(mut sim) => {
             while !sim.is_done() {
                 match sim.step() {
@@ -280,7 +296,7 @@ pub fn run_logged(
                             break;
                         }
                         if sim.steps_taken() % 1000 == 0 {
-                            progress(sim.steps_taken(), sc.steps());
+                            progress(sim.steps_taken(), setup.steps);
                         }
                     }
                     Err(e) => {
@@ -297,10 +313,10 @@ pub fn run_logged(
         _ => None,
     };
     let summary = acc.finish(
-        sc.period(),
-        sc.true_parameters(),
+        setup.period,
+        setup.true_theta.clone(),
         sim_err,
-        start.elapsed().as_secs_f64(),
+        clock.elapsed().as_secs_f64(),
     );
     RunOutcome { summary, error }
 }

@@ -30,18 +30,10 @@
 //! not on the tracking error e = y − y_d of the held frame. The thresholds are justified
 //! from the paper run in `docs/tuning.md` ("The verdict"): there ΔV changes sign (with
 //! |ΔV| > 0.5 V) on 7.7 % and 9.3 % of the steps and max ‖θ̂‖ = 0.52 ‖θ‖, against 68–100 %
-//! and 64–430 ‖θ‖ in the broken runs of issue 18.
-//!
-//! ```
-//! let scenario = sim::Scenario::from_toml("").unwrap(); // the paper run
-//! let outcome = sim::run(&scenario, &mut ());
-//! let v = &outcome.summary.verdict;
-//! assert!(v.pass, "{:?}", v.failed);
-//! assert!(v.measured(sim::verdict::Criterion::Reached) < 1.0);
-//! assert!(v.settling_time.unwrap() < 10.0);
-//! ```
+//! and 64–430 ‖θ‖ in the broken runs of issue 18. A scenario's run judges itself: see
+//! `scenario::run`.
 
-use crate::{Report, StepRecord};
+use crate::step::StepRecord;
 use serde::{Deserialize, Serialize};
 
 /// The thresholds of the verdict: the scenario's `[verdict]` section (every field has its
@@ -78,33 +70,6 @@ impl Default for VerdictCriteria {
             chatter_deadband: 0.05,
             max_chatter_fraction: 0.3,
             drift_ratio: 5.0,
-        }
-    }
-}
-
-impl VerdictCriteria {
-    /// Checks every threshold under `r` (the scenario's `verdict` section).
-    pub fn validate(&self, r: &mut Report<'_>) {
-        r.positive("tolerance", self.tolerance);
-        r.non_negative("hold", self.hold);
-        r.non_negative("max_overshoot", self.max_overshoot);
-        for (key, v) in [
-            ("max_saturated_fraction", self.max_saturated_fraction),
-            ("chatter_deadband", self.chatter_deadband),
-            ("max_chatter_fraction", self.max_chatter_fraction),
-        ] {
-            if r.non_negative(key, v) && v > 1.0 {
-                r.bad(key, format_args!("{v} is a fraction: at most 1"));
-            }
-        }
-        if r.positive("drift_ratio", self.drift_ratio) && self.drift_ratio < 1.0 {
-            r.bad(
-                "drift_ratio",
-                format_args!(
-                    "{}: below 1 the initial estimate itself would count as drift",
-                    self.drift_ratio
-                ),
-            );
         }
     }
 }

@@ -42,10 +42,11 @@ duration = {duration}
 }
 
 fn qd_after_one_period(text: &str, qd0: Vector2<f64>) -> Vector2<f64> {
-    let sc = sim::Scenario::from_toml_with(text, &[format!("task.qd0=[{}, {}]", qd0[0], qd0[1])])
-        .unwrap();
+    let sc =
+        scenario::Scenario::from_toml_with(text, &[format!("task.qd0=[{}, {}]", qd0[0], qd0[1])])
+            .unwrap();
     let mut series = sim::Series::new(1, 4);
-    let outcome = sim::run(&sc, &mut series);
+    let outcome = scenario::run(&sc, &mut series);
     assert!(outcome.is_ok(), "{:?}", outcome.error);
     let r = &series.rows[1];
     Vector2::new(r.qd[0], r.qd[1])
@@ -127,9 +128,9 @@ fn diverges(k_p: f64) -> bool {
     let d = Design::paper();
     let theta = d.theta.as_slice().to_vec();
     let text = scenario_text(&d, "torque", &theta, [k_p; 2], 0.3);
-    let sc = sim::Scenario::from_toml_with(&text, &["task.qd0=[0.01, -0.01]".into()]).unwrap();
+    let sc = scenario::Scenario::from_toml_with(&text, &["task.qd0=[0.01, -0.01]".into()]).unwrap();
     let mut series = sim::Series::new(1, 400);
-    let outcome = sim::run(&sc, &mut series);
+    let outcome = scenario::run(&sc, &mut series);
     if !outcome.is_ok() {
         return true;
     }
@@ -156,7 +157,7 @@ fn the_stability_boundary_is_where_rho_h_says() {
 fn rho_v_predicts_the_paper_runs_peak_voltage_and_the_residual_bounds_its_final_error() {
     let d = Design::paper();
     let m = tuning::margins(&d).unwrap();
-    let outcome = sim::run(&sim::Scenario::from_toml("").unwrap(), &mut ());
+    let outcome = scenario::run(&scenario::Scenario::from_toml("").unwrap(), &mut ());
     let s = &outcome.summary;
     // Joint 2 (the worst joint of ρ_v): the frame kick plus the path's voltage, 7.71 V
     // predicted, 7.70 V simulated.
@@ -170,8 +171,8 @@ fn rho_v_predicts_the_paper_runs_peak_voltage_and_the_residual_bounds_its_final_
     // through the coupled, ringing s_r loop is not in the first-step model (docs/tuning.md).
     assert!(m.path_volts[0] + m.kick_volts[0] < s.max_abs_volts[0]);
     // With an ideal camera (a frame every step) the kick vanishes: the peak is the path's.
-    let ideal = sim::run(
-        &sim::Scenario::from_toml_with("", &["camera.frame_rate=1000".into()]).unwrap(),
+    let ideal = scenario::run(
+        &scenario::Scenario::from_toml_with("", &["camera.frame_rate=1000".into()]).unwrap(),
         &mut (),
     );
     let v = ideal.summary.max_abs_volts;

@@ -6,13 +6,13 @@
 //! quote input through [`excerpt`], so a 10 MB value is never echoed back in full.
 //!
 //! ```
-//! assert!(sim::input::check_text("a = [[1]]").is_ok());
+//! assert!(scenario::input::check_text("a = [[1]]").is_ok());
 //! let deep = format!("a = {}{}", "[".repeat(1000), "]".repeat(1000));
-//! assert!(sim::input::check_text(&deep).is_err());
-//! assert_eq!(sim::input::excerpt(&"x".repeat(100), 4), "xxxx… (100 bytes)");
+//! assert!(scenario::input::check_text(&deep).is_err());
+//! assert_eq!(scenario::input::excerpt(&"x".repeat(100), 4), "xxxx… (100 bytes)");
 //! ```
 
-use crate::ScenarioError;
+use crate::error::ScenarioError;
 use std::borrow::Cow;
 use std::io::Read;
 use std::path::Path;

@@ -8,11 +8,11 @@
 //! `target` is given) is removed. The text loads back to the same scenario.
 //!
 //! ```
-//! let file = sim::ScenarioFile::from_toml_with("", &["gains.k_p[0]=8.5".into()]).unwrap();
-//! let text = sim::resolved::to_commented_toml(&file);
+//! let file = scenario::ScenarioFile::from_toml_with("", &["gains.k_p[0]=8.5".into()]).unwrap();
+//! let text = scenario::resolved::to_commented_toml(&file);
 //! assert!(text.contains("k_p = [8.5, 7.0]"));
 //! assert!(text.contains("alpha = 67567.0               # px/m [paper]"));
-//! assert_eq!(sim::ScenarioFile::from_toml_with(&text, &[]).unwrap(), file);
+//! assert_eq!(scenario::ScenarioFile::from_toml_with(&text, &[]).unwrap(), file);
 //! ```
 
 use crate::scenario::{DEFAULT_SCENARIO_TOML, ScenarioFile};

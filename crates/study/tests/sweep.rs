@@ -1,8 +1,8 @@
 //! Sweeps: determinism across thread counts and shards, failures recorded, invalid files
 //! rejected, shards merged into exactly the unsharded output, resumed after a kill.
 
-use sim::sweep::*;
 use std::path::{Path, PathBuf};
+use study::sweep::*;
 
 fn sweep(text: &str) -> Sweep {
     Sweep::from_toml(text, Path::new(".")).unwrap()
@@ -133,7 +133,7 @@ fn ranges_keep_integer_fields_integer_and_variants_multiply() {
     assert_eq!(s.scenario(7).unwrap().latency_frames(), 3);
     assert_eq!(
         s.scenario(7).unwrap().controller_kind(),
-        sim::ControllerKind::PdGravity
+        scenario::ControllerKind::PdGravity
     );
     let r = rows(&s, 2);
     assert!(r[5].starts_with("5,pd,1,ok,"), "{}", r[5]);

@@ -1,18 +1,7 @@
 //! A run's output folder: written through the one writer of the workspace, the
 //! [`records`] crate (locked folder, exclusive temporaries, `complete.json` last — see its
 //! docs), plus run.csv's size limit ([`MAX_OUTPUT_BYTES`], [`OutputError::TooLarge`]).
-//!
-//! ```
-//! let dir = std::env::temp_dir().join(format!("amca-doc-{}", std::process::id()));
-//! let out = sim::output::OutputDir::lock(&dir).unwrap();
-//! let mut a = out.create("a.txt").unwrap();
-//! std::io::Write::write_all(&mut a, b"hello").unwrap();
-//! out.commit(vec![a]).unwrap();
-//! assert_eq!(sim::output::read_complete(&dir).unwrap(), vec![("a.txt".to_string(), 5)]);
-//! # drop(out); std::fs::remove_dir_all(&dir).unwrap();
-//! ```
 
-pub use records::{LOCK_FILE, MARKER_FILE, OutputDir, StagedFile, read_complete, write_atomic};
 use std::io;
 use std::path::PathBuf;
 

@@ -7,7 +7,7 @@ fn main() {
         .and_then(|a| a.parse().ok())
         .unwrap_or(1);
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper.toml");
-    let sc = match sim::Scenario::load(&path, &[]) {
+    let sc = match scenario::Scenario::load(&path, &[]) {
         Ok(sc) => sc,
         Err(e) => {
             eprintln!("error: {e}");
@@ -16,7 +16,7 @@ fn main() {
     };
     let mut worst: f64 = 0.0;
     for _ in 0..n {
-        let out = sim::run(&sc, &mut ());
+        let out = scenario::run(&sc, &mut ());
         worst = worst.max(out.summary.final_abs_error[1]);
     }
     println!("{n} runs, worst final |e2| = {worst:.6} px");

@@ -8,8 +8,7 @@
 //! Paths and values are bounded ([`crate::input`]): at most 64 segments and 1024 bytes
 //! of path, 64 KiB of value, 32 levels of nesting.
 
-use crate::ScenarioError;
-use crate::scenario::ScenarioFile;
+use crate::error::ScenarioError;
 use toml::{Table, Value};
 
 /// Splits `path=value` and applies it to `table` (a scenario in TOML form).
@@ -34,20 +33,6 @@ pub fn parse_value(raw: &str) -> Value {
         .ok()
         .and_then(|mut t| t.remove("v"))
         .unwrap_or_else(|| Value::String(raw.to_string()))
-}
-
-/// The default scenario as a TOML table (with the spec's `task.target_offset` written
-/// out, so that it can be indexed by an override).
-pub fn default_table() -> Table {
-    let mut table = Table::try_from(ScenarioFile::default()).unwrap_or_default();
-    if let Some(task) = table.get_mut("task").and_then(Value::as_table_mut) {
-        let offset = crate::scenario::DEFAULT_TARGET_OFFSET;
-        task.insert(
-            "target_offset".into(),
-            Value::Array(offset.iter().map(|v| Value::Float(*v)).collect()),
-        );
-    }
-    table
 }
 
 /// Deep-merges `over` into `base` (tables merge, everything else replaces).

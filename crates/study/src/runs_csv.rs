@@ -8,12 +8,12 @@
 //! `amca sweep --help`. A new column is one entry here.
 //!
 //! ```
-//! let names: Vec<&str> = sim::runs_csv::FIGURES.iter().map(|f| f.name).collect();
+//! let names: Vec<&str> = study::runs_csv::FIGURES.iter().map(|f| f.name).collect();
 //! assert_eq!(names[0], "status");
 //! assert!(names.contains(&"verdict") && names.contains(&"verdict_failed"));
 //! ```
 
-use crate::Summary;
+use sim::Summary;
 
 /// How a cell reads back (and what an empty cell means).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -3,7 +3,8 @@
 //! adapter lives here, on the scenario's side, so that `tuning` depends on the math
 //! crates only.
 
-use crate::{Mode, Scenario};
+use crate::laws::Mode;
+use crate::scenario::Scenario;
 use tuning::{Design, Output};
 
 impl Scenario {

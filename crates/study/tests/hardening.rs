@@ -1,7 +1,7 @@
 //! Adversarial sizes and nesting: every one is an error naming the problem, never a
 //! panic, an abort or a message echoing the whole input.
 
-use sim::Scenario;
+use scenario::Scenario;
 
 fn err_of(text: &str, set: &[String]) -> String {
     match Scenario::from_toml_with(text, set) {
@@ -47,7 +47,7 @@ fn files_above_16_mib_are_refused_before_reading() {
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("big.toml");
     let f = std::fs::File::create(&path).unwrap();
-    f.set_len(sim::input::MAX_FILE_BYTES + 1).unwrap(); // sparse: no 16 MiB written
+    f.set_len(scenario::input::MAX_FILE_BYTES + 1).unwrap(); // sparse: no 16 MiB written
     let msg = Scenario::load(&path, &[]).unwrap_err().to_string();
     assert!(msg.contains("16 MiB"), "{msg}");
     std::fs::remove_dir_all(&dir).unwrap();
@@ -66,8 +66,8 @@ fn a_10_mb_string_in_a_file_is_not_echoed_in_full() {
 
 mod never_panics {
     use proptest::prelude::*;
-    use sim::sweep::Sweep;
     use std::path::Path;
+    use study::sweep::Sweep;
 
     /// A path segment: valid names, indices, empty, odd characters, long names.
     fn segment() -> impl Strategy<Value = String> {
@@ -136,7 +136,7 @@ mod never_panics {
         ]
     }
 
-    fn short(e: &sim::ScenarioError) -> bool {
+    fn short(e: &scenario::ScenarioError) -> bool {
         e.to_string().len() < 4096
     }
 
@@ -148,7 +148,7 @@ mod never_panics {
             sets in prop::collection::vec((path(), value()), 1..4)
         ) {
             let sets: Vec<String> = sets.into_iter().map(|(p, v)| format!("{p}={v}")).collect();
-            if let Err(e) = sim::ScenarioFile::from_toml_with("", &sets) {
+            if let Err(e) = scenario::ScenarioFile::from_toml_with("", &sets) {
                 prop_assert!(short(&e), "{} bytes", e.to_string().len());
             }
         }
@@ -176,8 +176,8 @@ mod never_panics {
                         }
                     }
                 }
-                // The sweep loader quotes toml's whole line (crates/sim/src/sweep.rs parses
-                // without sim::input::parse_error); the CLI clips every line it prints.
+                // The sweep loader quotes toml's whole line (crates/study/src/sweep.rs parses
+                // without scenario::input::parse_error); the CLI clips every line it prints.
                 Err(e) => prop_assert!(!e.to_string().is_empty()),
             }
         }

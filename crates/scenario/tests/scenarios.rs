@@ -1,7 +1,7 @@
 //! Scenario loading: defaults, the committed files, validation, overrides, robustness.
 
 use proptest::prelude::*;
-use sim::*;
+use scenario::*;
 use std::path::PathBuf;
 
 fn repo() -> PathBuf {
@@ -175,7 +175,7 @@ proptest! {
         let text = format!("[{section}]\n{key} = {value}\n");
         if let Ok(sc) = Scenario::from_toml(&text) {
             // A scenario that validates must also simulate without panicking (briefly).
-            let mut sim = Simulation::new(&sc).unwrap();
+            let mut sim = sc.simulation().unwrap();
             let _ = sim.run_until(0.01, &mut ());
         }
     }

@@ -3,7 +3,8 @@
 #![allow(missing_docs)]
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use sim::{Scenario, Series, run};
+use scenario::{Scenario, run};
+use sim::Series;
 use std::hint::black_box;
 
 fn paper(c: &mut Criterion) {

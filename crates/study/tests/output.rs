@@ -1,9 +1,11 @@
 //! Output folders: one writer at a time, no symlink followed, files committed together
 //! with a marker written last, no temporary left behind.
 
-use sim::output::{self, OutputDir, OutputError};
-use sim::{RunOptions, Scenario, ScenarioFile, run_to_dir_with};
+use records::OutputDir;
+use scenario::{Scenario, ScenarioFile};
 use std::path::{Path, PathBuf};
+use study::output::OutputError;
+use study::{RunOptions, run_to_dir_with};
 
 fn tmpdir(name: &str) -> PathBuf {
     let d = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("amca-out-{name}"));
@@ -37,7 +39,7 @@ fn temporaries(dir: &Path) -> Vec<String> {
 }
 
 fn assert_consistent(dir: &Path) {
-    let files = output::read_complete(dir).unwrap();
+    let files = records::read_complete(dir).unwrap();
     let names: Vec<&str> = files.iter().map(|(n, _)| n.as_str()).collect();
     assert_eq!(names, ["run.csv", "summary.json", "scenario.toml"]);
     let csv = std::fs::read_to_string(dir.join("run.csv")).unwrap();
@@ -120,10 +122,10 @@ fn a_failure_between_the_files_leaves_no_marker_and_no_temporary() {
     let err = run_to_dir(&long, &dir).unwrap_err();
     assert!(err.to_string().contains("summary.json"), "{err}");
     assert!(
-        output::read_complete(&dir).is_err(),
+        records::read_complete(&dir).is_err(),
         "a marker after a failed commit"
     );
-    assert!(!dir.join(output::MARKER_FILE).exists());
+    assert!(!dir.join(records::MARKER_FILE).exists());
     assert!(temporaries(&dir).is_empty(), "{:?}", temporaries(&dir));
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -160,8 +162,8 @@ fn an_output_above_the_limit_is_refused_before_anything_is_written() {
         ],
     )
     .unwrap();
-    let (rows, bytes) = sim::estimate_csv(&sc);
-    let run_to_dir = |sc: &Scenario, dir: &Path| sim::run_to_dir(sc, dir);
+    let (rows, bytes) = study::estimate_csv(&sc);
+    let run_to_dir = |sc: &Scenario, dir: &Path| study::run_to_dir(sc, dir);
     assert_eq!(rows, 1_000_000_000);
     assert!(bytes > 400_000_000_000, "{bytes}");
     let err = run_to_dir(&sc, &dir).unwrap_err();
@@ -184,7 +186,7 @@ fn an_output_above_the_limit_is_refused_before_anything_is_written() {
         ],
     )
     .unwrap();
-    assert!(sim::estimate_csv(&sc).1 <= sim::output::MAX_OUTPUT_BYTES);
+    assert!(study::estimate_csv(&sc).1 <= study::output::MAX_OUTPUT_BYTES);
     // A small limit refuses the short run too; allowing it writes it.
     let opts = RunOptions {
         max_output_bytes: 1000,
@@ -233,7 +235,7 @@ fn csv_rows_are_byte_identical_to_display_formatting() {
             sim::CsvRecorder::new(Vec::new(), sc.n_theta(), 1),
             DisplayRows(Vec::new()),
         );
-        let out = sim::run(&sc, &mut rec);
+        let out = scenario::run(&sc, &mut rec);
         assert!(out.is_ok());
         let csv = String::from_utf8(rec.0.finish().unwrap()).unwrap();
         let mut lines = csv.lines();
@@ -245,7 +247,7 @@ fn csv_rows_are_byte_identical_to_display_formatting() {
         }
         // The fast writer is the schema (RUN_COLUMNS), row for row.
         let mut series = sim::Series::new(1, 0);
-        assert!(sim::run(&sc, &mut series).is_ok());
+        assert!(scenario::run(&sc, &mut series).is_ok());
         assert_eq!(series.rows.len(), rows.len());
         for (a, r) in rows.iter().zip(&series.rows) {
             assert_eq!(*a, sim::csv_row_from_schema(r));
@@ -259,4 +261,19 @@ fn csv_rows_are_byte_identical_to_display_formatting() {
             assert!(flag_set(at("sat1")) || flag_set(at("sat2")));
         }
     }
+}
+
+#[test]
+fn run_to_dir_writes_csv_and_summary_atomically() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("amca-study-run-to-dir-test");
+    let sc = scenario::Scenario::from_toml_with("", &["record.decimation=100".into()]).unwrap();
+    let out = study::run_to_dir(&sc, &dir).unwrap();
+    assert!(out.is_ok());
+    let csv = std::fs::read_to_string(dir.join("run.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 101);
+    let summary: sim::Summary =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary.steps, 10_000);
+    assert!(!dir.join("run.csv.tmp").exists() && !dir.join("summary.json.tmp").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -1,22 +1,25 @@
 //! Scenario files: the raw TOML form ([`ScenarioFile`], one-to-one with the file) and the
 //! validated experiment ([`Scenario`]) built from it once, at load.
 
-use crate::camera::{CameraClock, FramePipeline, GeometricPipeline};
-use crate::image_pipeline::ImagePipeline;
+use crate::error::ScenarioError;
 use crate::laws::{
-    ControllerSection, DynServo, LawContext, LawInLoop, LawSpec, LoopBuilder, PdGains, ServoBuilder,
+    ControllerKind, ControllerSection, DynServo, IbvsGains, LawContext, LawSections, LawSpec, Mode,
+    PdGains, ServoBuilder,
 };
-use crate::plant::{DisturbanceSection, Scheme, TruePlant};
 use crate::report::{Issue, Report};
 use crate::vision_sections::{
     CameraSection, ImageSection, ImageSettings, PipelineKind, TargetSection, build_image_settings,
 };
-use crate::{ScenarioError, SimError};
 use amca::Gains;
 use camera_model::{Calibration, Camera};
 use nalgebra::Vector2;
 use robot_model::{PhysicalParams, Theta, TwoLinkPlant};
 use serde::{Deserialize, Serialize};
+use sim::{
+    DisturbanceSection, FramePipeline, GeometricPipeline, ImagePipeline, LawInLoop, LoopBuilder,
+    LoopSetup, MAX_LATENCY_FRAMES, Scheme, SimError, Simulation, SummaryAccumulator, TruePlant,
+    VerdictContext, VerdictCriteria,
+};
 use std::path::Path;
 
 /// The reference experiment written out in full, with comments (what `amca scenario`
@@ -231,7 +234,7 @@ pub struct ScenarioFile {
     pub controller: ControllerSection,
     pub gains: Gains,
     pub pd_gains: PdGains,
-    pub ibvs_gains: crate::laws::IbvsGains,
+    pub ibvs_gains: IbvsGains,
     pub robot: RobotSection,
     pub camera: CameraSection,
     pub target: TargetSection,
@@ -244,20 +247,38 @@ pub struct ScenarioFile {
     pub noise: NoiseSection,
     pub record: RecordSection,
     pub limits: LimitsSection,
-    pub verdict: crate::verdict::VerdictCriteria,
+    pub verdict: VerdictCriteria,
 }
 
 impl ScenarioFile {
+    /// The default scenario as a TOML table (with the spec's `task.target_offset` written
+    /// out, so that it can be indexed by an override).
+    pub fn default_table() -> toml::Table {
+        let mut table = toml::Table::try_from(ScenarioFile::default()).unwrap_or_default();
+        if let Some(task) = table.get_mut("task").and_then(toml::Value::as_table_mut) {
+            let offset = DEFAULT_TARGET_OFFSET;
+            task.insert(
+                "target_offset".into(),
+                toml::Value::Array(offset.iter().map(|v| toml::Value::Float(*v)).collect()),
+            );
+        }
+        table
+    }
+
     /// Parses scenario text over the defaults and applies `path=value` overrides (as
     /// `amca run --set`); the values are not validated yet (see [`Scenario::build`]).
     pub fn from_toml_with(text: &str, overrides: &[String]) -> Result<Self, ScenarioError> {
         crate::input::check_text(text)?;
         let parse = crate::input::parse_error;
         let user: toml::Table = text.parse().map_err(parse)?;
-        // Check the file as written first (with its spans, so that every message has a
-        // line), so unknown keys are reported against it.
-        let _: ScenarioFile = toml::from_str(text).map_err(parse)?;
-        let mut table = crate::overrides::default_table();
+        // Check the file as written first, so unknown keys are reported against it; when it
+        // fails, parse it again with its spans, so that every message has a line.
+        if let Err(e) = user.clone().try_into::<ScenarioFile>() {
+            return Err(parse(
+                toml::from_str::<ScenarioFile>(text).err().unwrap_or(e),
+            ));
+        }
+        let mut table = Self::default_table();
         // A file that names an absolute target drops the default offset.
         if user
             .get("task")
@@ -282,29 +303,18 @@ pub struct Scenario {
     seed: u64,
     physical: PhysicalParams,
     payload: f64,
-    plant: TruePlant,
-    camera: Camera,
+    /// The loop's part: plant, camera, clocks, start, task, limits, true θ.
+    setup: LoopSetup,
     law: LawSpec,
-    frame_rate: f64,
-    latency_frames: u32,
     pixel_sigma: f64,
     pixel_quantization: bool,
     pipeline: PipelineKind,
     image: Option<ImageSettings>,
-    encoder_resolution: f64,
-    q0: Vector2<f64>,
-    qd0: Vector2<f64>,
     y0: Vector2<f64>,
-    target: Vector2<f64>,
-    t_f: f64,
     duration: f64,
-    steps: u64,
-    period: f64,
-    substeps: u32,
     integrator: Integrator,
     decimation: u32,
-    max_joint_speed: f64,
-    verdict: crate::verdict::VerdictCriteria,
+    verdict: VerdictCriteria,
 }
 
 impl Scenario {
@@ -371,22 +381,22 @@ impl Scenario {
 
     /// The true plant: θ, K_a and the disturbances.
     pub fn plant(&self) -> &TruePlant {
-        &self.plant
+        &self.setup.plant
     }
 
     /// The true base parameters θ.
     pub fn theta(&self) -> &Theta {
-        self.plant.theta()
+        self.setup.plant.theta()
     }
 
     /// The true amplifier gains K_a, N·m/V.
     pub fn k_a(&self) -> Vector2<f64> {
-        self.plant.k_a()
+        self.setup.plant.k_a()
     }
 
     /// The true camera.
     pub fn camera(&self) -> &Camera {
-        &self.camera
+        &self.setup.camera
     }
 
     /// The controller's view of the arm: link lengths only.
@@ -395,12 +405,12 @@ impl Scenario {
     }
 
     /// Which law drives the arm.
-    pub fn controller_kind(&self) -> crate::ControllerKind {
+    pub fn controller_kind(&self) -> ControllerKind {
         self.law.kind()
     }
 
     /// Torque or voltage output (spec 2.1).
-    pub fn mode(&self) -> crate::Mode {
+    pub fn mode(&self) -> Mode {
         self.law.mode()
     }
 
@@ -421,7 +431,7 @@ impl Scenario {
 
     /// The true parameters in the law's parameterisation (θ, or θ_v with the true K_a).
     pub fn true_parameters(&self) -> Vec<f64> {
-        self.law.true_parameters(&self.plant)
+        self.setup.true_theta.clone()
     }
 
     /// The amplifier limit V_max, V.
@@ -431,12 +441,12 @@ impl Scenario {
 
     /// The control period h, s.
     pub fn period(&self) -> f64 {
-        self.period
+        self.setup.period
     }
 
     /// Plant substeps per control period.
     pub fn substeps(&self) -> u32 {
-        self.substeps
+        self.setup.substeps
     }
 
     /// The integrator.
@@ -446,27 +456,27 @@ impl Scenario {
 
     /// Camera frames per second.
     pub fn frame_rate(&self) -> f64 {
-        self.frame_rate
+        self.setup.frame_rate
     }
 
     /// Camera latency, frames.
     pub fn latency_frames(&self) -> u32 {
-        self.latency_frames
+        self.setup.latency_frames
     }
 
     /// Encoder quantisation step, rad (0 = exact).
     pub fn encoder_resolution(&self) -> f64 {
-        self.encoder_resolution
+        self.setup.encoder_resolution
     }
 
     /// q(0), rad.
     pub fn q0(&self) -> Vector2<f64> {
-        self.q0
+        self.setup.q0
     }
 
     /// q̇(0), rad/s.
     pub fn qd0(&self) -> Vector2<f64> {
-        self.qd0
+        self.setup.qd0
     }
 
     /// y(0) of the true camera, px.
@@ -476,12 +486,12 @@ impl Scenario {
 
     /// The target pixel y_f.
     pub fn target(&self) -> Vector2<f64> {
-        self.target
+        self.setup.target
     }
 
     /// Duration of the quintic, s.
     pub fn t_f(&self) -> f64 {
-        self.t_f
+        self.setup.t_f
     }
 
     /// Simulated time, s.
@@ -491,7 +501,7 @@ impl Scenario {
 
     /// Number of control steps simulated (duration / h, rounded).
     pub fn steps(&self) -> u64 {
-        self.steps
+        self.setup.steps
     }
 
     /// Keep every n-th step in run.csv.
@@ -501,19 +511,19 @@ impl Scenario {
 
     /// |q̇_i| beyond which a run is stopped as a blow-up, rad/s.
     pub fn max_joint_speed(&self) -> f64 {
-        self.max_joint_speed
+        self.setup.max_joint_speed
     }
 
     /// The thresholds of the task verdict (`[verdict]`).
-    pub fn verdict_criteria(&self) -> &crate::verdict::VerdictCriteria {
+    pub fn verdict_criteria(&self) -> &VerdictCriteria {
         &self.verdict
     }
 
     /// What the verdict needs to know about a run of this scenario besides its records.
-    pub fn verdict_context(&self) -> crate::verdict::VerdictContext {
+    pub fn verdict_context(&self) -> VerdictContext {
         let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
         let target = self.target();
-        crate::verdict::VerdictContext {
+        VerdictContext {
             target: [target[0], target[1]],
             t_f: self.t_f(),
             duration: self.duration(),
@@ -529,12 +539,12 @@ impl Scenario {
     /// real-time runner): its law, state and desired path to the target.
     pub fn servo(&self) -> Result<Box<dyn DynServo>, amca::Error> {
         self.law.dispatch(ServoBuilder {
-            task: amca::Task::new(self.target, self.t_f),
+            task: amca::Task::new(self.setup.target, self.setup.t_f),
         })
     }
 
     /// The law inside the closed loop for this scenario's integrator.
-    pub(crate) fn law_in_loop(&self) -> Result<Box<dyn LawInLoop>, SimError> {
+    pub fn law_in_loop(&self) -> Result<Box<dyn LawInLoop>, SimError> {
         let coupled = self.integrator == Integrator::CoupledRk4;
         self.law
             .dispatch(LoopBuilder { coupled })?
@@ -544,11 +554,36 @@ impl Scenario {
     }
 
     /// The plant's scheme under a held command.
-    pub(crate) fn scheme(&self) -> Scheme {
-        match self.integrator {
-            Integrator::Euler => Scheme::Euler,
-            Integrator::Rk4 | Integrator::CoupledRk4 => Scheme::Rk4,
-        }
+    pub fn scheme(&self) -> Scheme {
+        self.setup.scheme
+    }
+
+    /// The closed loop's part of the scenario: plant, camera, clocks, start, task, limits.
+    pub fn loop_setup(&self) -> &LoopSetup {
+        &self.setup
+    }
+
+    /// The closed loop of this scenario at t = 0: its setup, its law, its camera pipeline.
+    pub fn simulation(&self) -> Result<Simulation<'_>, SimError> {
+        self.simulation_with(self.frame_pipeline()?)
+    }
+
+    /// [`simulation`](Self::simulation) whose frames are measured by `pipeline` (on the
+    /// scenario's camera clock: its rate and latency) instead of the scenario's own: a seam
+    /// for other cameras, and for observing the frames (`amca render` wraps the scenario's).
+    pub fn simulation_with(
+        &self,
+        pipeline: Box<dyn FramePipeline>,
+    ) -> Result<Simulation<'_>, SimError> {
+        Ok(Simulation::new(&self.setup, self.law_in_loop()?, pipeline))
+    }
+
+    /// The accumulator of a run's summary and verdict for this scenario (its target, t_f,
+    /// `[verdict]` and [`verdict_context`](Self::verdict_context)).
+    pub fn summary_accumulator(&self) -> SummaryAccumulator {
+        let target = self.target();
+        SummaryAccumulator::new(self.t_f(), [target[0], target[1]])
+            .with_verdict(self.verdict, self.verdict_context())
     }
 
     /// Which camera pipeline measures the frames (`camera.pipeline`).
@@ -588,15 +623,10 @@ impl Scenario {
         })
     }
 
-    /// The camera clock with `pipeline` (this scenario's rate and latency).
-    pub(crate) fn camera_clock_with(&self, pipeline: Box<dyn FramePipeline>) -> CameraClock {
-        CameraClock::new(self.frame_rate, self.latency_frames, pipeline)
-    }
-
     /// The first control step at t = 0, as a run would take it: whatever fails at t = 0
     /// fails here (`amca check` calls it).
     pub fn dry_run(&self) -> Result<(), SimError> {
-        let mut sim = crate::Simulation::new(self)?;
+        let mut sim = self.simulation()?;
         sim.step().map(|_| ())
     }
 }
@@ -697,13 +727,12 @@ fn build(f: &ScenarioFile, r: &mut Report) -> Option<Scenario> {
                 format_args!("{}: must be between 1 and 1000", rt.plant_substeps),
             );
         }
-        if rt.latency_frames > crate::MAX_LATENCY_FRAMES {
+        if rt.latency_frames > MAX_LATENCY_FRAMES {
             rr.bad(
                 "latency_frames",
                 format_args!(
                     "{}: at most {} frames",
-                    rt.latency_frames,
-                    crate::MAX_LATENCY_FRAMES
+                    rt.latency_frames, MAX_LATENCY_FRAMES
                 ),
             );
         }
@@ -748,7 +777,13 @@ fn build(f: &ScenarioFile, r: &mut Report) -> Option<Scenario> {
 
     // [controller], its gains, θ̂(0).
     let law = LawSpec::build(
-        f,
+        LawSections {
+            controller: &f.controller,
+            gains: &f.gains,
+            pd_gains: &f.pd_gains,
+            ibvs_gains: &f.ibvs_gains,
+            theta_hat0: &f.task.theta_hat0,
+        },
         &LawContext {
             nominal: base,
             camera: belief,
@@ -895,7 +930,7 @@ fn build(f: &ScenarioFile, r: &mut Report) -> Option<Scenario> {
     };
     r.section("limits")
         .positive("max_joint_speed", f.limits.max_joint_speed);
-    f.verdict.validate(&mut r.section("verdict"));
+    validate_verdict(&f.verdict, &mut r.section("verdict"));
 
     // The task's geometry: needs a valid camera and arm.
     let mut y0 = Vector2::zeros();
@@ -964,38 +999,47 @@ fn build(f: &ScenarioFile, r: &mut Report) -> Option<Scenario> {
 
     let camera = camera?;
     let law = law?;
+    let plant = TruePlant::new(
+        TwoLinkPlant {
+            theta: physical.base_parameters(),
+        },
+        Vector2::from(amp.k_a),
+        f.disturbance,
+    );
     let sc = Scenario {
         seed: f.seed,
         physical,
         payload: f.robot.payload,
-        plant: TruePlant::new(
-            TwoLinkPlant {
-                theta: physical.base_parameters(),
+        setup: LoopSetup {
+            true_theta: law.true_parameters(&plant),
+            plant,
+            geometry: physical.geometry(),
+            camera,
+            period: h,
+            steps: (t.duration / h).round() as u64,
+            substeps: rt.plant_substeps,
+            scheme: match rt.integrator {
+                Integrator::Euler => Scheme::Euler,
+                Integrator::Rk4 | Integrator::CoupledRk4 => Scheme::Rk4,
             },
-            Vector2::from(amp.k_a),
-            f.disturbance,
-        ),
-        camera,
+            frame_rate: f.camera.frame_rate,
+            latency_frames: rt.latency_frames,
+            encoder_resolution: f.noise.encoder_resolution,
+            q0,
+            qd0,
+            target,
+            t_f: t.t_f,
+            max_joint_speed: f.limits.max_joint_speed,
+        },
         law,
-        frame_rate: f.camera.frame_rate,
-        latency_frames: rt.latency_frames,
         pixel_sigma: f.noise.pixel_sigma,
         pixel_quantization: f.noise.pixel_quantization,
         pipeline,
         image,
-        encoder_resolution: f.noise.encoder_resolution,
-        q0,
-        qd0,
         y0,
-        target,
-        t_f: t.t_f,
         duration: t.duration,
-        steps: (t.duration / h).round() as u64,
-        period: h,
-        substeps: rt.plant_substeps,
         integrator: rt.integrator,
         decimation: f.record.decimation,
-        max_joint_speed: f.limits.max_joint_speed,
         verdict: f.verdict,
     };
     // Validate by construction: the law must build, and build for this integrator.
@@ -1008,4 +1052,29 @@ fn build(f: &ScenarioFile, r: &mut Report) -> Option<Scenario> {
         return None;
     }
     Some(sc)
+}
+
+/// Checks every threshold of `[verdict]` under `r` (the scenario's `verdict` section).
+fn validate_verdict(v: &VerdictCriteria, r: &mut Report<'_>) {
+    r.positive("tolerance", v.tolerance);
+    r.non_negative("hold", v.hold);
+    r.non_negative("max_overshoot", v.max_overshoot);
+    for (key, v) in [
+        ("max_saturated_fraction", v.max_saturated_fraction),
+        ("chatter_deadband", v.chatter_deadband),
+        ("max_chatter_fraction", v.max_chatter_fraction),
+    ] {
+        if r.non_negative(key, v) && v > 1.0 {
+            r.bad(key, format_args!("{v} is a fraction: at most 1"));
+        }
+    }
+    if r.positive("drift_ratio", v.drift_ratio) && v.drift_ratio < 1.0 {
+        r.bad(
+            "drift_ratio",
+            format_args!(
+                "{}: below 1 the initial estimate itself would count as drift",
+                v.drift_ratio
+            ),
+        );
+    }
 }

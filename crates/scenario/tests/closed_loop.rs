@@ -1,6 +1,7 @@
 //! The closed loop driven on a virtual clock: convergence, determinism, recording,
 //! gravity hold, divergence handling.
 
+use scenario::*;
 use sim::RunStatus;
 use sim::*;
 
@@ -154,7 +155,7 @@ fn gravity_hold_with_true_parameters() {
 #[test]
 fn virtual_clock_step_and_run_until() {
     let sc = scenario(&[]);
-    let mut sim = Simulation::new(&sc).unwrap();
+    let mut sim = sc.simulation().unwrap();
     assert_eq!(sim.time(), 0.0);
     let first = sim.step().unwrap();
     assert_eq!(first.t, 0.0);
@@ -207,21 +208,6 @@ fn voltage_mode_and_baselines_run() {
         let out = run(&sc, &mut ());
         assert!(out.is_ok(), "{kind:?}: {:?}", out.error);
     }
-}
-
-#[test]
-fn run_to_dir_writes_csv_and_summary_atomically() {
-    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("amca-sim-test");
-    let sc = scenario(&["record.decimation=100"]);
-    let out = run_to_dir(&sc, &dir).unwrap();
-    assert!(out.is_ok());
-    let csv = std::fs::read_to_string(dir.join("run.csv")).unwrap();
-    assert_eq!(csv.lines().count(), 101);
-    let summary: Summary =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
-    assert_eq!(summary.steps, 10_000);
-    assert!(!dir.join("run.csv.tmp").exists() && !dir.join("summary.json.tmp").exists());
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// Each baseline on the nominal task: where it reaches the target, and its documented
