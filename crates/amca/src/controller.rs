@@ -1,6 +1,8 @@
 //! The AMCA control law (spec section 2, equations (8)–(23)) as a sans-IO state machine.
 
-use crate::{ContinuousLaw, Error, Gains, Integrable, Law, Output, SignalSet};
+use crate::{
+    ContinuousLaw, Error, Gains, Integrable, Law, Measurement, Output, Reference, SignalSet,
+};
 use camera_model::ImageScaling;
 use nalgebra::{SVector, Vector2};
 use robot_model::ArmModel;
@@ -178,42 +180,6 @@ impl Config {
             bad("sign.epsilon", epsilon, "must be positive and finite");
         }
         n
-    }
-}
-
-/// What the controller reads at one control instant.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Measurement {
-    /// Time t_k of this control instant, s.
-    pub t: f64,
-    /// Joint positions q from the encoders, rad.
-    pub q: Vector2<f64>,
-    /// Joint velocities q̇, rad/s.
-    pub qd: Vector2<f64>,
-    /// The latest image feature y available (px), held between frames.
-    pub y: Vector2<f64>,
-    /// When that frame was captured, s (≤ t; used by frame differencing and prediction).
-    pub frame_time: f64,
-}
-
-/// The desired image motion at this instant: y_d, ẏ_d, ÿ_d.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Reference {
-    /// y_d, px.
-    pub y_d: Vector2<f64>,
-    /// ẏ_d, px/s.
-    pub y_dot_d: Vector2<f64>,
-    /// ÿ_d, px/s².
-    pub y_ddot_d: Vector2<f64>,
-}
-
-impl From<trajectory::Sample<2>> for Reference {
-    fn from(s: trajectory::Sample<2>) -> Self {
-        Self {
-            y_d: s.position,
-            y_dot_d: s.velocity,
-            y_ddot_d: s.acceleration,
-        }
     }
 }
 

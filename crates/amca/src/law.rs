@@ -2,11 +2,48 @@
 //! caller owns (the pattern of Drake's `Context`). [`Law::evaluate`] is pure — the command,
 //! every signal and the state's rates at one instant — and [`Law::advance`] moves the state
 //! on over one control period (spec 2.2 step 4). [`Controller`] pairs a law with its state
-//! for use on hardware; [`Servo`] adds the desired path.
+//! for use on hardware; [`Servo`] adds the desired path. Every law reads a [`Measurement`]
+//! and a [`Reference`].
 
-use crate::{Error, Measurement, Reference};
+use crate::Error;
 use nalgebra::Vector2;
 use trajectory::Quintic;
+
+/// What the controller reads at one control instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Measurement {
+    /// Time t_k of this control instant, s.
+    pub t: f64,
+    /// Joint positions q from the encoders, rad.
+    pub q: Vector2<f64>,
+    /// Joint velocities q̇, rad/s.
+    pub qd: Vector2<f64>,
+    /// The latest image feature y available (px), held between frames.
+    pub y: Vector2<f64>,
+    /// When that frame was captured, s (≤ t; used by frame differencing and prediction).
+    pub frame_time: f64,
+}
+
+/// The desired image motion at this instant: y_d, ẏ_d, ÿ_d.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reference {
+    /// y_d, px.
+    pub y_d: Vector2<f64>,
+    /// ẏ_d, px/s.
+    pub y_dot_d: Vector2<f64>,
+    /// ÿ_d, px/s².
+    pub y_ddot_d: Vector2<f64>,
+}
+
+impl From<trajectory::Sample<2>> for Reference {
+    fn from(s: trajectory::Sample<2>) -> Self {
+        Self {
+            y_d: s.position,
+            y_dot_d: s.velocity,
+            y_ddot_d: s.acceleration,
+        }
+    }
+}
 
 /// The command of one control instant and the law's signals behind it.
 #[derive(Debug, Clone, Copy, PartialEq)]

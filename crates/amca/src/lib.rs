@@ -72,13 +72,13 @@ pub mod ibvs;
 mod law;
 
 pub use controller::{
-    Actuation, Amca, Config, HISTORY, Measurement, Reference, SigmaTheta, SignFunction, Signals,
-    State, VelocitySource,
+    Actuation, Amca, Config, HISTORY, SigmaTheta, SignFunction, Signals, State, VelocitySource,
 };
 pub use error::Error;
 pub use gains::Gains;
 pub use law::{
-    ContinuousLaw, Controller, Integrable, Law, Output, Servo, ServoOutput, SignalSet, Task,
+    ContinuousLaw, Controller, Integrable, Law, Measurement, Output, Reference, Servo, ServoOutput,
+    SignalSet, Task,
 };
 
 /// The torque-mode AMCA law of the two-link arm (P = 8).
