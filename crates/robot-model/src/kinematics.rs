@@ -110,12 +110,6 @@ pub struct Geometry {
     pub l2: f64,
 }
 
-impl Default for Geometry {
-    fn default() -> Self {
-        crate::PhysicalParams::default().geometry()
-    }
-}
-
 impl Geometry {
     /// x_R = f_R(q) of (2): the target centroid in the base frame, m.
     #[inline]

@@ -68,6 +68,7 @@ mod kinematics;
 mod params;
 mod plant;
 mod regressor;
+mod theta;
 
 pub use arm::{
     ArmModel, KinematicState, Torque, TwoLinkArm, TwoLinkVoltageArm, Voltage, two_link_kinematics,
@@ -83,12 +84,13 @@ pub use dynamics::{
 };
 pub use error::Error;
 pub use kinematics::{Geometry, SINGULARITY_THRESHOLD, Trig, inverse_2x2_checked};
-pub use params::{N_THETA, PhysicalParams, Theta};
+pub use params::PhysicalParams;
 pub use plant::{Plant, TwoLinkPlant};
 pub use regressor::{
     N_THETA_VOLTAGE, Regressor, VOLTAGE_ROW1_COLUMNS, VOLTAGE_ROW2_COLUMNS, VoltageRegressor,
     VoltageTheta, regressor, regressor_trig, voltage_parameters, voltage_regressor,
 };
+pub use theta::{N_THETA, Theta};
 
 /// Re-export of nalgebra 0.35, the version this crate's types (and those of `camera-model`,
 /// `trajectory`, `amca` and `sim`) come from: `use robot_model::nalgebra::Vector2;` names

@@ -1,14 +1,7 @@
 //! Physical parameters of the arm and the base parameters θ ∈ R⁸ they reduce to.
 
-use crate::Error;
 use crate::kinematics::Geometry;
-use nalgebra::SVector;
-
-/// Number of base parameters θ of the torque-mode model (spec 1.1).
-pub const N_THETA: usize = 8;
-
-/// The base parameter vector θ ∈ R⁸ of spec 1.1 (the model is linear in it).
-pub type Theta = SVector<f64, N_THETA>;
+use crate::{Error, Theta};
 
 /// Physical parameters of the two-link arm (CRS A465 joints 2 and 3).
 ///
@@ -64,6 +57,13 @@ impl Default for PhysicalParams {
             d2: 1.2,
             g0: 9.81,
         }
+    }
+}
+
+// The default geometry is the default arm's; defined here, so kinematics needs no parameters.
+impl Default for Geometry {
+    fn default() -> Self {
+        crate::PhysicalParams::default().geometry()
     }
 }
 
