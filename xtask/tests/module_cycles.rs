@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 /// PENDING — crates (named by their folder under `crates/`) whose cycles are printed but do
 /// not fail the test yet: sim is being split into crates. Remove a crate once its cycles are
 /// gone (the test fails if a listed crate has none, so the list stays exact).
-const PENDING: &[&str] = &["sim"];
+const PENDING: &[&str] = &[];
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
