@@ -77,10 +77,10 @@ fn output(e: impl Into<Box<dyn std::error::Error>>) -> Failure {
 }
 
 fn load(path: &Path, set: &[String]) -> Result<Loaded, Failure> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| Failure::input(format!("cannot read {}: {e}", path.display())))?;
-    Loaded::from_toml_with(&text, set)
-        .map_err(|e| Failure::input(format!("{}: {e}", path.display())))
+    // Bounded like every scenario read (scenario::input), `[runtime]` validated with the rest.
+    let (file, scenario) = scenario::Scenario::load_file(path, set)
+        .map_err(|e| Failure::input(format!("{}: {e}", path.display())))?;
+    Ok(Loaded { file, scenario })
 }
 
 fn address(s: &str, what: &str) -> Result<SocketAddr, Failure> {
@@ -164,7 +164,7 @@ struct DriveSummary<'a> {
     timing: &'a ::rt::Timing,
     realtime: &'a ::rt::RealtimeSetup,
     hardware: &'a ::rt::FaultCounters,
-    runtime: &'a ::rt::RuntimeConfig,
+    runtime: &'a ::scenario::RuntimeSection,
 }
 
 fn drive_summary<'a>(
@@ -204,7 +204,7 @@ fn drive_summary<'a>(
         timing: &r.timing,
         realtime: &r.realtime,
         hardware: &r.faults,
-        runtime: &l.runtime,
+        runtime: l.runtime(),
     }
 }
 
@@ -238,7 +238,8 @@ pub fn drive(a: &DriveArgs) -> Result<(), Failure> {
         .servo()
         .map_err(|e| Failure::input(format!("cannot build the controller: {e}")))?;
     let start = Instant::now();
-    let report = Runner::new(l.runtime.clone(), &l.scenario, duration).run(&mut hw, servo.as_mut());
+    let report =
+        Runner::new(l.runtime().clone(), &l.scenario, duration).run(&mut hw, servo.as_mut());
     let wall = start.elapsed().as_secs_f64();
     // run.csv, the columns of `amca run` (yt and tau are NaN: the controller does not see them).
     let mut rec = sim::CsvRecorder::new(Vec::new(), l.scenario.n_theta(), l.scenario.decimation());

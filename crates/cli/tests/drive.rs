@@ -53,23 +53,12 @@ fn robot(addr: &str, extra: &[&str]) -> Robot {
     Robot(child)
 }
 
-/// The paper scenario with a lenient hardware watchdog (50 periods: the shared test
-/// machine can starve even a real-time process for a few ms), written next to `out`.
-fn lenient(out: &std::path::Path) -> String {
-    let text = std::fs::read_to_string(paper()).unwrap();
-    let p = out.join("scenario.toml");
-    std::fs::write(
-        &p,
-        format!("{text}\n[runtime]\nhardware_timeout_periods = 50\n"),
-    )
-    .unwrap();
-    p.display().to_string()
-}
-
+/// `amca drive` of the paper scenario with a lenient hardware watchdog (50 periods: the
+/// shared test machine can starve even a real-time process for a few ms).
 fn drive(addr: &str, out: &std::path::Path, duration: &str) -> std::process::Output {
-    let scenario = lenient(out);
     Command::new(env!("CARGO_BIN_EXE_amca"))
-        .args(["drive", &scenario, "--robot", addr, "--duration", duration])
+        .args(["drive", &paper(), "--robot", addr, "--duration", duration])
+        .args(["--set", "runtime.hardware_timeout_periods=50"])
         .args(["--out", out.to_str().unwrap()])
         .output()
         .unwrap()

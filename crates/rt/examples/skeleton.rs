@@ -6,7 +6,8 @@
 //! Runs as is against a stand-in that holds the arm still: `cargo run -p rt --example
 //! skeleton`.
 
-use rt::{FaultCounters, Frame, Hardware, HardwareError, Joints, Runner, RuntimeConfig};
+use rt::{FaultCounters, Frame, Hardware, HardwareError, Joints, Runner};
+use scenario::RuntimeSection;
 use std::time::Instant;
 
 /// Your arm: the handles to its encoders, amplifiers and camera.
@@ -83,9 +84,9 @@ impl Hardware for MyArm {
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let scenario = scenario::Scenario::from_toml("")?;
     let mut servo = scenario.servo()?;
-    let config = RuntimeConfig {
+    let config = RuntimeSection {
         realtime: false,
-        ..RuntimeConfig::default()
+        ..RuntimeSection::default()
     };
     let mut arm = MyArm::open();
     let report = Runner::new(config, &scenario, 0.2).run(&mut arm, servo.as_mut());

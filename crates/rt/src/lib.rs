@@ -6,7 +6,7 @@
 //! accumulated drift; sleep, then a short spin), real-time scheduling, memory locking and
 //! CPU pinning when the process is allowed to ([`RealtimeSetup`] records what was
 //! granted), the safety limits and watchdogs of a `[runtime]` section
-//! ([`RuntimeConfig`]), timing statistics in constant memory ([`Timing`]), a UDP protocol
+//! ([`scenario::RuntimeSection`]), timing statistics in constant memory ([`Timing`]), a UDP protocol
 //! ([`protocol`]) with its controller side ([`UdpRobot`]) and a virtual robot
 //! ([`virtual_robot::serve`]) that integrates the scenario's true plant in real time.
 //!
@@ -14,8 +14,7 @@
 //!
 //! ```no_run
 //! use std::net::UdpSocket;
-//! let (runtime, rest) = rt::split_runtime("").unwrap();
-//! let scenario = scenario::Scenario::from_toml(&rest).unwrap();
+//! let scenario = scenario::Scenario::from_toml("").unwrap();
 //! let socket = UdpSocket::bind("127.0.0.1:0").unwrap();
 //! let addr = socket.local_addr().unwrap();
 //! let sc = scenario.clone();
@@ -25,7 +24,7 @@
 //! });
 //! let mut robot = rt::UdpRobot::connect(addr).unwrap();
 //! let mut servo = scenario.servo().unwrap();
-//! let report = rt::Runner::new(runtime, &scenario, 1.0).run(&mut robot, servo.as_mut());
+//! let report = rt::Runner::new(scenario.runtime().clone(), &scenario, 1.0).run(&mut robot, servo.as_mut());
 //! assert!(report.stop.is_none());
 //! println!("{}", report.timing.table());
 //! ```
@@ -39,7 +38,7 @@ mod timing;
 mod udp;
 pub mod virtual_robot;
 
-pub use config::{ConfigError, LoadError, Loaded, RuntimeConfig, split_runtime};
+pub use config::Loaded;
 pub use hardware::{FaultCounters, Frame, Hardware, HardwareError, Joints};
 pub use os::{RealtimeSetup, make_normal, make_realtime};
 pub use runner::{MAX_RECORDED_STEPS, RunReport, Runner, SafetyStop, StopCause, sleep_until};

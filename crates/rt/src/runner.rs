@@ -1,11 +1,11 @@
 //! The fixed-period loop: absolute deadlines, safety checks, the law, the command.
 
-use crate::config::RuntimeConfig;
 use crate::hardware::{FaultCounters, Hardware};
 use crate::os::{RealtimeSetup, make_normal, make_realtime};
 use crate::timing::{Histogram, Timing};
 use nalgebra::Vector2;
 use scenario::DynServo;
+use scenario::RuntimeSection;
 use serde::{Deserialize, Serialize};
 use sim::{StepRecord, ThetaHat};
 use std::time::{Duration, Instant};
@@ -76,10 +76,10 @@ pub struct RunReport {
 }
 
 /// The runner: a law called at a fixed period on absolute deadlines, with the limits of
-/// [`RuntimeConfig`].
+/// [`RuntimeSection`].
 #[derive(Debug, Clone)]
 pub struct Runner {
-    config: RuntimeConfig,
+    config: RuntimeSection,
     period: f64,
     duration: f64,
     frame_period: f64,
@@ -101,7 +101,7 @@ pub fn sleep_until(deadline: Instant, spin: Duration) {
 
 impl Runner {
     /// A runner for `scenario` (period, camera rate and latency, v_max) over `duration` s.
-    pub fn new(config: RuntimeConfig, scenario: &scenario::Scenario, duration: f64) -> Self {
+    pub fn new(config: RuntimeSection, scenario: &scenario::Scenario, duration: f64) -> Self {
         Self {
             v_max: config.max_volts.unwrap_or(scenario.v_max()),
             config,
@@ -113,7 +113,7 @@ impl Runner {
     }
 
     /// The configuration.
-    pub fn config(&self) -> &RuntimeConfig {
+    pub fn config(&self) -> &RuntimeSection {
         &self.config
     }
 

@@ -1,7 +1,8 @@
 //! The safety limits of the runner against an in-process stand-in arm (no sockets): each
 //! limit, when crossed, stops the run with its cause and leaves zero volts commanded.
 
-use rt::{FaultCounters, Frame, Hardware, HardwareError, Joints, Runner, RuntimeConfig, StopCause};
+use rt::{FaultCounters, Frame, Hardware, HardwareError, Joints, Runner, StopCause};
+use scenario::RuntimeSection;
 
 /// An arm held at `q`, its camera showing `y`; one new reading per poll, on a logical
 /// clock advancing by h per poll.
@@ -69,10 +70,10 @@ impl Hardware for Held {
     }
 }
 
-fn run(config: RuntimeConfig, arm: &mut Held) -> rt::RunReport {
+fn run(config: RuntimeSection, arm: &mut Held) -> rt::RunReport {
     let scenario = scenario::Scenario::from_toml("").expect("default scenario");
     let mut servo = scenario.servo().expect("servo");
-    let config = RuntimeConfig {
+    let config = RuntimeSection {
         realtime: false,
         ..config
     };
@@ -93,7 +94,7 @@ fn stopped(arm: &Held, report: &rt::RunReport, cause: StopCause) {
 #[test]
 fn a_held_arm_within_its_limits_runs_to_the_end() {
     let mut arm = Held::new([0.5, 1.3]);
-    let report = run(RuntimeConfig::default(), &mut arm);
+    let report = run(RuntimeSection::default(), &mut arm);
     assert_eq!(report.stop, None);
     assert!(report.records.len() > 100);
 }
@@ -101,7 +102,7 @@ fn a_held_arm_within_its_limits_runs_to_the_end() {
 #[test]
 fn near_the_singularity_q2_0_the_guard_stops() {
     let mut arm = Held::new([0.5, 0.01]);
-    let report = run(RuntimeConfig::default(), &mut arm);
+    let report = run(RuntimeSection::default(), &mut arm);
     stopped(&arm, &report, StopCause::Singularity);
     assert!(report.records.is_empty(), "no command before the guard");
 }
@@ -109,9 +110,9 @@ fn near_the_singularity_q2_0_the_guard_stops() {
 #[test]
 fn a_voltage_limit_below_the_command_stops() {
     let mut arm = Held::new([0.5, 1.3]);
-    let config = RuntimeConfig {
+    let config = RuntimeSection {
         max_volts: Some(1e-6),
-        ..RuntimeConfig::default()
+        ..RuntimeSection::default()
     };
     let report = run(config, &mut arm);
     stopped(&arm, &report, StopCause::VoltageLimit);
@@ -120,9 +121,9 @@ fn a_voltage_limit_below_the_command_stops() {
 #[test]
 fn a_slew_limit_below_the_command_change_stops() {
     let mut arm = Held::new([0.5, 1.3]);
-    let config = RuntimeConfig {
+    let config = RuntimeSection {
         max_slew: 1e-6,
-        ..RuntimeConfig::default()
+        ..RuntimeSection::default()
     };
     let report = run(config, &mut arm);
     stopped(&arm, &report, StopCause::SlewLimit);
@@ -132,7 +133,7 @@ fn a_slew_limit_below_the_command_change_stops() {
 fn a_hardware_fault_stops() {
     let mut arm = Held::new([0.5, 1.3]);
     arm.fail_at = Some(50);
-    let report = run(RuntimeConfig::default(), &mut arm);
+    let report = run(RuntimeSection::default(), &mut arm);
     stopped(&arm, &report, StopCause::HardwareFault);
     assert!(report.stop.expect("stop").detail.contains("tripped"));
 }
@@ -141,9 +142,9 @@ fn a_hardware_fault_stops() {
 fn a_speed_limit_stops() {
     let mut arm = Held::new([0.5, 1.3]);
     arm.qd = [0.0, -2.0];
-    let config = RuntimeConfig {
+    let config = RuntimeSection {
         max_joint_speed: 1.0,
-        ..RuntimeConfig::default()
+        ..RuntimeSection::default()
     };
     let report = run(config, &mut arm);
     stopped(&arm, &report, StopCause::JointSpeed);
@@ -154,9 +155,9 @@ fn a_speed_limit_stops() {
 fn frames_that_stop_coming_trip_the_camera_watchdog_at_its_limit() {
     let mut arm = Held::new([0.5, 1.3]);
     arm.frames_stop_at = Some(3);
-    let config = RuntimeConfig {
+    let config = RuntimeSection {
         camera_timeout_frames: 4.0,
-        ..RuntimeConfig::default()
+        ..RuntimeSection::default()
     };
     let report = run(config, &mut arm);
     stopped(&arm, &report, StopCause::CameraWatchdog);
@@ -165,27 +166,4 @@ fn frames_that_stop_coming_trip_the_camera_watchdog_at_its_limit() {
     // periods old (robot clock of the stand-in: exact).
     let limit = 3.0 / 33.0 + 4.0 / 33.0;
     assert!(stop.t > limit && stop.t <= limit + 0.001 + 1e-9, "{stop:?}");
-}
-
-#[test]
-fn bad_runtime_values_name_their_field() {
-    for (text, field) in [
-        ("[runtime]\nmax_slew = 0.0", "runtime.max_slew"),
-        (
-            "[runtime]\nq_min = [1.0, 0.0]\nq_max = [0.0, 1.0]",
-            "runtime.q_min/q_max",
-        ),
-        ("[runtime]\npriority = 0", "runtime.priority"),
-        (
-            "[runtime]\nhardware_timeout_periods = 0",
-            "runtime.hardware_timeout_periods",
-        ),
-    ] {
-        let e = rt::split_runtime(text).expect_err(text).to_string();
-        assert!(e.contains(field), "{e}");
-    }
-    let e = rt::split_runtime("[runtime]\nbogus = 1")
-        .expect_err("unknown key")
-        .to_string();
-    assert!(e.contains("bogus"), "{e}");
 }

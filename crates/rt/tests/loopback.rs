@@ -18,16 +18,14 @@ fn serial() -> MutexGuard<'static, ()> {
     SERIAL.lock().unwrap_or_else(|e| e.into_inner())
 }
 
-/// The paper scenario with `[runtime]` keys: real-time scheduling where the process may
+/// The paper scenario with `runtime.…` overrides: real-time scheduling where the process may
 /// have it (runner on the last CPU, robot on the first), a lenient hardware watchdog (50 periods) unless the test sets its own.
 fn loaded(extra_runtime: &str) -> Loaded {
-    let mut runtime = String::from(extra_runtime);
-
-    if !runtime.contains("hardware_timeout_periods") {
-        runtime += "\nhardware_timeout_periods = 50";
+    let mut set = vec!["runtime.hardware_timeout_periods=50".to_string()];
+    if !extra_runtime.is_empty() {
+        set.push(format!("runtime.{}", extra_runtime.replace(' ', "")));
     }
-    let text = format!("{PAPER}\n[runtime]\n{runtime}\n");
-    Loaded::from_toml_with(&text, &[]).expect("the paper scenario loads")
+    Loaded::from_toml_with(PAPER, &set).expect("the paper scenario loads")
 }
 
 fn robot(
@@ -66,7 +64,8 @@ fn drive_with(
     let (addr, handle) = robot(l, faults, zero_latency);
     let mut hw = UdpRobot::connect(addr).expect("connect");
     let mut servo = l.scenario.servo().expect("servo");
-    let report = Runner::new(l.runtime.clone(), &l.scenario, duration).run(&mut hw, servo.as_mut());
+    let report =
+        Runner::new(l.runtime().clone(), &l.scenario, duration).run(&mut hw, servo.as_mut());
     let robot = handle.join().expect("robot thread");
     (report, robot)
 }

@@ -31,6 +31,7 @@ pub mod overrides;
 mod report;
 pub mod resolved;
 mod run;
+mod runtime;
 mod scenario;
 mod tuning_design;
 mod vision_sections;
@@ -42,6 +43,7 @@ pub use laws::{
 };
 pub use report::{Issue, Report};
 pub use run::{run, run_logged, run_with_progress};
+pub use runtime::RuntimeSection;
 pub use scenario::{
     AmplifierSection, DEFAULT_SCENARIO_TOML, DEFAULT_TARGET_OFFSET, Integrator, LimitsSection,
     MAX_STEPS, MIN_CONTROL_PERIOD, NEAR_SINGULAR_SIN_Q2, NoiseSection, RatesSection, RecordSection,

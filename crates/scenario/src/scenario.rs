@@ -7,6 +7,7 @@ use crate::laws::{
     PdGains, ServoBuilder,
 };
 use crate::report::{Issue, Report};
+use crate::runtime::RuntimeSection;
 use crate::vision_sections::{
     CameraSection, ImageSection, ImageSettings, PipelineKind, TargetSection, build_image_settings,
 };
@@ -248,6 +249,7 @@ pub struct ScenarioFile {
     pub record: RecordSection,
     pub limits: LimitsSection,
     pub verdict: VerdictCriteria,
+    pub runtime: RuntimeSection,
 }
 
 impl ScenarioFile {
@@ -315,6 +317,7 @@ pub struct Scenario {
     integrator: Integrator,
     decimation: u32,
     verdict: VerdictCriteria,
+    runtime: RuntimeSection,
 }
 
 impl Scenario {
@@ -512,6 +515,12 @@ impl Scenario {
     /// |q̇_i| beyond which a run is stopped as a blow-up, rad/s.
     pub fn max_joint_speed(&self) -> f64 {
         self.setup.max_joint_speed
+    }
+
+    /// The runner's safety limits, watchdogs and real-time setup (`[runtime]`; used when
+    /// the scenario drives a robot, `amca drive`, not by a simulation).
+    pub fn runtime(&self) -> &RuntimeSection {
+        &self.runtime
     }
 
     /// The thresholds of the task verdict (`[verdict]`).
@@ -931,6 +940,7 @@ fn build(f: &ScenarioFile, r: &mut Report) -> Option<Scenario> {
     r.section("limits")
         .positive("max_joint_speed", f.limits.max_joint_speed);
     validate_verdict(&f.verdict, &mut r.section("verdict"));
+    f.runtime.validate(&mut r.section("runtime"));
 
     // The task's geometry: needs a valid camera and arm.
     let mut y0 = Vector2::zeros();
@@ -1041,6 +1051,7 @@ fn build(f: &ScenarioFile, r: &mut Report) -> Option<Scenario> {
         integrator: rt.integrator,
         decimation: f.record.decimation,
         verdict: f.verdict,
+        runtime: f.runtime.clone(),
     };
     // Validate by construction: the law must build, and build for this integrator.
     if let Err(e) = sc.law_in_loop() {

@@ -180,3 +180,64 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn bad_runtime_values_name_their_field_all_at_once() {
+    for (text, field) in [
+        ("[runtime]\nmax_slew = 0.0", "runtime.max_slew"),
+        (
+            "[runtime]\nq_min = [1.0, 0.0]\nq_max = [0.0, 1.0]",
+            "runtime.q_min[0]",
+        ),
+        ("[runtime]\npriority = 0", "runtime.priority"),
+        (
+            "[runtime]\nhardware_timeout_periods = 0",
+            "runtime.hardware_timeout_periods",
+        ),
+    ] {
+        let e = Scenario::from_toml(text).expect_err(text).to_string();
+        assert!(e.contains(field), "{e}");
+    }
+    let e = Scenario::from_toml("[runtime]\nbogus = 1")
+        .expect_err("unknown key")
+        .to_string();
+    assert!(e.contains("bogus"), "{e}");
+    // Every problem at once, with the rest of the scenario's.
+    let err = Scenario::from_toml(
+        "[runtime]\npriority = 0\nspin_us = 20000\n[gains]\nk_p = [-1.0, 1.0]\n",
+    )
+    .unwrap_err();
+    let ScenarioError::Invalid(issues) = &err else {
+        panic!("{err}")
+    };
+    let paths: Vec<&str> = issues.iter().map(|i| i.path.as_str()).collect();
+    for p in ["runtime.priority", "runtime.spin_us", "gains.k_p[0]"] {
+        assert!(paths.contains(&p), "{p} missing from {paths:?}");
+    }
+}
+
+#[test]
+fn runtime_is_a_section_like_the_others() {
+    // Settable by --set, and written back into the resolved file.
+    let (file, sc) = (
+        ScenarioFile::from_toml_with("", &["runtime.max_slew=500".into()]).unwrap(),
+        Scenario::from_toml_with("", &["runtime.max_slew=500".into()]).unwrap(),
+    );
+    assert_eq!(sc.runtime().max_slew, 500.0);
+    assert_eq!(sc.runtime().hardware_timeout_periods, 5);
+    let text = scenario::resolved::to_commented_toml(&file);
+    assert!(text.contains("max_slew = 500.0"), "{text}");
+    assert_eq!(ScenarioFile::from_toml_with(&text, &[]).unwrap(), file);
+    // A simulation ignores it: the run is the same.
+    let a = run(
+        &Scenario::from_toml("task.duration = 0.2").unwrap(),
+        &mut (),
+    )
+    .summary;
+    let b = run(
+        &Scenario::from_toml("task.duration = 0.2\n[runtime]\nmax_joint_speed = 1e-3").unwrap(),
+        &mut (),
+    )
+    .summary;
+    assert_eq!(a.final_abs_error, b.final_abs_error);
+}
