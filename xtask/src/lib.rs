@@ -13,3 +13,14 @@ pub mod suites;
 pub mod tuning;
 pub mod vision;
 pub mod vision_loop;
+
+/// Draws `fig` (the figures crate renders bytes) and writes `<dir>/<name>.svg` and
+/// `<dir>/<name>.png`, each atomically through `records`.
+pub fn write_figure(fig: &figures::Figure, dir: &std::path::Path) -> Result<(), String> {
+    for (name, bytes) in figures::render(fig)?.files() {
+        let path = dir.join(name);
+        records::write_atomic(&path, bytes)
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    }
+    Ok(())
+}

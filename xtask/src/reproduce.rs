@@ -1,7 +1,8 @@
 //! `cargo xtask reproduce`: rerun the paper's simulation study, redraw figures 2–9 from the
 //! recorded runs and check each of the paper's claims with a number.
 
-use figures::{Figure, RunSeries, overview, paper_figures, render};
+use crate::write_figure;
+use figures::{Figure, RunSeries, overview, paper_figures};
 use sim::{CsvRecorder, Scenario, Series, StepRecord, Summary};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -670,7 +671,7 @@ pub fn reproduce(opts: &Options) -> Result<Reproduction, String> {
         );
     }
     for fig in figures(&runs[0], &runs[1]) {
-        render(&fig, &figdir)?;
+        write_figure(&fig, &figdir)?;
         files.push(PathBuf::from("figures").join(format!("{}.svg", fig.name)));
         files.push(PathBuf::from("figures").join(format!("{}.png", fig.name)));
     }

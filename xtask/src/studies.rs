@@ -1,7 +1,8 @@
 //! `cargo xtask studies`: baselines against AMCA, robustness sweeps, a Monte Carlo; writes
 //! `docs/baselines.md`, `docs/robustness.md` and their figures under `docs/figures/`.
 
-use figures::{Figure, Legend, Line, Panel, Stroke, colors, render, thin};
+use crate::write_figure;
+use figures::{Figure, Legend, Line, Panel, Stroke, colors, thin};
 use sim::sweep::{RunRow, Sweep, SweepStats, run_sweep};
 use sim::{Scenario, Series, StepRecord, Summary};
 use std::fmt::Write as _;
@@ -288,7 +289,7 @@ pub fn baselines(fig_dir: &Path) -> Result<(String, &'static Contender), String>
         panel.x_range = Some((0.0, sc_duration));
         panels.push(panel);
     }
-    render(
+    write_figure(
         &Figure {
             name: "baselines-error".into(),
             panels,
@@ -556,7 +557,7 @@ pub fn robustness(fig_dir: &Path, best: &'static Contender, jobs: usize) -> Resu
             hlines: vec![(h.0, h.1.into())],
             ..Panel::new(caption, x_label.clone(), y)
         };
-        render(
+        write_figure(
             &Figure {
                 name: format!("robustness-{}", axis.id),
                 size: (1000, 850),
@@ -777,7 +778,7 @@ pub fn monte_carlo(
             width: 3,
         });
     }
-    render(
+    write_figure(
         &Figure {
             name: "monte-carlo-cdf".into(),
             size: (1000, 600),

@@ -2,7 +2,8 @@
 //! simulation and measures how often the paper's gains and the tuned gains work on a seeded
 //! family of arms and camera rates; writes `docs/tuning.md` and its figures.
 
-use figures::{Figure, Legend, Line, Panel, Stroke, colors, render};
+use crate::write_figure;
+use figures::{Figure, Legend, Line, Panel, Stroke, colors};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -284,7 +285,7 @@ fn sweep_section(sw: &Sweep, curves: &[Vec<Point>], fig_dir: &Path) -> Result<St
     miss.push(vline(sw.limit, "theoretical limit", colors::BLACK, 1.0));
     miss.push(vline(sw.safe, "safe value", colors::GREY, 1.0));
     let name = format!("tuning-{}", sw.id);
-    render(
+    write_figure(
         &Figure {
             name: name.clone(),
             size: (1000, 850),
@@ -591,7 +592,7 @@ fn family_section(pool: &rayon::ThreadPool, fig_dir: &Path) -> Result<(String, f
             },
         ]
     };
-    render(
+    write_figure(
         &Figure {
             name: "tuning-family".into(),
             size: (1000, 850),

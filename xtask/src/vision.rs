@@ -5,7 +5,8 @@
 //! positions (common random numbers across the swept values), for binary and
 //! intensity-weighted moments.
 
-use figures::{Figure, Legend, Line, Panel, Stroke, colors, render};
+use crate::write_figure;
+use figures::{Figure, Legend, Line, Panel, Stroke, colors};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use vision::{RenderConfig, Renderer, Tracker, TrackerConfig, Weights};
@@ -248,7 +249,7 @@ fn figure(s: &Study, dir: &Path) -> Result<(), String> {
     } else {
         ("|y_meas − y| (px)", (0.05, "0.05 px".to_string()))
     };
-    render(
+    write_figure(
         &Figure {
             name: format!("vision-{}", s.id),
             size: (1000, 600),

@@ -3,7 +3,8 @@
 //! paper's claims stop holding as the target shrinks, the sensor gets noisier or coarser
 //! and the exposure longer. Part of `cargo xtask vision`.
 
-use figures::{Figure, Legend, Line, Panel, Stroke, colors, render};
+use crate::write_figure;
+use figures::{Figure, Legend, Line, Panel, Stroke, colors};
 use rayon::prelude::*;
 use sim::{Recorder, Scenario, StepRecord, Summary};
 use std::fmt::Write as _;
@@ -262,7 +263,7 @@ pub fn section(fig_dir: &Path) -> Result<String, String> {
             ));
         }
     }
-    render(
+    write_figure(
         &Figure {
             name: "vision-loop".into(),
             size: (1000, 800),
@@ -449,7 +450,7 @@ pub fn section(fig_dir: &Path) -> Result<String, String> {
         ));
         panels.push(p);
     }
-    render(
+    write_figure(
         &Figure {
             name: "vision-loop-limits".into(),
             size: (1000, 1400),

@@ -157,6 +157,20 @@ fn math_crates_do_no_io_and_stay_independent() {
 }
 
 #[test]
+fn the_figures_crate_renders_bytes_and_writes_no_file() {
+    // Its callers write the SVG/PNG bytes through records (docs/architecture.md, figures).
+    let mut files = Vec::new();
+    rust_files(&root().join("crates/figures/src"), &mut files);
+    assert!(!files.is_empty());
+    for f in files {
+        let text = std::fs::read_to_string(&f).unwrap();
+        for io in ["std::fs", "std::path", "File::", "temp_dir"] {
+            assert!(!text.contains(io), "{} uses {io}", f.display());
+        }
+    }
+}
+
+#[test]
 fn no_glob_re_exports_hide_the_graph() {
     for f in all_rust_files() {
         let text = std::fs::read_to_string(&f).unwrap();

@@ -1,10 +1,11 @@
 //! `amca plot RUN_DIR... [--out DIR]`: the paper's figure set (figs. 2–9) for any run
 //! folders, overlaid with a legend entry per run, as SVG and PNG, drawn by the `figures`
-//! crate (the same code as `cargo xtask reproduce`).
+//! crate (the same code as `cargo xtask reproduce`) and written through `records`: the
+//! folder locked while written (one writer at a time), each file atomically.
 
 use crate::Failure;
 use crate::rundir::{load_all, output_failure};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Arguments of `amca plot`.
 #[derive(clap::Args)]
@@ -24,8 +25,9 @@ pub fn plot(args: &PlotArgs) -> Result<(), Failure> {
         .iter()
         .map(|r| r.series())
         .collect::<Result<Vec<_>, _>>()?;
-    std::fs::create_dir_all(&args.out)
-        .map_err(|e| output_failure(format!("cannot create {}: {e}", args.out.display())))?;
+    // One writer at a time (as `amca render`'s frames); not committed with a complete.json,
+    // which would replace a run's own marker when `--out` is the run's folder.
+    let lock = records::OutputDir::lock(&args.out).map_err(output_failure)?;
     let mut figs = figures::paper_figures(&series);
     if let [one] = series.as_slice() {
         figs.push(figures::overview(
@@ -35,9 +37,13 @@ pub fn plot(args: &PlotArgs) -> Result<(), Failure> {
         ));
     }
     for fig in &figs {
-        let [svg, png] = figures::render(fig, &args.out).map_err(output_failure)?;
+        let drawn = figures::render(fig).map_err(output_failure)?;
+        let [(svg_name, svg), (png_name, png)] = drawn.files();
+        let svg = write(&args.out, &svg_name, svg)?;
+        let png = write(&args.out, &png_name, png)?;
         println!("wrote {} and {}", svg.display(), png.display());
     }
+    drop(lock);
     for r in &runs {
         if !r.meta.from_file {
             eprintln!(
@@ -48,4 +54,12 @@ pub fn plot(args: &PlotArgs) -> Result<(), Failure> {
         }
     }
     Ok(())
+}
+
+/// Writes `dir/name` atomically; returns its path.
+fn write(dir: &Path, name: &str, bytes: &[u8]) -> Result<PathBuf, Failure> {
+    let path = dir.join(name);
+    records::write_atomic(&path, bytes)
+        .map_err(|e| output_failure(format!("cannot write {}: {e}", path.display())))?;
+    Ok(path)
 }

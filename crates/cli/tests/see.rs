@@ -94,8 +94,19 @@ fn plot_draws_the_figure_set_with_a_legend_entry_per_run() {
         csv.lines().nth(1).unwrap().ends_with(','),
         "empty lyapunov cell"
     );
-    let o = amca(&["plot", s(&a), s(&volt), "--out", s(&dir.join("figs-v"))]);
+    // The figures go through records: a symlink planted at a figure's name is replaced,
+    // never written through.
+    let figs_v = dir.join("figs-v");
+    std::fs::create_dir_all(&figs_v).unwrap();
+    let victim = dir.join("victim");
+    std::fs::write(&victim, b"keep").unwrap();
+    #[cfg(unix)]
+    std::os::unix::fs::symlink(&victim, figs_v.join("fig2-y1.svg")).unwrap();
+    let o = amca(&["plot", s(&a), s(&volt), "--out", s(&figs_v)]);
     assert!(o.status.success(), "{}", out(&o));
+    assert_eq!(std::fs::read(&victim).unwrap(), b"keep");
+    let link = std::fs::symlink_metadata(figs_v.join("fig2-y1.svg")).unwrap();
+    assert!(link.is_file());
     // A folder that is not a run: exit 2, naming the file.
     let o = amca(&["plot", s(&dir), "--out", s(&figs)]);
     assert_eq!(o.status.code(), Some(2));

@@ -2,8 +2,10 @@
 //! studies` and `amca plot`.
 //!
 //! - [`plot`]: a small figure description ([`Figure`] of [`Panel`]s of [`Line`]s) and one
-//!   renderer, [`render`], that writes SVG and PNG with an embedded font (DejaVu Sans), so
-//!   PNGs look the same on a machine without font packages.
+//!   renderer, [`render`] ([`render_svg`], [`render_png`]), that draws SVG and PNG bytes
+//!   with an embedded font (DejaVu Sans), so PNGs look the same on a machine without font
+//!   packages. The crate writes no file: its callers write the bytes (through `records`,
+//!   atomically, as `<name>.svg` and `<name>.png`: [`Rendered::files`]).
 //! - [`text`]: PNG text laid out and rasterised correctly (plotters' own bitmap text drops
 //!   each glyph's side bearing).
 //! - [`table`]: a numeric CSV read by header names (`run.csv`).
@@ -20,11 +22,11 @@
 //!     2,
 //! ));
 //! let fig = Figure { name: "sine".into(), panels: vec![p], size: (600, 400) };
-//! let dir = std::env::temp_dir().join(format!("figures-doc-{}", std::process::id()));
-//! std::fs::create_dir_all(&dir).unwrap();
-//! let [svg, png] = render(&fig, &dir).unwrap();
-//! assert!(svg.is_file() && png.is_file());
-//! # std::fs::remove_dir_all(&dir).unwrap();
+//! let drawn = render(&fig).unwrap();
+//! assert!(drawn.svg.starts_with("<svg"));
+//! assert_eq!(&drawn.png[1..4], b"PNG");
+//! let [(svg_name, _), (png_name, _)] = drawn.files();
+//! assert_eq!((svg_name.as_str(), png_name.as_str()), ("sine.svg", "sine.png"));
 //! ```
 
 pub mod paper;
@@ -33,5 +35,7 @@ pub mod table;
 pub mod text;
 
 pub use paper::{RunSeries, overview, paper_figures};
-pub use plot::{Figure, Legend, Line, Panel, Stroke, colors, render, thin};
+pub use plot::{
+    Figure, Legend, Line, Panel, Rendered, Stroke, colors, render, render_png, render_svg, thin,
+};
 pub use table::{Table, TableError};

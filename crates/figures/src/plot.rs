@@ -1,6 +1,6 @@
 //! A small figure description ([`Figure`] of [`Panel`]s of [`Line`]s) and one renderer
-//! for SVG and PNG (plotters), with an embedded font so PNGs render the same on a machine
-//! without font packages.
+//! to SVG and PNG bytes (plotters, in memory), with an embedded font so PNGs render the
+//! same on a machine without font packages. Nothing here writes a file.
 
 use crate::text::{FONT_BYTES, TextFix};
 use plotters::coord::Shift;
@@ -8,7 +8,6 @@ use plotters::coord::ranged1d::ValueFormatter;
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::{FontStyle, register_font};
-use std::path::{Path, PathBuf};
 use std::sync::Once;
 
 static REGISTER: Once = Once::new();
@@ -131,7 +130,7 @@ impl Panel {
 /// A figure: panels stacked vertically.
 #[derive(Debug, Clone)]
 pub struct Figure {
-    /// File stem, e.g. `fig2-y1`.
+    /// Name, the stem of its files (`<name>.svg`, `<name>.png`), e.g. `fig2-y1`.
     pub name: String,
     /// The panels.
     pub panels: Vec<Panel>,
@@ -613,99 +612,86 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) -> Resul
     root.present().map_err(|e| format!("{e:?}"))
 }
 
-/// A new folder of this process next to `path` (same folder, so the rename is atomic),
-/// created exclusively: a name that exists — a planted symlink included — is an error, never
-/// followed, and nothing else writes inside it. plotters writes to a path, so the figure is
-/// drawn into this folder and renamed out of it.
-fn temp_dir(path: &Path) -> Result<PathBuf, String> {
-    use std::sync::atomic::{AtomicU64, Ordering};
-    static N: AtomicU64 = AtomicU64::new(0);
-    let stem = path
-        .file_stem()
-        .map_or_else(|| "figure".into(), |s| s.to_string_lossy().into_owned());
-    let dir = path.with_file_name(format!(
-        ".amca-{stem}.{}.{}.tmp",
-        std::process::id(),
-        N.fetch_add(1, Ordering::Relaxed)
-    ));
-    std::fs::create_dir(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    Ok(dir)
+/// A figure drawn: its name, SVG text and PNG bytes, for the caller to write (through
+/// `records`: the figures crate writes no file).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Rendered {
+    /// The figure's name, the file stem ([`Figure::name`]).
+    pub name: String,
+    /// The SVG document.
+    pub svg: String,
+    /// The PNG file's bytes.
+    pub png: Vec<u8>,
 }
 
-fn publish(tmp: &Path, path: &Path, drawn: Result<(), String>) -> Result<(), String> {
-    let done = drawn.and_then(|()| std::fs::rename(tmp, path).map_err(|e| e.to_string()));
-    if let Some(dir) = tmp.parent() {
-        let _ = std::fs::remove_dir_all(dir);
+impl Rendered {
+    /// The two files: (`<name>.svg`, its bytes) and (`<name>.png`, its bytes).
+    pub fn files(&self) -> [(String, &[u8]); 2] {
+        [
+            (format!("{}.svg", self.name), self.svg.as_bytes()),
+            (format!("{}.png", self.name), &self.png),
+        ]
     }
-    done.map_err(|e| format!("{}: {e}", path.display()))
 }
 
-/// Writes `dir/<name>.svg` and `dir/<name>.png`, each atomically (a temporary file in
-/// `dir`, then a rename). Returns the two paths.
-pub fn render(fig: &Figure, dir: &Path) -> Result<[PathBuf; 2], String> {
+/// The figure's size, if it is within 100–8000 px on each side.
+fn checked_size(fig: &Figure) -> Result<(u32, u32), String> {
+    let (w, h) = fig.size;
+    if (100..=8000).contains(&w) && (100..=8000).contains(&h) {
+        Ok((w, h))
+    } else {
+        Err(format!(
+            "{}: size {w}×{h} px is outside 100–8000 px",
+            fig.name
+        ))
+    }
+}
+
+/// Draws `fig` as an SVG document.
+pub fn render_svg(fig: &Figure) -> Result<String, String> {
     register();
-    if fig.size.0 < 100 || fig.size.1 < 100 || fig.size.0 > 8000 || fig.size.1 > 8000 {
-        return Err(format!(
-            "{}: size {}×{} px is outside 100–8000 px",
-            fig.name, fig.size.0, fig.size.1
-        ));
-    }
-    let svg = dir.join(format!("{}.svg", fig.name));
-    let tmp = temp_dir(&svg)?.join("figure.svg");
-    let drawn = draw(SVGBackend::new(&tmp, fig.size).into_drawing_area(), fig);
-    publish(&tmp, &svg, drawn)?;
-    let png = dir.join(format!("{}.png", fig.name));
-    let tmp = temp_dir(&png)?.join("figure.png");
-    let drawn = draw(
-        TextFix(BitMapBackend::new(&tmp, fig.size)).into_drawing_area(),
+    let size = checked_size(fig)?;
+    let mut svg = String::new();
+    draw(
+        SVGBackend::with_string(&mut svg, size).into_drawing_area(),
         fig,
-    );
-    publish(&tmp, &png, drawn)?;
-    Ok([svg, png])
+    )
+    .map_err(|e| format!("{}.svg: {e}", fig.name))?;
+    Ok(svg)
+}
+
+/// Draws `fig` as a PNG file's bytes (RGB, 8 bits per channel, the `image` crate's default
+/// PNG encoding: the bytes plotters' `BitMapBackend` would save).
+pub fn render_png(fig: &Figure) -> Result<Vec<u8>, String> {
+    use image::ImageEncoder;
+    register();
+    let (w, h) = checked_size(fig)?;
+    let mut pixels = vec![0u8; 3 * w as usize * h as usize];
+    draw(
+        TextFix(BitMapBackend::with_buffer(&mut pixels, (w, h))).into_drawing_area(),
+        fig,
+    )
+    .map_err(|e| format!("{}.png: {e}", fig.name))?;
+    let mut png = Vec::with_capacity(pixels.len() / 4);
+    image::codecs::png::PngEncoder::new(&mut png)
+        .write_image(&pixels, w, h, image::ColorType::Rgb8)
+        .map_err(|e| format!("{}.png: {e}", fig.name))?;
+    Ok(png)
+}
+
+/// Draws `fig` as SVG and PNG ([`render_svg`], [`render_png`]).
+pub fn render(fig: &Figure) -> Result<Rendered, String> {
+    Ok(Rendered {
+        name: fig.name.clone(),
+        svg: render_svg(fig)?,
+        png: render_png(fig)?,
+    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    #[cfg(unix)]
-    #[test]
-    fn rendering_replaces_a_planted_symlink_and_never_writes_through_it() {
-        let dir = std::env::temp_dir().join(format!("figures-symlink-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        let victim = dir.join("victim");
-        std::fs::write(&victim, b"keep").unwrap();
-        std::os::unix::fs::symlink(&victim, dir.join("f.svg")).unwrap();
-        let mut p = Panel::new("c", "x", "y");
-        p.lines.push(Line::new(
-            "a",
-            vec![(0.0, 0.0), (1.0, 1.0)],
-            colors::BLUE,
-            Stroke::Solid,
-            1,
-        ));
-        let fig = Figure {
-            name: "f".into(),
-            panels: vec![p],
-            size: (400, 300),
-        };
-        render(&fig, &dir).unwrap();
-        assert_eq!(std::fs::read(&victim).unwrap(), b"keep");
-        assert!(
-            std::fs::read_to_string(dir.join("f.svg"))
-                .unwrap()
-                .contains("<svg")
-        );
-        // No temporary folder is left behind.
-        let left: Vec<_> = std::fs::read_dir(&dir)
-            .unwrap()
-            .flatten()
-            .filter(|e| e.file_name().to_string_lossy().starts_with('.'))
-            .collect();
-        assert!(left.is_empty(), "{left:?}");
-        std::fs::remove_dir_all(&dir).unwrap();
-    }
     use proptest::prelude::*;
 
     #[test]
@@ -791,9 +777,7 @@ mod tests {
     }
 
     #[test]
-    fn render_writes_both_files_and_no_temporaries() {
-        let dir = std::env::temp_dir().join(format!("figures-render-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+    fn render_gives_the_svg_and_png_bytes_of_both_files() {
         let mut p = Panel::new("a caption", "time t (s)", "y (px)");
         p.legend = Legend::Outside;
         p.lines.push(Line::new(
@@ -808,20 +792,21 @@ mod tests {
             panels: vec![p],
             size: (400, 300),
         };
-        let [svg, png] = render(&fig, &dir).unwrap();
-        assert!(std::fs::read_to_string(svg).unwrap().contains("time t (s)"));
-        assert_eq!(&std::fs::read(png).unwrap()[1..4], b"PNG");
-        let names: Vec<String> = std::fs::read_dir(&dir)
-            .unwrap()
-            .flatten()
-            .map(|e| e.file_name().to_string_lossy().into_owned())
-            .collect();
-        assert_eq!(names.len(), 2, "{names:?}");
+        let r = render(&fig).unwrap();
+        assert!(r.svg.starts_with("<svg") && r.svg.contains("time t (s)"));
+        assert_eq!(&r.png[1..4], b"PNG");
+        // IHDR: width and height, big-endian, at bytes 16..24.
+        assert_eq!(&r.png[16..24], &[0, 0, 1, 144, 0, 0, 1, 44]);
+        let [(svg_name, svg), (png_name, png)] = r.files();
+        assert_eq!((svg_name.as_str(), png_name.as_str()), ("t.svg", "t.png"));
+        assert_eq!((svg, png), (r.svg.as_bytes(), &r.png[..]));
+        // The same figure draws the same bytes.
+        assert_eq!(render(&fig).unwrap(), r);
         let bad = Figure {
             size: (10, 10),
             ..fig
         };
-        assert!(render(&bad, &dir).unwrap_err().contains("size"));
-        std::fs::remove_dir_all(&dir).unwrap();
+        assert!(render(&bad).unwrap_err().contains("size"));
+        assert!(render_svg(&bad).is_err() && render_png(&bad).is_err());
     }
 }

@@ -3,10 +3,10 @@
 //! Output folders written safely: one writer at a time, files committed together; and
 //! single files written atomically. The writers of the workspace go through here (a run's
 //! folder, a sweep's shard and merge, a render, `amca drive`, the reproduction; `tune`,
-//! `track`, `view` and the vision crate's images through [`write_atomic`] /
-//! [`write_atomic_with`]); the figures crate renders its SVG/PNG into an exclusive
-//! temporary folder of its own (plotters writes to a path). A run writes `run.csv`, `summary.json` and `scenario.toml` into its
-//! output folder through an [`OutputDir`]:
+//! `track`, `view`, the vision crate's images and the figures — the figures crate renders
+//! SVG/PNG bytes, `amca plot` and xtask write them — through [`write_atomic`] /
+//! [`write_atomic_with`]). A run writes `run.csv`, `summary.json` and `scenario.toml` into
+//! its output folder through an [`OutputDir`]:
 //!
 //! - **one writer**: [`OutputDir::lock`] takes an exclusive lock on `<dir>/.amca.lock`
 //!   (an OS file lock, released when the process ends, also when it is killed); a second
