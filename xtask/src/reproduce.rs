@@ -1,7 +1,8 @@
 //! `cargo xtask reproduce`: rerun the paper's simulation study, redraw figures 2–9 from the
 //! recorded runs and check each of the paper's claims with a number.
 
-use figures::{Figure, RunSeries, overview, paper_figures, render};
+use crate::write_figure;
+use figures::{Figure, RunSeries, overview, paper_figures};
 use scenario::Scenario;
 use sim::{CsvRecorder, Series, StepRecord, Summary};
 use std::fmt::Write as _;
@@ -671,7 +672,7 @@ pub fn reproduce(opts: &Options) -> Result<Reproduction, String> {
         );
     }
     for fig in figures(&runs[0], &runs[1]) {
-        render(&fig, &figdir)?;
+        write_figure(&fig, &figdir)?;
         files.push(PathBuf::from("figures").join(format!("{}.svg", fig.name)));
         files.push(PathBuf::from("figures").join(format!("{}.png", fig.name)));
     }
