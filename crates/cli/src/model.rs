@@ -63,8 +63,8 @@ pub fn model(args: &ModelArgs) -> Result<(), Failure> {
             .to_owned(),
         None => PhysicalParams::default(),
     };
-    let m = sim::model::evaluate(&params, args.q, args.qd, args.v, args.a);
-    let sim::model::ModelAt {
+    let m = robot_model::ModelAt::evaluate(&params, args.q, args.qd, args.v, args.a);
+    let robot_model::ModelAt {
         q,
         qd,
         v,

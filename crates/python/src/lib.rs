@@ -333,7 +333,7 @@ fn model<'py>(
             .to_owned(),
         None => robot_model::PhysicalParams::default(),
     };
-    let m = sim::model::evaluate(&params, q, qd, v, a);
+    let m = robot_model::ModelAt::evaluate(&params, q, qd, v, a);
     let vec = |x: &[f64]| PyArray1::from_slice(py, x).into_any();
     let d = PyDict::new(py);
     d.set_item("q", vec(m.q.as_slice()))?;

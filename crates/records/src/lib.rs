@@ -129,12 +129,15 @@ impl OutputDir {
         };
         std::fs::create_dir_all(dir).map_err(io_at(dir))?;
         let lock_path = dir.join(LOCK_FILE);
-        let lock = std::fs::OpenOptions::new()
-            .create(true)
-            .truncate(false)
-            .write(true)
-            .open(&lock_path)
-            .map_err(io_at(&lock_path))?;
+        // Never through a symlink planted at the lock's name.
+        let lock = open_no_follow(
+            std::fs::OpenOptions::new()
+                .create(true)
+                .truncate(false)
+                .write(true),
+            &lock_path,
+        )
+        .map_err(io_at(&lock_path))?;
         match lock.try_lock() {
             Ok(()) => {}
             Err(std::fs::TryLockError::WouldBlock) => {
@@ -199,6 +202,18 @@ impl OutputDir {
     /// then writes the marker listing them. On an error, the temporaries not yet renamed
     /// are removed and the marker is absent.
     pub fn commit(&self, files: Vec<StagedFile>) -> Result<(), OutputError> {
+        self.commit_with(files, &[])
+    }
+
+    /// [`commit`](Self::commit), also renaming each grown file `(from, to)` of this folder
+    /// into place with the others (a sweep shard's `runs.csv.partial` → `runs.csv`, opened
+    /// with [`open_partial`]): synced, renamed after the staged files, listed in the
+    /// marker.
+    pub fn commit_with(
+        &self,
+        files: Vec<StagedFile>,
+        grown: &[(&str, &str)],
+    ) -> Result<(), OutputError> {
         let io_at = |name: &str| {
             let path = self.dir.join(name);
             move |source| OutputError::Io { path, source }
@@ -218,11 +233,19 @@ impl OutputDir {
             Err(e) if e.kind() != io::ErrorKind::NotFound => return Err(io_at(MARKER_FILE)(e)),
             _ => {}
         }
-        let mut listed = Vec::with_capacity(ready.len());
+        let mut listed = Vec::with_capacity(ready.len() + grown.len());
         for (name, bytes, tmp) in ready {
             tmp.persist(self.dir.join(&name))
                 .map_err(|e| io_at(&name)(e.error))?;
             listed.push(serde_json::json!({ "name": name, "bytes": bytes }));
+        }
+        for (from, to) in grown {
+            let f = open_no_follow(File::options().read(true), &self.dir.join(from))
+                .map_err(io_at(from))?;
+            f.sync_all().map_err(io_at(from))?;
+            let bytes = f.metadata().map_err(io_at(from))?.len();
+            std::fs::rename(self.dir.join(from), self.dir.join(to)).map_err(io_at(to))?;
+            listed.push(serde_json::json!({ "name": to, "bytes": bytes }));
         }
         let marker = serde_json::to_string_pretty(&serde_json::json!({ "files": listed }))
             .map_err(|e| io_at(MARKER_FILE)(io::Error::other(e)))?;
@@ -310,24 +333,39 @@ pub fn write_atomic_with(
 /// removed first, never followed), or opened for appending with `resume` — refusing a
 /// symlink. The caller renames it into place when complete.
 pub fn open_partial(path: &Path, resume: bool) -> io::Result<File> {
-    let is_link = std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink());
     if resume {
-        if is_link {
-            return Err(io::Error::new(
-                io::ErrorKind::InvalidInput,
-                format!(
-                    "{} is a symbolic link; refusing to append through it",
-                    path.display()
-                ),
-            ));
-        }
-        return File::options().append(true).open(path);
+        // The open itself refuses a symlink (no check-then-open window).
+        return open_no_follow(File::options().append(true), path);
     }
     match std::fs::remove_file(path) {
         Err(e) if e.kind() != io::ErrorKind::NotFound => return Err(e),
         _ => {}
     }
     File::options().write(true).create_new(true).open(path)
+}
+
+/// Opens `path` with `options`, refusing a symbolic link at `path` itself (`O_NOFOLLOW`):
+/// the error then says so.
+fn open_no_follow(options: &mut std::fs::OpenOptions, path: &Path) -> io::Result<File> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        options.custom_flags(libc::O_NOFOLLOW);
+    }
+    options.open(path).map_err(|e| {
+        let is_link = std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink());
+        if is_link {
+            io::Error::new(
+                io::ErrorKind::InvalidInput,
+                format!(
+                    "{} is a symbolic link; refusing to open it ({e})",
+                    path.display()
+                ),
+            )
+        } else {
+            e
+        }
+    })
 }
 
 #[cfg(test)]
@@ -371,6 +409,37 @@ mod tests {
         std::os::unix::fs::symlink(&victim, &link).unwrap();
         assert!(open_partial(&link, true).is_err());
         assert_eq!(std::fs::read(&victim).unwrap(), b"keep");
+        // A symlink planted at a folder's lock file is refused, not opened through.
+        let folder = d.join("folder");
+        std::fs::create_dir_all(&folder).unwrap();
+        std::os::unix::fs::symlink(&victim, folder.join(LOCK_FILE)).unwrap();
+        let Err(e) = OutputDir::lock(&folder) else {
+            panic!("a symlinked lock file was opened")
+        };
+        let e = e.to_string();
+        assert!(e.contains("symbolic link"), "{e}");
+        assert_eq!(std::fs::read(&victim).unwrap(), b"keep");
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn a_grown_file_is_committed_with_the_others() {
+        let d = scratch("grown");
+        let out = OutputDir::lock(&d).unwrap();
+        let mut f = open_partial(&d.join("rows.partial"), false).unwrap();
+        f.write_all(b"a,b\n1,2\n").unwrap();
+        drop(f);
+        let summary = out.create_with("summary.md", b"# done\n").unwrap();
+        out.commit_with(vec![summary], &[("rows.partial", "rows.csv")])
+            .unwrap();
+        assert!(!d.join("rows.partial").exists());
+        assert_eq!(std::fs::read(d.join("rows.csv")).unwrap(), b"a,b\n1,2\n");
+        let listed = read_complete(&d).unwrap();
+        assert_eq!(
+            listed,
+            vec![("summary.md".to_string(), 7), ("rows.csv".to_string(), 8)]
+        );
+        drop(out);
         std::fs::remove_dir_all(&d).unwrap();
     }
 

@@ -65,6 +65,7 @@ mod coulomb;
 mod dynamics;
 mod error;
 mod kinematics;
+mod model_at;
 mod params;
 mod plant;
 mod regressor;
@@ -84,6 +85,7 @@ pub use dynamics::{
 };
 pub use error::Error;
 pub use kinematics::{Geometry, SINGULARITY_THRESHOLD, Trig, inverse_2x2_checked};
+pub use model_at::ModelAt;
 pub use params::PhysicalParams;
 pub use plant::{Plant, TwoLinkPlant};
 pub use regressor::{

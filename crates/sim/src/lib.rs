@@ -71,7 +71,6 @@ mod camera;
 mod error;
 mod image_pipeline;
 mod law_loop;
-pub mod model;
 mod plant;
 mod record;
 pub mod shortest;

@@ -525,6 +525,21 @@ fn merge_names_missing_duplicate_foreign_and_incomplete_shards() {
     let cut: Vec<&str> = text.lines().filter(|l| !l.starts_with("5,")).collect();
     std::fs::write(d[1].join(RUNS), cut.join("\n") + "\n").unwrap();
     let msg = e(&d);
+    assert!(
+        msg.contains("not as committed") && msg.contains("runs.csv"),
+        "{msg}"
+    );
+    // … and when the marker is forged to match, the rows themselves are checked.
+    let marker = std::fs::read_to_string(d[1].join("complete.json")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&marker).unwrap();
+    let bytes = std::fs::metadata(d[1].join(RUNS)).unwrap().len();
+    for f in v["files"].as_array_mut().unwrap() {
+        if f["name"] == RUNS {
+            f["bytes"] = bytes.into();
+        }
+    }
+    std::fs::write(d[1].join("complete.json"), v.to_string()).unwrap();
+    let msg = e(&d);
     assert!(msg.contains("run 6 where run 5 was expected"), "{msg}");
 }
 

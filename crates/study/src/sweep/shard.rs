@@ -138,12 +138,16 @@ impl Manifest {
         Ok(m)
     }
 
+    /// The manifest as written (pretty JSON and a newline).
+    fn json(&self) -> String {
+        // A struct of strings and numbers always serialises.
+        let json = serde_json::to_string_pretty(self).unwrap_or_default();
+        format!("{json}\n")
+    }
+
     fn write(&self, dir: &Path) -> Result<(), SweepError> {
-        let json = serde_json::to_string_pretty(self).map_err(io::Error::other);
-        let json = json.map_err(|e| SweepError::io(dir.join(MANIFEST), e))?;
         let path = dir.join(MANIFEST);
-        records::write_atomic(&path, format!("{json}\n").as_bytes())
-            .map_err(|e| SweepError::io(path, e))
+        records::write_atomic(&path, self.json().as_bytes()).map_err(|e| SweepError::io(path, e))
     }
 }
 
@@ -231,8 +235,8 @@ pub struct RunOptions {
 }
 
 /// Runs shard `options.shard` of `sweep` into `dir` (locked while it runs): the rows are
-/// appended to `runs.csv.partial` a batch at a time, renamed to `runs.csv` at the end;
-/// then `summary.md` and `manifest.json` (complete) are written atomically. With
+/// appended to `runs.csv.partial` a batch at a time; at the end it becomes `runs.csv`,
+/// committed with `summary.md` and the complete `manifest.json`, `complete.json` last. With
 /// `resume`, the complete rows of an earlier partial file of the same sweep and shard are
 /// kept (a torn last line is cut) and the shard goes on from there.
 /// `progress(done, total)` after each batch.
@@ -242,7 +246,7 @@ pub fn run_to_dir(
     options: &RunOptions,
     mut progress: impl FnMut(u64, u64),
 ) -> Result<ShardOutcome, SweepError> {
-    let _lock = records::OutputDir::lock(dir)?;
+    let lock = records::OutputDir::lock(dir)?;
     let mut manifest = Manifest::new(sweep, &options.title, options.shard);
     let range = manifest.first_run..manifest.end_run;
     let mut stats = SweepStats::for_runs(sweep, range.end - range.start);
@@ -311,13 +315,13 @@ pub fn run_to_dir(
     }
     out.sync_all().map_err(io_err)?;
     drop(out);
-    std::fs::rename(&partial, dir.join(RUNS)).map_err(|e| SweepError::io(dir.join(RUNS), e))?;
-    let summary = dir.join(SUMMARY);
-    records::write_atomic(&summary, stats.markdown(&options.title).as_bytes())
-        .map_err(|e| SweepError::io(summary, e))?;
     manifest.done = done;
     manifest.complete = true;
-    manifest.write(dir)?;
+    // runs.csv (the grown partial file), summary.md and manifest.json committed together,
+    // complete.json last.
+    let summary = lock.create_with(SUMMARY, stats.markdown(&options.title).as_bytes())?;
+    let manifest_file = lock.create_with(MANIFEST, manifest.json().as_bytes())?;
+    lock.commit_with(vec![summary, manifest_file], &[(PARTIAL, RUNS)])?;
     Ok(ShardOutcome {
         stats,
         resumed,
@@ -465,6 +469,15 @@ pub fn merge_dirs(inputs: &[PathBuf], out: &Path) -> Result<MergeOutcome, SweepE
     let mut shards = Vec::new();
     for dir in inputs {
         let m = Manifest::read(dir)?;
+        // A shard is committed (complete.json) and its files are the sizes it lists.
+        if m.complete
+            && let Err(e) = records::read_complete(dir)
+        {
+            return Err(bad(format!(
+                "{}: the shard's files are not as committed ({e}); rerun it with --resume",
+                dir.display()
+            )));
+        }
         shards.push((m, dir.clone()));
     }
     let (first, first_dir) = shards[0].clone();
@@ -657,10 +670,8 @@ pub fn merge_dirs(inputs: &[PathBuf], out: &Path) -> Result<MergeOutcome, SweepE
     manifest.done = first.runs_total;
     manifest.complete = true;
     // runs.csv, summary.md and manifest.json committed together, complete.json last.
-    let json = serde_json::to_string_pretty(&manifest).map_err(io::Error::other);
-    let json = json.map_err(|e| SweepError::io(out.join(MANIFEST), e))?;
     let summary = lock.create_with(SUMMARY, stats.markdown(&manifest.title).as_bytes())?;
-    let manifest_file = lock.create_with(MANIFEST, format!("{json}\n").as_bytes())?;
+    let manifest_file = lock.create_with(MANIFEST, manifest.json().as_bytes())?;
     lock.commit(vec![runs, summary, manifest_file])?;
     Ok(MergeOutcome { stats, manifest })
 }

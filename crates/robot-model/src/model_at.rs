@@ -4,17 +4,17 @@
 //! ```
 //! use nalgebra::Vector2;
 //! let params = robot_model::PhysicalParams::default();
-//! let m = sim::model::evaluate(&params, Vector2::new(0.3, -0.2), Vector2::new(0.1, 0.0), None, None);
+//! let m = robot_model::ModelAt::evaluate(&params, Vector2::new(0.3, -0.2), Vector2::new(0.1, 0.0), None, None);
 //! // Y(q, q̇, v, a) θ = H a + C v + D v + g, here with v = q̇ and a = 0.
 //! let rhs = m.c * m.qd + m.d * m.qd + m.g;
 //! assert!((m.y_theta - rhs).norm() < 1e-12);
 //! ```
 
-use nalgebra::{Matrix2, SMatrix, Vector2};
-use robot_model::{
+use crate::{
     PhysicalParams, Theta, coriolis_matrix, friction_matrix, gravity_torque, mass_matrix,
     mass_matrix_dot, regressor,
 };
+use nalgebra::{Matrix2, SMatrix, Vector2};
 
 /// H, C, g, D, Ḣ, J, θ and Y(q, q̇, v, a) of the arm at one state (spec 1.1–1.3).
 #[derive(Debug, Clone, PartialEq)]
@@ -47,31 +47,33 @@ pub struct ModelAt {
     pub y_theta: Vector2<f64>,
 }
 
-/// Evaluates the model of the arm `params` at (q, q̇) with v (default q̇) and a (default 0).
-pub fn evaluate(
-    params: &PhysicalParams,
-    q: Vector2<f64>,
-    qd: Vector2<f64>,
-    v: Option<Vector2<f64>>,
-    a: Option<Vector2<f64>>,
-) -> ModelAt {
-    let theta = params.base_parameters();
-    let v = v.unwrap_or(qd);
-    let a = a.unwrap_or_else(Vector2::zeros);
-    let y = regressor(&q, &qd, &v, &a);
-    ModelAt {
-        q,
-        qd,
-        v,
-        a,
-        h: mass_matrix(&theta, &q),
-        c: coriolis_matrix(&theta, &q, &qd),
-        g: gravity_torque(&theta, &q),
-        d: friction_matrix(&theta),
-        h_dot: mass_matrix_dot(&theta, &q, &qd),
-        j: params.geometry().jacobian(&q),
-        y_theta: y * theta,
-        theta,
-        y,
+impl ModelAt {
+    /// Evaluates the model of the arm `params` at (q, q̇) with v (default q̇) and a (default 0).
+    pub fn evaluate(
+        params: &PhysicalParams,
+        q: Vector2<f64>,
+        qd: Vector2<f64>,
+        v: Option<Vector2<f64>>,
+        a: Option<Vector2<f64>>,
+    ) -> ModelAt {
+        let theta = params.base_parameters();
+        let v = v.unwrap_or(qd);
+        let a = a.unwrap_or_else(Vector2::zeros);
+        let y = regressor(&q, &qd, &v, &a);
+        ModelAt {
+            q,
+            qd,
+            v,
+            a,
+            h: mass_matrix(&theta, &q),
+            c: coriolis_matrix(&theta, &q, &qd),
+            g: gravity_torque(&theta, &q),
+            d: friction_matrix(&theta),
+            h_dot: mass_matrix_dot(&theta, &q, &qd),
+            j: params.geometry().jacobian(&q),
+            y_theta: y * theta,
+            theta,
+            y,
+        }
     }
 }
