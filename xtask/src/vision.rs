@@ -420,7 +420,7 @@ pub fn run(out: &Path) -> Result<Vec<PathBuf>, String> {
         camera saw as PNG, with `frames.csv` (frame, t, file, true and measured centroid) and the run \
         in `DIR/run`; `amca track` on those PNGs finds the loop's centroids again.\n\
         - On files: `amca track FRAME... [--seed U,V] [--weights binary|intensity] [--threshold T] [--halo N] [--out FILE]` \
-        writes `frame,file,u,v,area,status`.\n\
+        writes `index,file,u,v,area,status`.\n\
         - Halo: with intensity weights and motion blur or defocus, use `halo` ≈ 2 + |ẏ| T_e/2 + 3σ_b px \
         so the soft rim is counted.\n";
     let path = out.join("vision.md");

@@ -8,6 +8,7 @@
 
 mod compare;
 mod exit;
+mod frame_tables;
 mod model;
 mod plot;
 mod render;
@@ -86,10 +87,12 @@ enum Command {
     /// summary.json (with timing) to --out. Exit code 5 on a safety stop.
     Drive(rt::DriveArgs),
     /// Track the target's centroid (spec 5.2) through image files; write CSV
-    /// frame,file,u,v,area,status.
+    /// index,file,u,v,area,status.
+    #[command(after_help = frame_tables::help("the output", frame_tables::TRACK_CSV))]
     Track(track::TrackArgs),
     /// Run a scenario and write the frames its camera saw as PNG (with frames.csv: the
     /// true and the measured centroid of each), and the run.
+    #[command(after_help = frame_tables::help("frames.csv", frame_tables::FRAMES_CSV))]
     Render(render::RenderArgs),
     /// Draw the paper's figure set (SVG and PNG) for run folders, overlaid.
     Plot(plot::PlotArgs),
@@ -338,8 +341,21 @@ fn check(path: &Path, set: &[String]) -> Result<(), Failure> {
     tune::check_timing(&scenario)?;
     let text = scenario::resolved::to_commented_toml(&file);
     let theta: Vec<String> = scenario.theta().iter().map(|v| significant(*v)).collect();
+    // The parameters θ̂ estimates (θ in the law's parameterisation), named by the arm model.
+    let truth = scenario.true_parameters();
+    let mut named = String::from("# θ̂ estimates (theta_hat_k of run.csv):\n");
+    for (k, (p, v)) in scenario.parameters().iter().zip(&truth).enumerate() {
+        named += &format!(
+            "#   theta_hat_{:<2} {:<5} = {:<20} {:<10} {}\n",
+            k + 1,
+            p.name,
+            significant(*v),
+            p.unit,
+            p.what
+        );
+    }
     out(&format!(
-        "# {} is valid; resolved with every default:\n{text}\n# derived: y(0) = ({:.3}, {:.3}) px, target y_f = ({:.3}, {:.3}) px, {} control steps, θ = [{}]\n",
+        "# {} is valid; resolved with every default:\n{text}\n# derived: y(0) = ({:.3}, {:.3}) px, target y_f = ({:.3}, {:.3}) px, {} control steps, θ = [{}]\n{named}",
         path.display(),
         scenario.y0()[0],
         scenario.y0()[1],

@@ -146,7 +146,7 @@ fn write_frames(
     }
     let mut renderer = Renderer::new(settings.render).map_err(Failure::input)?;
     let mut image = renderer.new_image();
-    let mut csv = String::from("frame,t,file,u_true,v_true,u,v,status\n");
+    let mut csv = crate::frame_tables::header(crate::frame_tables::FRAMES_CSV) + "\n";
     for f in frames {
         let name = format!("frame-{:06}.png", f.frame);
         let y = [f.truth.y[0], f.truth.y[1]];

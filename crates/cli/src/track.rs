@@ -126,7 +126,7 @@ pub fn track(args: &TrackArgs) -> Result<(), Failure> {
     };
     let mut tracker = Tracker::new(config, first.width(), first.height())
         .map_err(|e| Failure::input(format!("{}: {e}", first_path.display())))?;
-    let mut csv = String::from("frame,file,u,v,area,status\n");
+    let mut csv = crate::frame_tables::header(crate::frame_tables::TRACK_CSV) + "\n";
     for (n, path) in args.frames.iter().enumerate() {
         let img = if n == 0 { first.clone() } else { load(path)? };
         if (img.width(), img.height()) != (first.width(), first.height()) {

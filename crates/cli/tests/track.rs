@@ -75,7 +75,7 @@ fn tracks_png_and_pgm_frames_of_8_and_16_bits() {
         let o = amca(&args);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let out = String::from_utf8(o.stdout).unwrap();
-        assert!(out.starts_with("frame,file,u,v,area,status\n"), "{out}");
+        assert!(out.starts_with("index,file,u,v,area,status\n"), "{out}");
         let rows = rows(&out);
         assert_eq!(rows.len(), 6);
         for (k, (row, y)) in rows.iter().zip(&truth).enumerate() {

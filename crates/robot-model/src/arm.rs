@@ -65,6 +65,10 @@ pub trait ArmModel<const P: usize> {
 
     /// f_R(q) alone (for feature prediction and reporting).
     fn forward_kinematics(&self, q: &Vector2<f64>) -> Vector2<f64>;
+
+    /// What each parameter of θ is (θ_k multiplies column k of the regressor): name, unit,
+    /// meaning.
+    const PARAMETERS: [crate::Parameter; P];
 }
 
 /// The two-link arm in torque mode: regressor Y ∈ R^{2×8} of (19).
@@ -107,6 +111,8 @@ pub fn two_link_kinematics(
 }
 
 impl ArmModel<N_THETA> for TwoLinkArm {
+    const PARAMETERS: [crate::Parameter; N_THETA] = crate::THETA_PARAMETERS;
+
     type Prepared = Trig;
     type Output = Torque;
 
@@ -152,6 +158,8 @@ impl TwoLinkVoltageArm {
 }
 
 impl ArmModel<N_THETA_VOLTAGE> for TwoLinkVoltageArm {
+    const PARAMETERS: [crate::Parameter; N_THETA_VOLTAGE] = crate::VOLTAGE_PARAMETERS;
+
     type Prepared = Trig;
     type Output = Voltage;
 

@@ -93,6 +93,8 @@ impl Default for TwoLinkCoulombArm {
 }
 
 impl ArmModel<N_THETA_COULOMB> for TwoLinkCoulombArm {
+    const PARAMETERS: [crate::Parameter; N_THETA_COULOMB] = crate::COULOMB_PARAMETERS;
+
     type Prepared = Trig;
     type Output = Torque;
 

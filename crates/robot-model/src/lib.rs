@@ -66,6 +66,7 @@ mod dynamics;
 mod error;
 mod kinematics;
 mod model_at;
+mod parameters;
 mod params;
 mod plant;
 mod regressor;
@@ -86,6 +87,7 @@ pub use dynamics::{
 pub use error::Error;
 pub use kinematics::{Geometry, SINGULARITY_THRESHOLD, Trig, inverse_2x2_checked};
 pub use model_at::ModelAt;
+pub use parameters::{COULOMB_PARAMETERS, Parameter, THETA_PARAMETERS, VOLTAGE_PARAMETERS};
 pub use params::PhysicalParams;
 pub use plant::{Plant, TwoLinkPlant};
 pub use regressor::{

@@ -375,6 +375,11 @@ impl LawSpec {
         &self.config
     }
 
+    /// What each parameter of θ̂ is: name, unit, meaning (the arm model's table).
+    pub(crate) fn parameters(&self) -> &'static [robot_model::Parameter] {
+        parameters(self.model, self.mode)
+    }
+
     /// Number of parameters the law estimates (or holds fixed).
     pub(crate) fn n_theta(&self) -> usize {
         self.theta_hat0.len()
@@ -488,13 +493,18 @@ fn mode_name(m: Mode) -> &'static str {
     }
 }
 
+/// What each parameter of the model's regressor is (the arm model's own table).
+fn parameters(model: ArmModelKind, mode: Mode) -> &'static [robot_model::Parameter] {
+    match (model, mode) {
+        (ArmModelKind::TwoLink, Mode::Torque) => &<TwoLinkArm as ArmModel<8>>::PARAMETERS,
+        (ArmModelKind::TwoLink, Mode::Voltage) => &<TwoLinkVoltageArm as ArmModel<11>>::PARAMETERS,
+        (ArmModelKind::TwoLinkCoulomb, _) => &<TwoLinkCoulombArm as ArmModel<10>>::PARAMETERS,
+    }
+}
+
 /// Parameters of the model's regressor.
 fn n_theta(model: ArmModelKind, mode: Mode) -> usize {
-    match (model, mode) {
-        (ArmModelKind::TwoLink, Mode::Torque) => robot_model::N_THETA,
-        (ArmModelKind::TwoLink, Mode::Voltage) => robot_model::N_THETA_VOLTAGE,
-        (ArmModelKind::TwoLinkCoulomb, _) => robot_model::N_THETA_COULOMB,
-    }
+    parameters(model, mode).len()
 }
 
 /// θ (the arm's base parameters) in the model's parameterisation with amplifier gains k_a.

@@ -427,6 +427,12 @@ impl Scenario {
         self.law.theta_hat0()
     }
 
+    /// What each parameter of θ̂ (and of the true θ in the law's parameterisation) is:
+    /// name, unit, meaning, from the arm model (`robot_model::ArmModel::PARAMETERS`).
+    pub fn parameters(&self) -> &'static [robot_model::Parameter] {
+        self.law.parameters()
+    }
+
     /// Number of parameters the law estimates (8 torque, 11 voltage, …).
     pub fn n_theta(&self) -> usize {
         self.law.n_theta()
