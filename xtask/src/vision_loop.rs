@@ -5,7 +5,6 @@
 
 use crate::write_figure;
 use figures::{Figure, Legend, Line, Panel, Stroke, colors};
-use rayon::prelude::*;
 use scenario::Scenario;
 use sim::{Recorder, StepRecord, Summary};
 use std::fmt::Write as _;
@@ -191,10 +190,13 @@ pub fn section(fig_dir: &Path) -> Result<String, String> {
         ),
         ("image, paper-image.toml", image.as_str(), vec![]),
     ];
-    let runs: Vec<LoopRun> = cases
-        .par_iter()
-        .map(|(_, text, set)| run(text, set))
-        .collect::<Result<_, _>>()?;
+    let runs: Vec<LoopRun> = study::engine::run_all(cases.len() as u64, 0, |i| {
+        let (_, text, set) = &cases[i as usize];
+        run(text, set)
+    })
+    .map_err(|e| e.to_string())?
+    .into_iter()
+    .collect::<Result<_, _>>()?;
 
     let mut md = String::from("## The paper task with the loop closed on pixels\n\n");
     md += "`scenarios/paper-image.toml` is the reference task (`scenarios/paper.toml`) with \
@@ -282,10 +284,12 @@ pub fn section(fig_dir: &Path) -> Result<String, String> {
     let results: Vec<Vec<LoopRun>> = sweeps
         .iter()
         .map(|sw| {
-            sw.points
-                .par_iter()
-                .map(|(_, set)| run(&image, set))
-                .collect::<Result<Vec<_>, _>>()
+            study::engine::run_all(sw.points.len() as u64, 0, |i| {
+                run(&image, &sw.points[i as usize].1)
+            })
+            .map_err(|e| e.to_string())?
+            .into_iter()
+            .collect::<Result<Vec<_>, _>>()
         })
         .collect::<Result<_, _>>()?;
     let holds = |k: usize| -> Vec<(f64, bool)> {

@@ -15,6 +15,7 @@
 //! # std::fs::remove_dir_all(&dir).unwrap();
 //! ```
 
+pub mod engine;
 pub mod output;
 pub mod runs_csv;
 pub mod sweep;

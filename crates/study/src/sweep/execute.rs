@@ -1,7 +1,7 @@
 //! Running a plan: runs in parallel batches, streamed out in index order as runs.csv rows.
 
-use super::plan::{BATCH_PER_THREAD, RunRow, Sweep};
-use rayon::prelude::*;
+use super::plan::{RunRow, Sweep};
+use crate::engine::run_indexed;
 use std::io::{self, Read, Write};
 use std::ops::Range;
 
@@ -37,13 +37,6 @@ pub(super) fn csv_line(fields: &[String]) -> String {
     String::from_utf8(bytes).unwrap_or_default()
 }
 
-/// The number of worker threads `jobs` asks for on this machine: 0 means every core the
-/// process may use, and more than that is clamped to it.
-pub fn threads(jobs: usize) -> usize {
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    if jobs == 0 { cores } else { jobs.min(cores) }
-}
-
 /// Runs every run of `sweep` on `jobs` threads (see [`threads`]), calling `each` with the
 /// rows in index order; memory stays bounded (batches of 64 runs per thread).
 pub fn run_sweep(
@@ -54,32 +47,18 @@ pub fn run_sweep(
     run_range(sweep, 0..sweep.len(), jobs, each)
 }
 
-/// [`run_sweep`] over the runs `range` only.
+/// [`run_sweep`] over the runs `range` only (through [`crate::engine::run_indexed`]).
 pub fn run_range(
     sweep: &Sweep,
     range: Range<u64>,
     jobs: usize,
     mut each: impl FnMut(&RunRow) -> io::Result<()>,
 ) -> io::Result<()> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads(jobs))
-        .build()
-        .map_err(io::Error::other)?;
-    let batch = (BATCH_PER_THREAD * pool.current_num_threads()) as u64;
     let end = range.end.min(sweep.len());
-    let mut start = range.start;
-    while start < end {
-        let stop = start.saturating_add(batch).min(end);
-        let rows: Vec<RunRow> = pool.install(|| {
-            (start..stop)
-                .into_par_iter()
-                .map(|i| sweep.run_one(i))
-                .collect()
-        });
-        for r in &rows {
-            each(r)?;
-        }
-        start = stop;
-    }
-    Ok(())
+    run_indexed(
+        range.start..end.max(range.start),
+        jobs,
+        |i| sweep.run_one(i),
+        |_, r| each(&r),
+    )
 }

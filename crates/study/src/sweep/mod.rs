@@ -55,7 +55,8 @@ mod plan;
 mod shard;
 mod stats;
 
-pub use execute::{csv_header, csv_row, run_range, run_sweep, threads};
+pub use crate::engine::threads;
+pub use execute::{csv_header, csv_row, run_range, run_sweep};
 pub use plan::{
     Axis, DEFAULT_MAX_RUNS, EXACT_QUANTILES_UP_TO, MAX_LISTED_VALUES, RunRow, Sweep, SweepFile,
     SweepOptions, VariantFile, VariedAxis, VaryFile,

@@ -31,10 +31,6 @@ pub const MAX_LISTED_VALUES: usize = 1_000_000;
 /// Most values of one `values` list built into a scenario when the sweep is loaded.
 pub(super) const CHECKED_VALUES: u64 = 256;
 
-/// Runs processed per parallel batch per thread; memory is bounded by this, not by the
-/// sweep's size.
-pub(super) const BATCH_PER_THREAD: usize = 64;
-
 /// Largest number of rows of a per-value table in `summary.md`: longer axes are grouped
 /// into contiguous blocks of values.
 pub(super) const MAX_GROUPS: u64 = 32;

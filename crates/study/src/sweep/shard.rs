@@ -1,8 +1,9 @@
 //! Shards, manifests, output folders, merge.
 
-use super::execute::{csv_header, csv_line, csv_reader, csv_writer, run_range, threads};
-use super::plan::{BATCH_PER_THREAD, Sweep, SweepOptions};
+use super::execute::{csv_header, csv_line, csv_reader, csv_writer, run_range};
+use super::plan::{Sweep, SweepOptions};
 use super::stats::SweepStats;
+use crate::engine::{BATCH_PER_THREAD, threads};
 use serde::{Deserialize, Serialize};
 use std::fs::File;
 use std::io::{self, BufRead, BufReader, Read, Seek, Write};
