@@ -4,8 +4,7 @@
 
 use crate::write_figure;
 use figures::{Figure, Legend, Line, Panel, Stroke, colors};
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
+use rand::Rng;
 use scenario::Scenario;
 use sim::{Criterion, Verdict};
 use std::fmt::Write as _;
@@ -361,7 +360,7 @@ pub struct Arm {
 /// inertia 0–0.3 kg·m², friction × 0.1…10 (log-uniform where a scale), camera 15–120 Hz
 /// (log-uniform).
 pub fn arm(i: usize) -> Arm {
-    let mut rng = ChaCha8Rng::seed_from_u64(SEED.wrapping_mul(1_000_003).wrapping_add(i as u64));
+    let mut rng = sim::stream(SEED, i as u64);
     let mut log = |lo: f64, hi: f64| (rng.random_range(lo.ln()..hi.ln())).exp();
     let m1 = 5.0 * log(0.05, 20.0);
     let m2 = 3.2 * log(0.05, 20.0);

@@ -4,7 +4,6 @@
 
 use crate::SimError;
 use nalgebra::Vector2;
-use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
@@ -40,7 +39,7 @@ impl GeometricPipeline {
         Self {
             pixel_sigma,
             quantization,
-            rng: ChaCha8Rng::seed_from_u64(seed),
+            rng: crate::random::stream(seed, 0),
         }
     }
 }

@@ -72,6 +72,7 @@ mod error;
 mod image_pipeline;
 mod law_loop;
 mod plant;
+mod random;
 mod record;
 pub mod shortest;
 mod simulator;
@@ -87,6 +88,7 @@ pub use law_loop::{
     Command, Coupled, Discrete, LawInLoop, LoopBuilder, LoopLaw, OutputKind, Truth, WithLaw,
 };
 pub use plant::{DisturbanceSection, JointState, Scheme, TruePlant, rk4};
+pub use random::stream;
 pub use record::{
     CLAIM_FINAL_ERROR_PX, CsvRecorder, RUN_COLUMNS, Recorder, RunColumn, RunStatus, Series, Span,
     Summary, SummaryAccumulator, csv_header, csv_row_from_schema, run_columns, run_columns_help,

@@ -2,8 +2,6 @@
 //! index.
 
 use crate::runs_csv::{self, Cell, FIGURES};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal, Uniform};
 use scenario::{Scenario, ScenarioError, run};
 use serde::Deserialize;
@@ -645,8 +643,7 @@ impl Sweep {
     pub fn point(&self, i: u64) -> (usize, Vec<Value>) {
         let variant = (i / self.per_variant) as usize;
         let j = i % self.per_variant;
-        let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
-        rng.set_stream(j);
+        let mut rng = sim::stream(self.seed, j);
         let values = self
             .digits(i)
             .into_iter()
