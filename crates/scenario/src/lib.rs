@@ -6,7 +6,7 @@
 //! so an empty file is the reference experiment); [`Scenario::build`] validates every
 //! section under its own path — every problem at once ([`ScenarioError::Invalid`]) — and
 //! builds its part: the loop's [`sim::LoopSetup`], the law (the one dispatch over arm model
-//! × law kind, [`LawSpec`](crate::laws)), the camera pipeline and the verdict's criteria.
+//! × law kind, `LawSpec`), the camera pipeline and the verdict's criteria.
 //! Input is bounded before parsing ([`input`]); `--set path=value` overrides are applied to
 //! the table before validation ([`overrides`]); the resolved file is written back commented
 //! ([`resolved`]).

@@ -467,7 +467,7 @@ impl Summary {
 }
 
 /// Accumulates the figures of merit and the verdict step by step (constant memory): what
-/// [`crate::run`] returns, and what `amca drive` computes from a robot's records.
+/// [`crate::run_loop`] returns, and what `amca drive` computes from a robot's records.
 #[derive(Debug, Clone)]
 pub struct SummaryAccumulator {
     t_f: f64,

@@ -71,7 +71,7 @@ pub fn run_to_dir(scenario: &Scenario, dir: &Path) -> Result<RunOutcome, OutputE
     run_to_dir_with(scenario, dir, &RunOptions::default(), |_, _| {})
 }
 
-/// [`run_to_dir`] with a progress callback (see [`run_with_progress`]).
+/// [`run_to_dir`] with a progress callback (see [`scenario::run_with_progress`]).
 pub fn run_to_dir_with_progress(
     scenario: &Scenario,
     dir: &Path,

@@ -37,7 +37,7 @@ pub(super) fn csv_line(fields: &[String]) -> String {
     String::from_utf8(bytes).unwrap_or_default()
 }
 
-/// Runs every run of `sweep` on `jobs` threads (see [`threads`]), calling `each` with the
+/// Runs every run of `sweep` on `jobs` threads (see [`crate::engine::threads`]), calling `each` with the
 /// rows in index order; memory stays bounded (batches of 64 runs per thread).
 pub fn run_sweep(
     sweep: &Sweep,
