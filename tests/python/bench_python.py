@@ -3,7 +3,7 @@
     target/python-venv/bin/python tests/python/bench_python.py
 
 1. amca.run of the paper scenario against the Rust in-memory run of the same loaded
-   scenario (sim::run into sim::Series, timed inside Rust), interleaved so that both see
+   scenario (scenario::run into sim::Series, timed inside Rust), interleaved so that both see
    the same machine load; medians and their ratio.
 2. One Controller.step call from Python (numpy arrays and tuples as inputs), median of
    batches of 1 000 calls.

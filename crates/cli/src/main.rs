@@ -341,13 +341,18 @@ fn check(path: &Path, set: &[String]) -> Result<(), Failure> {
     tune::check_timing(&scenario)?;
     let text = scenario::resolved::to_commented_toml(&file);
     let theta: Vec<String> = scenario.theta().iter().map(|v| significant(*v)).collect();
-    // The parameters θ̂ estimates (θ in the law's parameterisation), named by the arm model.
+    // The parameters θ̂ estimates, named by the arm model, with their run.csv columns and
+    // their true values (θ in the law's parameterisation).
     let truth = scenario.true_parameters();
-    let mut named = String::from("# θ̂ estimates (theta_hat_k of run.csv):\n");
-    for (k, (p, v)) in scenario.parameters().iter().zip(&truth).enumerate() {
+    let columns = sim::run_columns(scenario.n_theta());
+    let theta_columns = columns
+        .iter()
+        .filter(|(_, c, _)| c.span == sim::Span::Theta);
+    let mut named =
+        String::from("# θ̂'s parameters (run.csv column, name, true value, unit, what):\n");
+    for ((column, _, _), (p, v)) in theta_columns.zip(scenario.parameters().iter().zip(&truth)) {
         named += &format!(
-            "#   theta_hat_{:<2} {:<5} = {:<20} {:<10} {}\n",
-            k + 1,
+            "#   {column:<8} {:<5} = {:<20} {:<10} {}\n",
             p.name,
             significant(*v),
             p.unit,

@@ -334,7 +334,15 @@ pub fn write_atomic_with(
 /// symlink. The caller renames it into place when complete.
 pub fn open_partial(path: &Path, resume: bool) -> io::Result<File> {
     if resume {
-        // The open itself refuses a symlink (no check-then-open window).
+        // The open itself refuses a symlink (no check-then-open window, O_NOFOLLOW); where
+        // the platform has no such flag, a check first.
+        #[cfg(not(unix))]
+        if std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink()) {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                format!("{} is a symbolic link; refusing to open it", path.display()),
+            ));
+        }
         return open_no_follow(File::options().append(true), path);
     }
     match std::fs::remove_file(path) {

@@ -1,5 +1,5 @@
 //! The whole reference run (10 s simulated, 1 kHz control, RK4 × 4), with and without
-//! recording (criterion; `cargo bench -p sim`).
+//! recording (criterion; `cargo bench -p scenario`).
 #![allow(missing_docs)]
 
 use criterion::{Criterion, criterion_group, criterion_main};

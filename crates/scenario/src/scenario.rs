@@ -404,7 +404,7 @@ impl Scenario {
 
     /// The controller's view of the arm: link lengths only.
     pub fn geometry(&self) -> robot_model::Geometry {
-        self.physical.geometry()
+        self.setup.geometry
     }
 
     /// Which law drives the arm.

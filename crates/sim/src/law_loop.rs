@@ -5,8 +5,8 @@
 //! with the plant's integration), the form [`crate::Simulation`] steps.
 
 use crate::SimError;
-use crate::StepRecord;
 use crate::plant::{JointState, Scheme, TruePlant, rk4};
+use crate::record::StepRecord;
 use amca::baselines::PdGravity;
 use amca::ibvs::Ibvs;
 use amca::{Amca, ContinuousLaw, Integrable, Law, Measurement, Reference};

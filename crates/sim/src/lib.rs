@@ -76,7 +76,7 @@ mod random;
 mod record;
 pub mod shortest;
 mod simulator;
-mod step;
+mod summary;
 pub mod verdict;
 
 pub use camera::{
@@ -90,10 +90,9 @@ pub use law_loop::{
 pub use plant::{DisturbanceSection, JointState, Scheme, TruePlant, rk4};
 pub use random::stream;
 pub use record::{
-    CLAIM_FINAL_ERROR_PX, CsvRecorder, RUN_COLUMNS, Recorder, RunColumn, RunStatus, Series, Span,
-    Summary, SummaryAccumulator, csv_header, csv_row_from_schema, run_columns, run_columns_help,
-    run_columns_markdown,
+    CsvRecorder, INLINE_THETA, RUN_COLUMNS, Recorder, RunColumn, Series, Span, StepRecord,
+    ThetaHat, csv_header, csv_row_from_schema, run_columns, run_columns_help, run_columns_markdown,
 };
 pub use simulator::{LoopSetup, RunError, RunOutcome, Simulation, run_loop};
-pub use step::{INLINE_THETA, StepRecord, ThetaHat};
+pub use summary::{CLAIM_FINAL_ERROR_PX, RunStatus, Summary, SummaryAccumulator};
 pub use verdict::{Check, Criterion, Verdict, VerdictAccumulator, VerdictContext, VerdictCriteria};

@@ -1,10 +1,139 @@
-//! What a run records: one [`StepRecord`] per control step, recorders that keep or write
-//! them, and the figures of merit ([`Summary`]).
+//! What the loop records: one [`StepRecord`] per control step (θ̂ of any length,
+//! [`ThetaHat`]), run.csv's columns ([`RUN_COLUMNS`], the one schema), and the recorders
+//! that keep or write the records ([`Series`], [`CsvRecorder`]).
 
-use crate::FailureCause;
-use crate::step::StepRecord;
-use serde::{Deserialize, Serialize};
 use std::io::{self, Write};
+
+/// Parameters a [`ThetaHat`] holds without allocating (the arm models here have 8 to 11).
+pub const INLINE_THETA: usize = 12;
+
+/// θ̂ of one step, of any length: inline up to [`INLINE_THETA`] values (no allocation),
+/// on the heap beyond.
+#[derive(Clone)]
+pub struct ThetaHat(ThetaRepr);
+
+/// Equal when the values are (whatever a shorter [`ThetaHat::set`] left in the inline
+/// buffer beyond them).
+impl PartialEq for ThetaHat {
+    fn eq(&self, other: &Self) -> bool {
+        self.as_slice() == other.as_slice()
+    }
+}
+
+#[derive(Clone)]
+enum ThetaRepr {
+    Inline([f64; INLINE_THETA], usize),
+    Heap(Vec<f64>),
+}
+
+impl ThetaHat {
+    /// A copy of `values`.
+    #[inline]
+    pub fn from_slice(values: &[f64]) -> Self {
+        if values.len() <= INLINE_THETA {
+            let mut a = [0.0; INLINE_THETA];
+            a[..values.len()].copy_from_slice(values);
+            ThetaHat(ThetaRepr::Inline(a, values.len()))
+        } else {
+            ThetaHat(ThetaRepr::Heap(values.to_vec()))
+        }
+    }
+
+    /// Sets the values to `values` (in place when they fit inline: no allocation).
+    #[inline]
+    pub fn set(&mut self, values: &[f64]) {
+        match &mut self.0 {
+            ThetaRepr::Inline(a, n) if values.len() <= INLINE_THETA => {
+                a[..values.len()].copy_from_slice(values);
+                *n = values.len();
+            }
+            ThetaRepr::Heap(v) => {
+                v.clear();
+                v.extend_from_slice(values);
+            }
+            _ => *self = Self::from_slice(values),
+        }
+    }
+
+    /// The values.
+    #[inline]
+    pub fn as_slice(&self) -> &[f64] {
+        match &self.0 {
+            ThetaRepr::Inline(a, n) => &a[..*n],
+            ThetaRepr::Heap(v) => v,
+        }
+    }
+}
+
+impl Default for ThetaHat {
+    fn default() -> Self {
+        ThetaHat(ThetaRepr::Inline([0.0; INLINE_THETA], 0))
+    }
+}
+
+impl std::fmt::Debug for ThetaHat {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.as_slice().fmt(f)
+    }
+}
+
+impl std::ops::Deref for ThetaHat {
+    type Target = [f64];
+    #[inline]
+    fn deref(&self) -> &[f64] {
+        self.as_slice()
+    }
+}
+
+/// Everything recorded at one control instant t_k (before the plant moves on).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct StepRecord {
+    /// t_k, s.
+    pub t: f64,
+    /// True joint positions, rad.
+    pub q: [f64; 2],
+    /// True joint velocities, rad/s.
+    pub qd: [f64; 2],
+    /// The image feature the controller received (held frame), px.
+    pub y: [f64; 2],
+    /// The true projection of f_R(q(t_k)), px.
+    pub y_true: [f64; 2],
+    /// y_d(t_k), px.
+    pub y_d: [f64; 2],
+    /// e = y − y_d of the received frame, px.
+    pub e: [f64; 2],
+    /// Commanded volts after saturation, V.
+    pub u: [f64; 2],
+    /// Whether each axis saturated.
+    pub saturated: [bool; 2],
+    /// The torque applied to the plant at t_k (amplifier plus disturbances), N·m.
+    pub tau: [f64; 2],
+    /// θ̂ used by this step's command (every parameter of the law).
+    pub theta_hat: ThetaHat,
+    /// Whether a new frame arrived at this instant.
+    pub new_frame: bool,
+    /// The Lyapunov function V = ½ s_rᵀ H s_r + ½ θ̃ᵀ Γ⁻¹ θ̃ of spec (44) with the true H
+    /// and θ, J (None where the law has none: the baselines, voltage mode, no adaptation).
+    pub lyapunov: Option<f64>,
+}
+
+impl StepRecord {
+    /// A record whose truth columns (y_true, τ) are NaN and the rest zero or empty: the
+    /// base of a robot's records (`amca drive`), where the truth is not seen.
+    pub fn without_truth() -> Self {
+        Self {
+            y_true: [f64::NAN; 2],
+            tau: [f64::NAN; 2],
+            ..Self::default()
+        }
+    }
+
+    /// θ̂ as a slice.
+    #[inline]
+    pub fn theta(&self) -> &[f64] {
+        self.theta_hat.as_slice()
+    }
+}
 
 /// Receives every step of a run.
 pub trait Recorder {
@@ -370,233 +499,9 @@ impl<W: Write> Recorder for CsvRecorder<W> {
     }
 }
 
-/// Whether a run reached its end (`status` in summary.json: `"ok"`, `"failed"` or, for a
-/// robot run, `"safety-stop"`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum RunStatus {
-    /// The run reached its duration.
-    Ok,
-    /// The run stopped early (diverged, or the controller refused).
-    Failed,
-    /// The real-time runner stopped the robot (`amca drive`).
-    SafetyStop,
-}
-
-impl RunStatus {
-    /// `"ok"`, `"failed"` or `"safety-stop"`.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            RunStatus::Ok => "ok",
-            RunStatus::Failed => "failed",
-            RunStatus::SafetyStop => "safety-stop",
-        }
-    }
-}
-
-impl std::fmt::Display for RunStatus {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.as_str())
-    }
-}
-
-/// Figures of merit of one run (`summary.json`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Summary {
-    /// Whether the run reached its end.
-    pub status: RunStatus,
-    /// Why the run stopped early, if it did.
-    pub failure: Option<String>,
-    /// The cause, if it failed.
-    pub failure_cause: Option<FailureCause>,
-    /// When it failed, s.
-    pub failure_time: Option<f64>,
-    /// Control steps completed.
-    pub steps: u64,
-    /// Simulated time, s.
-    pub simulated_time: f64,
-    /// max_t |e_i(t)| per axis, px.
-    pub max_abs_error: [f64; 2],
-    /// |e_i| at the last step, px.
-    pub final_abs_error: [f64; 2],
-    /// RMS over the run of ‖e(t)‖, px.
-    pub rms_error: f64,
-    /// max_t |e_i(t)| per axis for t ≥ t_f, px (the regulation phase).
-    pub max_abs_error_after_tf: [f64; 2],
-    /// |y_true − y_f| per axis at the end: distance to the target, px.
-    pub final_position_error: [f64; 2],
-    /// max_t |u_i(t)| per axis, V.
-    pub max_abs_volts: [f64; 2],
-    /// Fraction of steps in which any axis saturated.
-    pub saturated_fraction: f64,
-    /// θ̂ at the end: the estimate the last step's command used (the last Euler update,
-    /// h θ̂̇, is not applied to any command and is not included).
-    pub final_theta_hat: Vec<f64>,
-    /// The true parameters in the controller's parameterisation (θ, or θ_v in voltage
-    /// mode with the true K_a), for comparison.
-    pub true_theta: Vec<f64>,
-    /// Wall-clock time of the run, s (the only non-deterministic field).
-    pub wall_time: f64,
-    /// The task verdict (every [`Criterion`](crate::Criterion) judged, with its measured
-    /// value and threshold) and the settling time
-    /// ([`Verdict::settling_time`](crate::Verdict::settling_time)).
-    #[serde(default)]
-    pub verdict: crate::verdict::Verdict,
-}
-
-/// The final error below which the paper's claim "the final position is reached" holds, px.
-pub const CLAIM_FINAL_ERROR_PX: f64 = 1.0;
-
-impl Summary {
-    /// Whether the run finished.
-    pub fn is_ok(&self) -> bool {
-        self.status == RunStatus::Ok
-    }
-
-    /// Whether the paper's claims hold in this run — the one definition used by sweeps,
-    /// studies and the reproduction: it finished, the final max |Δy| is below
-    /// [`CLAIM_FINAL_ERROR_PX`] and the amplifiers never saturated.
-    pub fn claims_hold(&self) -> bool {
-        self.is_ok()
-            && self
-                .final_abs_error
-                .iter()
-                .all(|e| *e < CLAIM_FINAL_ERROR_PX)
-            && self.saturated_fraction == 0.0
-    }
-}
-
-/// Accumulates the figures of merit and the verdict step by step (constant memory): what
-/// [`crate::run_loop`] returns, and what `amca drive` computes from a robot's records.
-#[derive(Debug, Clone)]
-pub struct SummaryAccumulator {
-    t_f: f64,
-    target: [f64; 2],
-    steps: u64,
-    /// e, y_true of the last step (None before any).
-    last: Option<([f64; 2], [f64; 2])>,
-    /// θ̂ of the last step (its buffer reused: no allocation per step).
-    last_theta: Vec<f64>,
-    max_abs_error: [f64; 2],
-    max_abs_error_after_tf: [f64; 2],
-    sum_sq: f64,
-    max_abs_volts: [f64; 2],
-    saturated_steps: u64,
-    verdict: Option<crate::verdict::VerdictAccumulator>,
-}
-
-impl SummaryAccumulator {
-    /// An accumulator for a run towards `target` along a path of duration `t_f`, without a
-    /// verdict (see [`SummaryAccumulator::with_verdict`]).
-    pub fn new(t_f: f64, target: [f64; 2]) -> Self {
-        Self {
-            t_f,
-            target,
-            steps: 0,
-            last: None,
-            last_theta: Vec::new(),
-            max_abs_error: [0.0; 2],
-            max_abs_error_after_tf: [0.0; 2],
-            sum_sq: 0.0,
-            max_abs_volts: [0.0; 2],
-            saturated_steps: 0,
-            verdict: None,
-        }
-    }
-
-    /// Also judges the run by `criteria` (the [`crate::Verdict`] of the summary).
-    pub fn with_verdict(
-        mut self,
-        criteria: crate::verdict::VerdictCriteria,
-        ctx: crate::verdict::VerdictContext,
-    ) -> Self {
-        self.verdict = Some(crate::verdict::VerdictAccumulator::new(criteria, ctx));
-        self
-    }
-
-    /// Adds one control step.
-    #[inline]
-    pub fn add(&mut self, s: &StepRecord) {
-        for i in 0..2 {
-            let e = s.e[i].abs();
-            self.max_abs_error[i] = self.max_abs_error[i].max(e);
-            if s.t >= self.t_f - 1e-9 {
-                self.max_abs_error_after_tf[i] = self.max_abs_error_after_tf[i].max(e);
-            }
-            self.max_abs_volts[i] = self.max_abs_volts[i].max(s.u[i].abs());
-        }
-        self.sum_sq += s.e[0] * s.e[0] + s.e[1] * s.e[1];
-        if s.saturated[0] || s.saturated[1] {
-            self.saturated_steps += 1;
-        }
-        self.steps += 1;
-        self.last = Some((s.e, s.y_true));
-        self.last_theta.clear();
-        self.last_theta.extend_from_slice(s.theta());
-        if let Some(v) = &mut self.verdict {
-            v.add(s);
-        }
-    }
-
-    /// The summary of what was added: `failure` is why the run stopped early, if it did
-    /// (the message, its cause and when).
-    pub fn finish(
-        &self,
-        period: f64,
-        true_theta: Vec<f64>,
-        failure: Option<(String, FailureCause, f64)>,
-        wall_time: f64,
-    ) -> Summary {
-        let last = self.last;
-        let n = self.steps.max(1) as f64;
-        let finished = failure.is_none();
-        let (failure, failure_cause, failure_time) = match failure {
-            Some((message, cause, t)) => (Some(message), Some(cause), Some(t)),
-            None => (None, None, None),
-        };
-        Summary {
-            status: if finished {
-                RunStatus::Ok
-            } else {
-                RunStatus::Failed
-            },
-            failure,
-            failure_cause,
-            failure_time,
-            steps: self.steps,
-            simulated_time: self.steps as f64 * period,
-            max_abs_error: self.max_abs_error,
-            final_abs_error: last.map_or([f64::NAN; 2], |(e, _)| [e[0].abs(), e[1].abs()]),
-            rms_error: (self.sum_sq / n).sqrt(),
-            max_abs_error_after_tf: self.max_abs_error_after_tf,
-            final_position_error: last.map_or([f64::NAN; 2], |(_, y_true)| {
-                [
-                    (y_true[0] - self.target[0]).abs(),
-                    (y_true[1] - self.target[1]).abs(),
-                ]
-            }),
-            max_abs_volts: self.max_abs_volts,
-            saturated_fraction: self.saturated_steps as f64 / n,
-            final_theta_hat: if last.is_some() {
-                self.last_theta.clone()
-            } else {
-                Vec::new()
-            },
-            true_theta,
-            wall_time,
-            verdict: self
-                .verdict
-                .as_ref()
-                .map(|v| v.finish(finished))
-                .unwrap_or_default(),
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::step::{INLINE_THETA, ThetaHat};
 
     fn step(theta: &[f64]) -> StepRecord {
         StepRecord {

@@ -5,8 +5,8 @@ use crate::SimError;
 use crate::camera::{CameraClock, FramePipeline, TrueImage};
 use crate::law_loop::{LawInLoop, Truth};
 use crate::plant::{JointState, Scheme, TruePlant};
-use crate::record::{Recorder, Summary, SummaryAccumulator};
-use crate::step::StepRecord;
+use crate::record::{Recorder, StepRecord};
+use crate::summary::{Summary, SummaryAccumulator};
 use amca::{Measurement, Task};
 use camera_model::Camera;
 use nalgebra::Vector2;
@@ -287,6 +287,10 @@ pub fn run_loop(
     let mut error = None;
     match start {
         Ok(mut sim) => {
+            debug_assert!(
+                std::ptr::eq(sim.setup(), setup),
+                "the simulation of another setup"
+            );
             while !sim.is_done() {
                 match sim.step() {
                     Ok(r) => {

@@ -33,7 +33,7 @@
 //! and 64–430 ‖θ‖ in the broken runs of issue 18. A scenario's run judges itself: see
 //! `scenario::run`.
 
-use crate::step::StepRecord;
+use crate::record::StepRecord;
 use serde::{Deserialize, Serialize};
 
 /// The thresholds of the verdict: the scenario's `[verdict]` section (every field has its

@@ -333,7 +333,7 @@ mod tests {
         let readme = readme.join("\n");
         assert!(
             readme.contains(&markdown()),
-            "README.md's runs.csv table differs from crates/sim/src/runs_csv.rs; it should read:\n{}",
+            "README.md's runs.csv table differs from crates/study/src/runs_csv.rs; it should read:\n{}",
             markdown()
         );
     }

@@ -663,3 +663,40 @@ fn shards_cover_every_run_exactly_once() {
         assert!(Shard::parse(bad).is_err(), "{bad}");
     }
 }
+
+#[test]
+fn a_finished_but_uncommitted_shard_is_committed_by_resume() {
+    // A shard killed between its last rename and complete.json (or written before shards
+    // committed one) is refused by merge, and `--resume` commits it without rerunning.
+    let s = sweep(SMALL);
+    let dirs: Vec<PathBuf> = (1..=2).map(|k| tmp(&format!("uncommitted-{k}"))).collect();
+    for (k, d) in dirs.iter().enumerate() {
+        run_to_dir(
+            &s,
+            d,
+            &opts(
+                Shard {
+                    k: k as u64 + 1,
+                    n: 2,
+                },
+                1,
+            ),
+            |_, _| {},
+        )
+        .unwrap();
+    }
+    let runs = std::fs::read(dirs[0].join(RUNS)).unwrap();
+    std::fs::remove_file(dirs[0].join("complete.json")).unwrap();
+    let out = tmp("uncommitted-merged");
+    let msg = merge_dirs(&dirs, &out).unwrap_err().to_string();
+    assert!(msg.contains("--resume"), "{msg}");
+    let resumed = RunOptions {
+        resume: true,
+        ..opts(Shard { k: 1, n: 2 }, 1)
+    };
+    let o = run_to_dir(&s, &dirs[0], &resumed, |_, _| {}).unwrap();
+    assert_eq!(o.ran, 0);
+    assert_eq!(std::fs::read(dirs[0].join(RUNS)).unwrap(), runs);
+    assert!(records::read_complete(&dirs[0]).is_ok());
+    merge_dirs(&dirs, &out).unwrap();
+}

@@ -262,6 +262,14 @@ pub fn run_to_dir(
             // Done already: recount from the rows and rewrite nothing.
             let rows = read_rows(sweep, &dir.join(RUNS), range.clone(), &mut stats, false)?;
             if rows == range.end - range.start {
+                // Finished but not committed (written before shards committed complete.json,
+                // or killed between the last rename and the marker): commit it now.
+                if records::read_complete(dir).is_err() {
+                    let summary =
+                        lock.create_with(SUMMARY, stats.markdown(&options.title).as_bytes())?;
+                    let manifest_file = lock.create_with(MANIFEST, old.json().as_bytes())?;
+                    lock.commit_with(vec![summary, manifest_file], &[(RUNS, RUNS)])?;
+                }
                 progress(rows, rows);
                 return Ok(ShardOutcome {
                     stats,
