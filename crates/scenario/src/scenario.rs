@@ -273,13 +273,10 @@ impl ScenarioFile {
         crate::input::check_text(text)?;
         let parse = crate::input::parse_error;
         let user: toml::Table = text.parse().map_err(parse)?;
-        // Check the file as written first, so unknown keys are reported against it; when it
-        // fails, parse it again with its spans, so that every message has a line.
-        if let Err(e) = user.clone().try_into::<ScenarioFile>() {
-            return Err(parse(
-                toml::from_str::<ScenarioFile>(text).err().unwrap_or(e),
-            ));
-        }
+        // A problem of the file as written is reported against it, with its line: the
+        // spanned parse of the text alone, done only when something failed (the file, once
+        // merged over the defaults, deserialises in one pass otherwise).
+        let file_error = || toml::from_str::<ScenarioFile>(text).err().map(parse);
         let mut table = Self::default_table();
         // A file that names an absolute target drops the default offset.
         if user
@@ -292,9 +289,13 @@ impl ScenarioFile {
         }
         crate::overrides::merge(&mut table, user);
         for o in overrides {
-            crate::overrides::apply(&mut table, o)?;
+            if let Err(e) = crate::overrides::apply(&mut table, o) {
+                return Err(file_error().unwrap_or(e));
+            }
         }
-        table.try_into().map_err(parse)
+        table
+            .try_into()
+            .map_err(|e| file_error().unwrap_or_else(|| parse(e)))
     }
 }
 
