@@ -36,10 +36,14 @@ fn stderr(o: &Output) -> String {
 fn csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
     let text = std::fs::read_to_string(path).unwrap();
     let mut lines = text.lines();
-    let header = lines.next().unwrap().split(',').map(String::from).collect();
-    let rows = lines
+    let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    let rows: Vec<Vec<String>> = lines
         .map(|l| l.split(',').map(String::from).collect())
         .collect();
+    // Every row has a field per column of the header (frame_tables::FRAMES_CSV).
+    for r in &rows {
+        assert_eq!(r.len(), header.len(), "{r:?}");
+    }
     (header, rows)
 }
 

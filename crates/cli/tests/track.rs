@@ -58,10 +58,17 @@ fn frames(dir: &Path, bits: u8, n: usize) -> (Vec<PathBuf>, Vec<[f64; 2]>) {
 }
 
 fn rows(csv: &str) -> Vec<Vec<String>> {
-    csv.lines()
+    let header = csv.lines().next().unwrap_or_default().split(',').count();
+    let rows: Vec<Vec<String>> = csv
+        .lines()
         .skip(1)
         .map(|l| l.split(',').map(str::to_string).collect())
-        .collect()
+        .collect();
+    // Every row has a field per column of the header (frame_tables::TRACK_CSV).
+    for r in &rows {
+        assert_eq!(r.len(), header, "{r:?}");
+    }
+    rows
 }
 
 #[test]
