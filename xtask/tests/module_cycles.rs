@@ -6,13 +6,14 @@
 //! A reference to an item the root re-exports (`use crate::Foo` where the root has
 //! `pub use bar::Foo`) counts as a reference to `bar`. `#[cfg(test)]` items (test modules
 //! may use anything), comments, doc comments and string literals are ignored. A folder
-//! module (`src/foo/mod.rs`, `src/foo/bar.rs`) counts as `foo`.
+//! module (`src/foo/mod.rs`, `src/foo/bar.rs`) counts as `foo` in its crate's graph, and
+//! its submodules form a graph of their own (named `crate::foo`), rooted at its `mod.rs`.
 
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
 use std::path::{Path, PathBuf};
 
 /// PENDING — crates (named by their folder under `crates/`) whose cycles are printed but do
-/// not fail the test yet: sim is being split into crates. Remove a crate once its cycles are
+/// not fail the test yet (none: every crate is checked). Remove a crate once its cycles are
 /// gone (the test fails if a listed crate has none, so the list stays exact).
 const PENDING: &[&str] = &[];
 
@@ -708,6 +709,23 @@ fn workspace_crates() -> Vec<Crate> {
             } else {
                 folder.clone()
             };
+            // A folder module's own submodules form a graph of their own, rooted at its
+            // mod.rs (`super::x` from `foo/y.rs` is a reference to `foo/x.rs`).
+            for m in &modules {
+                let Ok(mod_text) = std::fs::read_to_string(src.join(m).join("mod.rs")) else {
+                    continue;
+                };
+                let inner: Vec<ModuleFile> = files
+                    .iter()
+                    .filter(|(path, _)| path.len() > 1 && path[0] == *m)
+                    .map(|(path, text)| (path[1..].to_vec(), text.clone()))
+                    .collect();
+                out.push(Crate {
+                    name: format!("{name}::{m}"),
+                    root: mod_text,
+                    files: inner,
+                });
+            }
             out.push(Crate {
                 name,
                 root: root_text,
@@ -747,8 +765,9 @@ fn no_module_cycles_inside_any_crate() {
             failures.extend(found);
         }
     }
-    // The check can fail: the crates' modules do refer to each other.
-    for krate in ["amca", "robot-model", "sim", "xtask"] {
+    // The check can fail: the crates' modules do refer to each other, and so do the
+    // submodules of a folder module.
+    for krate in ["amca", "robot-model", "sim", "xtask", "study::sweep"] {
         assert!(names.contains(&krate), "{krate} not found");
     }
     assert!(edges > 20, "only {edges} edges between modules");
