@@ -84,7 +84,7 @@ pub fn run_to_dir_with_progress(
 ///
 /// Refuses (before creating anything) a `run.csv` estimated ([`estimate_csv`]) above
 /// `options.max_output_bytes` unless `options.allow_large_output`; locks `dir` (a second
-/// writer fails at once with [`OutputError::Locked`]); streams `run.csv` into a unique
+/// writer fails at once: [`OutputError::is_locked`]); streams `run.csv` into a unique
 /// temporary; commits the three files together with the marker `complete.json` written
 /// last. On any error nothing is renamed into place and no temporary remains.
 pub fn run_to_dir_with(
@@ -108,7 +108,7 @@ pub fn run_to_dir_with(
     let out = records::OutputDir::lock(dir)?;
     let io_at = |name: &str| {
         let path = dir.join(name);
-        move |source: io::Error| OutputError::Io { path, source }
+        move |source: io::Error| OutputError::Records(records::OutputError::Io { path, source })
     };
     let csv = out.create("run.csv")?;
     let mut rec = CsvRecorder::new(csv, scenario.n_theta(), scenario.decimation());

@@ -58,7 +58,7 @@ fn a_second_writer_fails_at_once_while_the_first_holds_the_folder() {
     let dir = tmpdir("locked");
     let held = OutputDir::lock(&dir).unwrap();
     let err = run_to_dir(&short(), &dir).unwrap_err();
-    assert!(matches!(err, OutputError::Locked { .. }), "{err}");
+    assert!(err.is_locked(), "{err}");
     assert!(err.to_string().contains("another amca process"), "{err}");
     drop(held);
     run_to_dir(&short(), &dir).unwrap();
@@ -79,7 +79,7 @@ fn concurrent_writers_never_mix_their_files() {
     // Either one was refused with Locked, or they ran one after the other.
     for r in [&ra, &rb] {
         if let Err(e) = r {
-            assert!(matches!(e, OutputError::Locked { .. }), "{e}");
+            assert!(e.is_locked(), "{e}");
         }
     }
     assert!(ra.is_ok() || rb.is_ok());
