@@ -308,22 +308,65 @@ pub fn sweep_data(dir: &Path) -> Result<String, Failure> {
     Ok(out)
 }
 
+/// Text for an HTML text node or attribute: every character that could start markup or end
+/// an attribute escaped.
 fn escape_html(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&#39;"),
+            c => out.push(c),
+        }
+    }
+    out
 }
 
-/// The page: the template with the styles, the data (as JSON in a `<script
-/// type="application/json">`, `</` escaped) and the script inline.
+/// JSON for a `<script type="application/json">` element: `<`, `>` and `&` (which occur in
+/// JSON only inside strings) as `\u003c`, `\u003e`, `\u0026`, so that no string of a run —
+/// a folder name, a status, a variant — can end the element (`</script>`), open a comment
+/// (`<!--`) or form markup; the JSON parses to the same value.
+fn json_for_script(data: &str) -> String {
+    let mut out = String::with_capacity(data.len());
+    for c in data.chars() {
+        match c {
+            '<' => out.push_str("\\u003c"),
+            '>' => out.push_str("\\u003e"),
+            '&' => out.push_str("\\u0026"),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// The page: the template with the title (HTML-escaped), the styles, the data (JSON inside a
+/// `<script type="application/json">`, see [`json_for_script`]) and the script, filled in one
+/// pass over the template — text put in is never searched for placeholders again.
 pub fn page(title: &str, data: &str) -> String {
-    let data = data.replace("</", "<\\/");
-    TEMPLATE
-        .replace("{{TITLE}}", &escape_html(title))
-        .replace("/*{{STYLE}}*/", STYLE)
-        .replace("{{DATA}}", &data)
-        .replace("/*{{SCRIPT}}*/", SCRIPT)
+    let title = escape_html(title);
+    let data = json_for_script(data);
+    let fills: [(&str, &str); 4] = [
+        ("{{TITLE}}", &title),
+        ("/*{{STYLE}}*/", STYLE),
+        ("{{DATA}}", &data),
+        ("/*{{SCRIPT}}*/", SCRIPT),
+    ];
+    let mut out = String::with_capacity(TEMPLATE.len() + data.len() + STYLE.len() + SCRIPT.len());
+    let mut rest = TEMPLATE;
+    while let Some((at, marker, fill)) = fills
+        .iter()
+        .filter_map(|(m, f)| rest.find(m).map(|at| (at, *m, *f)))
+        .min_by_key(|(at, _, _)| *at)
+    {
+        out.push_str(&rest[..at]);
+        out.push_str(fill);
+        rest = &rest[at + marker.len()..];
+    }
+    out.push_str(rest);
+    out
 }
 
 /// Writes the page.
@@ -412,6 +455,24 @@ mod tests {
         let y1 = [1.0, 1.0, 2.0, 2.0, 3.0];
         let y2 = [0.0; 5];
         assert_eq!(frame_instants(&t, &y1, &y2, 10), (vec![2, 4], false));
+    }
+
+    #[test]
+    fn no_string_of_a_run_enters_markup_or_a_placeholder() {
+        // A folder named after a placeholder and a tag, data with a comment opener: the
+        // title is text, the data JSON appears once and holds no `<`.
+        let data = "{\"label\":\"<!--<script>\",\"x\":\"{{TITLE}}\"}";
+        let html = page("{{DATA}}<img src=x onerror=alert(1)>", data);
+        assert!(!html.contains("<img"), "{html}");
+        assert!(!html.contains("<!--<script>"));
+        assert_eq!(html.matches("\\u003c!--\\u003cscript\\u003e").count(), 1);
+        assert!(html.contains("<title>{{DATA}}&lt;img src=x onerror=alert(1)&gt;</title>"));
+        // The data is still the same JSON.
+        let start = html.find("id=\"amca-data\">").unwrap() + "id=\"amca-data\">".len();
+        let end = start + html[start..].find("</script>").unwrap();
+        let v: serde_json::Value = serde_json::from_str(&html[start..end]).unwrap();
+        assert_eq!(v["label"], "<!--<script>");
+        assert_eq!(v["x"], "{{TITLE}}");
     }
 
     #[test]
