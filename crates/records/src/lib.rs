@@ -21,6 +21,10 @@
 //!   the marker last. It lists each file with its size. **Readers check the marker**
 //!   ([`read_complete`]): a folder without it, or whose files differ in size from what
 //!   it lists, holds an interrupted or concurrent write.
+//! - **only files are replaced**: a name that is a folder, a device node, a FIFO or a
+//!   socket is refused before anything changes (`--out /dev/full` is an error, not a
+//!   device replaced by a file); a symlink is replaced itself, never followed (lock and
+//!   resumed partial files are opened with `O_NOFOLLOW`).
 //!
 //! ```
 //! let dir = std::env::temp_dir().join(format!("amca-doc-{}", std::process::id()));
@@ -229,6 +233,10 @@ impl OutputDir {
             let bytes = tmp.as_file().metadata().map_err(io_at(&name))?.len();
             ready.push((name, bytes, tmp));
         }
+        // Before anything changes: a refused name leaves the folder as it was.
+        for (name, _, _) in &ready {
+            refuse_special(&self.dir.join(name)).map_err(io_at(name))?;
+        }
         match std::fs::remove_file(self.dir.join(MARKER_FILE)) {
             Err(e) if e.kind() != io::ErrorKind::NotFound => return Err(io_at(MARKER_FILE)(e)),
             _ => {}
@@ -319,6 +327,7 @@ pub fn write_atomic_with(
     let name = path
         .file_name()
         .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+    refuse_special(path)?;
     let tmp = new_temp(dir, &name)?;
     let mut out = BufWriter::new(tmp);
     write(&mut out)?;
@@ -350,6 +359,31 @@ pub fn open_partial(path: &Path, resume: bool) -> io::Result<File> {
         _ => {}
     }
     File::options().write(true).create_new(true).open(path)
+}
+
+/// Refuses to replace `path` when it is neither absent, a regular file nor a symbolic link
+/// (which is replaced itself, never followed): a device node, a FIFO, a socket or a folder
+/// given as an output file is an error, not replaced by a file.
+fn refuse_special(path: &Path) -> io::Result<()> {
+    match std::fs::symlink_metadata(path) {
+        Ok(m) if m.is_file() || m.file_type().is_symlink() => Ok(()),
+        Ok(m) => {
+            let what = if m.is_dir() {
+                "a folder"
+            } else {
+                "not a regular file (a device, FIFO or socket)"
+            };
+            Err(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                format!(
+                    "{} is {what}; refusing to replace it with a file",
+                    path.display()
+                ),
+            ))
+        }
+        Err(e) if e.kind() == io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(e),
+    }
 }
 
 /// Opens `path` with `options`, refusing a symbolic link at `path` itself (`O_NOFOLLOW`):
@@ -427,6 +461,34 @@ mod tests {
         let e = e.to_string();
         assert!(e.contains("symbolic link"), "{e}");
         assert_eq!(std::fs::read(&victim).unwrap(), b"keep");
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn a_device_fifo_or_folder_is_never_replaced_by_a_file() {
+        let d = scratch("special");
+        let fifo = d.join("fifo");
+        let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+        let mut targets = vec![d.join("folder")];
+        std::fs::create_dir_all(&targets[0]).unwrap();
+        if made.is_ok_and(|s| s.success()) {
+            targets.push(fifo);
+        }
+        for t in &targets {
+            let e = write_atomic(t, b"x").expect_err("refused");
+            assert!(e.to_string().contains("refusing to replace"), "{e}");
+            let before = std::fs::symlink_metadata(t).unwrap().file_type();
+            assert!(!before.is_file(), "{} was replaced", t.display());
+        }
+        let out = OutputDir::lock(&d).unwrap();
+        let f = out.create_with("folder", b"x").unwrap();
+        assert!(out.commit(vec![f]).is_err());
+        assert!(d.join("folder").is_dir());
+        assert!(
+            read_complete(&d).is_err(),
+            "no marker after a refused commit"
+        );
+        drop(out);
         std::fs::remove_dir_all(&d).unwrap();
     }
 
