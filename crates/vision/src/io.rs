@@ -93,12 +93,43 @@ fn read_png(path: &Path, file: File) -> Result<Image, IoError> {
     let mut reader = decoder.read_info().map_err(|e| err(path, e))?;
     let (w, h) = {
         let info = reader.info();
+        // A palette the format does not allow (more entries than the bit depth can index,
+        // or more transparency entries than colours) is refused here: the decoder's
+        // palette expansion would panic on it.
+        if info.color_type == png::ColorType::Indexed {
+            let colours = info.palette.as_ref().map_or(0, |p| p.len() / 3);
+            let most = 1usize << (info.bit_depth as u8).min(8);
+            let alphas = info.trns.as_ref().map_or(0, |t| t.len());
+            if info.palette.as_ref().is_some_and(|p| p.len() % 3 != 0)
+                || colours > most
+                || alphas > colours
+            {
+                return Err(err(
+                    path,
+                    format_args!(
+                        "its palette has {colours} colours and {alphas} transparency entries; at most {most} colours at {} bits, and no more transparency entries than colours",
+                        info.bit_depth as u8
+                    ),
+                ));
+            }
+        }
         check_dims(path, u64::from(info.width), u64::from(info.height))?
     };
     let mut buf = vec![0u8; reader.output_buffer_size()];
     let frame = reader.next_frame(&mut buf).map_err(|e| err(path, e))?;
+    // An animated PNG's first frame may be smaller than the image (an fcTL before IDAT):
+    // only whole-image frames are read.
+    if (frame.width, frame.height) != (w, h) {
+        return Err(err(
+            path,
+            format_args!(
+                "its first frame is {} × {} px, the image {w} × {h} px (an animated PNG): not supported",
+                frame.width, frame.height
+            ),
+        ));
+    }
     let (color, depth) = (frame.color_type, frame.bit_depth);
-    let bytes = &buf[..frame.buffer_size()];
+    let bytes = &buf[..frame.buffer_size().min(buf.len())];
     let sixteen = depth == png::BitDepth::Sixteen;
     let channels = match color {
         png::ColorType::Grayscale => 1,
@@ -117,6 +148,17 @@ fn read_png(path: &Path, file: File) -> Result<Image, IoError> {
     let n = w as usize * h as usize;
     let line = frame.line_size;
     let per_sample = if sixteen { 2 } else { 1 };
+    // Every sample the loop below reads lies inside the decoded frame.
+    let needed = (h as usize).saturating_sub(1) * line + w as usize * channels * per_sample;
+    if n > 0 && bytes.len() < needed {
+        return Err(err(
+            path,
+            format_args!(
+                "the decoded frame has {} bytes, {needed} are needed",
+                bytes.len()
+            ),
+        ));
+    }
     let mut data = Vec::with_capacity(n);
     for j in 0..h as usize {
         let row = j * line / per_sample;
