@@ -124,5 +124,15 @@ def test_bad_measurements_are_named():
         ctl.step(0.0, [0.5, 1.3], [0, 0], "ab", 0.0)
     with pytest.raises(ValueError):
         ctl.step(0.0, [0.5, 1.3], [0, math.nan], [500, 500], 0.0)
+    with pytest.raises(ValueError, match="^t: "):
+        ctl.step(math.nan, [0.5, 1.3], [0, 0], [500, 500], 0.0)
+    with pytest.raises(ValueError, match="^frame_time: "):
+        ctl.step(0.0, [0.5, 1.3], [0, 0], [500, 500], 0.5)
+    with pytest.raises(ValueError, match="^y: .*outside"):
+        ctl.step(0.0, [0.5, 1.3], [0, 0], [1e300, 500], 0.0)
+    ctl.step(0.5, [0.5, 1.3], [0, 0], [500, 500], 0.5)
+    with pytest.raises(ValueError, match="^t: .*before"):
+        ctl.step(0.25, [0.5, 1.3], [0, 0], [500, 500], 0.25)
+    assert np.all(np.isfinite(ctl.theta_hat))
     with pytest.raises(amca.ScenarioError):
         amca.Controller({"gains": {"gamma": -1.0}})

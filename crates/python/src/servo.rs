@@ -75,6 +75,10 @@ pub struct Controller {
     values: usize,
     period: f64,
     steps: u64,
+    /// The scenario's camera: a feature outside its sensor is no measurement.
+    camera: camera_model::Camera,
+    /// The time of the last step (a step's t may not go back).
+    last_t: Option<f64>,
 }
 
 impl Controller {
@@ -102,6 +106,8 @@ impl Controller {
             values: 0,
             period: sc.period(),
             steps: 0,
+            camera: *sc.camera(),
+            last_t: None,
         })
     }
 
@@ -110,8 +116,9 @@ impl Controller {
     /// t: time of this control instant (s); q, qd: joint positions (rad) and velocities
     /// (rad/s) from the encoders; y: the latest image feature (px), held between frames;
     /// frame_time: when that frame was captured (s, ≤ t). The desired path starts at the
-    /// first step's y. Raises ValueError on bad input (not two numbers, non-finite values,
-    /// a singular arm configuration), naming it; the law's state is then not advanced.
+    /// first step's y. Raises ValueError on bad input (not two numbers, non-finite values, a
+    /// t before the last step's, a frame_time after t, a y outside the camera's sensor, a
+    /// singular arm configuration), naming it; the law's state is then not advanced.
     #[pyo3(signature = (t, q, qd, y, frame_time))]
     fn step(
         &mut self,
@@ -121,6 +128,20 @@ impl Controller {
         y: &Bound<'_, PyAny>,
         frame_time: f64,
     ) -> PyResult<Step> {
+        let bad = |msg: String| Err(PyValueError::new_err(msg));
+        if !t.is_finite() {
+            return bad(format!("t: {t} is not a finite time"));
+        }
+        if let Some(last) = self.last_t
+            && t < last
+        {
+            return bad(format!("t: {t} s is before the last step's {last} s"));
+        }
+        if !(frame_time.is_finite() && frame_time <= t) {
+            return bad(format!(
+                "frame_time: {frame_time} s must be finite and not after t = {t} s"
+            ));
+        }
         let m = Measurement {
             t,
             q: two(q, "q")?,
@@ -128,6 +149,12 @@ impl Controller {
             y: two(y, "y")?,
             frame_time,
         };
+        if m.y.iter().all(|v| v.is_finite()) && !self.camera.contains(&m.y) {
+            return bad(format!(
+                "y: ({}, {}) px is outside the camera's sensor",
+                m.y[0], m.y[1]
+            ));
+        }
         let mut data = Vec::with_capacity(self.values);
         let mut layout = Vec::with_capacity(self.layout.len());
         let servo = self.servo.get_mut().unwrap_or_else(|p| p.into_inner());
@@ -142,6 +169,7 @@ impl Controller {
         }
         self.values = data.len();
         self.steps += 1;
+        self.last_t = Some(t);
         Ok(Step {
             t,
             volts: [cmd.volts[0], cmd.volts[1]],
@@ -169,6 +197,7 @@ impl Controller {
             .unwrap_or_else(|p| p.into_inner())
             .reset();
         self.steps = 0;
+        self.last_t = None;
     }
 
     /// The current parameter estimate θ̂ (after the last step's update; the fixed estimate
