@@ -178,3 +178,9 @@ def test_the_lyapunov_column(cli, root, tmp_path):
     # No such V in voltage mode: empty in run.csv, NaN here.
     volt = amca.run(root / "scenarios/paper.toml", {"controller.mode": "voltage", "task.duration": 0.5})
     assert np.all(np.isnan(volt["lyapunov"]))
+
+
+def test_a_run_too_large_for_memory_is_refused_before_it_allocates():
+    # 1e6 s at 1 kHz: 1e9 rows; refused at once, with the decimation that fits.
+    with pytest.raises(ValueError, match="record.decimation="):
+        amca.run(None, {"task.duration": 1e6})

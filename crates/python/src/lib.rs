@@ -259,7 +259,22 @@ fn run<'py>(
     let sc = load_scenario(py, scenario, overrides)?.1;
     let n_theta = sc.n_theta();
     let decimation = sc.decimation();
-    let capacity = usize::try_from(sc.steps() / u64::from(decimation.max(1)) + 1).unwrap_or(0);
+    // The rows are held in memory: bounded as the CLI bounds run.csv (the same limit in
+    // bytes, here 8 per value), before anything is allocated.
+    let rows = sc.steps() / u64::from(decimation.max(1)) + 1;
+    let columns = sim::run_columns(n_theta).len() as u64;
+    let bytes = rows.saturating_mul(columns).saturating_mul(8);
+    let limit = study::output::MAX_OUTPUT_BYTES;
+    if bytes > limit {
+        let fits = (limit / (columns * 8).max(1)).max(1);
+        return Err(PyValueError::new_err(format!(
+            "the run would hold {rows} rows × {columns} columns ({:.1} GB) in memory; the limit is {:.1} GB: record fewer rows with record.decimation={}",
+            bytes as f64 / 1e9,
+            limit as f64 / 1e9,
+            sc.steps().div_ceil(fits).max(u64::from(decimation) + 1)
+        )));
+    }
+    let capacity = usize::try_from(rows).unwrap_or(0);
     let (names, cols, outcome) = py.detach(|| {
         let mut rec = Columns::new(n_theta, decimation, capacity);
         let outcome = scenario::run(&sc, &mut rec);
