@@ -184,3 +184,23 @@ def test_a_run_too_large_for_memory_is_refused_before_it_allocates():
     # 1e6 s at 1 kHz: 1e9 rows; refused at once, with the decimation that fits.
     with pytest.raises(ValueError, match="record.decimation="):
         amca.run(None, {"task.duration": 1e6})
+
+
+def test_overrides_nested_beyond_a_files_depth_are_an_error_not_a_crash():
+    deep = 1.0
+    for _ in range(30000):
+        deep = [deep]
+    with pytest.raises(amca.ScenarioError, match="nested deeper"):
+        amca.run(None, {"gains.k_p": deep})
+    table = 1.0
+    for _ in range(10000):
+        table = {"a": table}
+    with pytest.raises(amca.ScenarioError, match="nested deeper"):
+        amca.run(None, {"gains": table})
+
+    class Endless:
+        def tolist(self):
+            return Endless()
+
+    with pytest.raises(amca.ScenarioError, match="nested deeper"):
+        amca.run(None, {"gains.k_p": Endless()})

@@ -54,9 +54,17 @@ fn scenario_error(py: Python<'_>, e: &scenario::ScenarioError) -> PyErr {
 }
 
 /// A Python value (None excluded) as a TOML value: bool, int, float, str, sequences,
-/// dicts, and anything with `tolist()` (numpy arrays and scalars).
-fn to_toml(v: &Bound<'_, PyAny>, path: &str) -> PyResult<toml::Value> {
+/// dicts, and anything with `tolist()` (numpy arrays and scalars). Nested at most
+/// `scenario::input::MAX_NESTING` deep, as a scenario file is (a deeper value, or a
+/// `tolist()` that never ends, is an error, not a stack overflow).
+fn to_toml(v: &Bound<'_, PyAny>, path: &str, depth: usize) -> PyResult<toml::Value> {
     use toml::Value;
+    if depth > scenario::input::MAX_NESTING {
+        return Err(ScenarioError::new_err(format!(
+            "{path}: nested deeper than {} levels",
+            scenario::input::MAX_NESTING
+        )));
+    }
     if v.is_instance_of::<PyBool>() {
         return Ok(Value::Boolean(v.extract()?));
     }
@@ -73,19 +81,19 @@ fn to_toml(v: &Bound<'_, PyAny>, path: &str) -> PyResult<toml::Value> {
         return Ok(Value::String(s.extract::<String>()?));
     }
     if let Ok(d) = v.cast::<PyDict>() {
-        return Ok(Value::Table(to_table(d, path)?));
+        return Ok(Value::Table(to_table(d, path, depth + 1)?));
     }
     if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
         let mut out = Vec::new();
         for (i, item) in v.try_iter()?.enumerate() {
-            out.push(to_toml(&item?, &format!("{path}[{i}]"))?);
+            out.push(to_toml(&item?, &format!("{path}[{i}]"), depth + 1)?);
         }
         return Ok(Value::Array(out));
     }
     if v.hasattr("tolist")? {
         let plain = v.call_method0("tolist")?;
         if !plain.is(v) {
-            return to_toml(&plain, path);
+            return to_toml(&plain, path, depth + 1);
         }
     }
     Err(ScenarioError::new_err(format!(
@@ -95,7 +103,7 @@ fn to_toml(v: &Bound<'_, PyAny>, path: &str) -> PyResult<toml::Value> {
 }
 
 /// A Python dict (string keys) as a TOML table.
-fn to_table(d: &Bound<'_, PyDict>, path: &str) -> PyResult<toml::Table> {
+fn to_table(d: &Bound<'_, PyDict>, path: &str, depth: usize) -> PyResult<toml::Table> {
     let mut t = toml::Table::new();
     for (k, v) in d.iter() {
         let key: String = k
@@ -109,7 +117,7 @@ fn to_table(d: &Bound<'_, PyDict>, path: &str) -> PyResult<toml::Table> {
         if v.is_none() {
             continue; // None = the default
         }
-        t.insert(key, to_toml(&v, &sub)?);
+        t.insert(key, to_toml(&v, &sub, depth)?);
     }
     Ok(t)
 }
@@ -132,7 +140,7 @@ fn override_specs(overrides: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<String>>
                 .map_err(|_| ScenarioError::new_err("overrides: keys must be TOML paths (str)"))?;
             let value = match v.cast::<PyString>() {
                 Ok(s) => s.extract::<String>()?,
-                Err(_) => to_toml(&v, &path)?.to_string(),
+                Err(_) => to_toml(&v, &path, 0)?.to_string(),
             };
             out.push(format!("{path}={value}"));
         }
@@ -169,7 +177,7 @@ pub(crate) fn load_scenario(
         Some(s) if s.is_none() => from_text(""),
         Some(s) => {
             if let Ok(d) = s.cast::<PyDict>() {
-                let table = to_table(d, "")?;
+                let table = to_table(d, "", 0)?;
                 let text = toml::to_string(&table).map_err(|e| {
                     ScenarioError::new_err(format!("the dict cannot be written as TOML: {e}"))
                 })?;
