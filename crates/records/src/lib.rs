@@ -22,7 +22,7 @@
 //!   ([`read_complete`]): a folder without it, or whose files differ in size from what
 //!   it lists, holds an interrupted or concurrent write.
 //! - **only files are replaced**: a name that is a folder, a device node, a FIFO or a
-//!   socket is refused before anything changes (`--out /dev/full` is an error, not a
+//!   socket is refused before any file is renamed (`--out /dev/full` is an error, not a
 //!   device replaced by a file); a symlink is replaced itself, never followed (lock and
 //!   resumed partial files are opened with `O_NOFOLLOW`).
 //!
@@ -233,13 +233,14 @@ impl OutputDir {
             let bytes = tmp.as_file().metadata().map_err(io_at(&name))?.len();
             ready.push((name, bytes, tmp));
         }
-        // Before anything changes: a refused name leaves the folder as it was.
-        for (name, _, _) in &ready {
-            refuse_special(&self.dir.join(name)).map_err(io_at(name))?;
-        }
         match std::fs::remove_file(self.dir.join(MARKER_FILE)) {
             Err(e) if e.kind() != io::ErrorKind::NotFound => return Err(io_at(MARKER_FILE)(e)),
             _ => {}
+        }
+        // After the marker is gone (the folder no longer claims success), before any file
+        // is renamed: a name that is no file is refused.
+        for (name, _, _) in &ready {
+            refuse_special(&self.dir.join(name)).map_err(io_at(name))?;
         }
         let mut listed = Vec::with_capacity(ready.len() + grown.len());
         for (name, bytes, tmp) in ready {
