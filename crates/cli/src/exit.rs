@@ -58,7 +58,7 @@ impl Exit {
                 "the output could not be written (folder locked by another `amca`, disk full, permission)"
             }
             Exit::SafetyStop => {
-                "safety stop of the real-time runner (`amca drive`, see [docs/deploy.md](docs/deploy.md))"
+                "safety stop of the real-time runner, or SIGINT/SIGTERM/SIGHUP during `amca drive` (zero volts, the record committed; see [docs/deploy.md](docs/deploy.md))"
             }
         }
     }

@@ -80,11 +80,16 @@ enum Command {
     Sweep(sweep::SweepArgs),
     /// Merge the shard folders of one sweep into what the unsharded sweep writes.
     Merge(sweep::MergeArgs),
+    /// Write a new shared key for the robot link (mode 0600) to FILE, for `--key FILE` on
+    /// both sides of `amca drive` and `amca virtual-robot`.
+    Keygen(rt::KeygenArgs),
     /// Serve a scenario's true plant and camera in real time over UDP (the robot side of
-    /// `amca drive`; protocol in docs/deploy.md), with optional fault injection.
+    /// `amca drive`; protocol in docs/deploy.md), with optional fault injection; with
+    /// --out, its own record robot.csv.
     VirtualRobot(rt::VirtualRobotArgs),
     /// Drive a robot over UDP with the scenario's controller in real time; write run.csv and
-    /// summary.json (with timing) to --out. Exit code 5 on a safety stop.
+    /// summary.json (with timing) to --out. Exit code 5 on a safety stop or a signal
+    /// (SIGINT, SIGTERM, SIGHUP: zero volts, the session stopped, the record committed).
     Drive(rt::DriveArgs),
     /// Track the target's centroid (spec 5.2) through image files; write CSV
     /// index,file,u,v,area,status.
@@ -175,6 +180,7 @@ fn main() -> ExitCode {
         Command::Model(args) => model::model(&args),
         Command::Sweep(args) => sweep::sweep(&args),
         Command::Merge(args) => sweep::merge(&args),
+        Command::Keygen(args) => rt::keygen(&args),
         Command::VirtualRobot(args) => rt::virtual_robot(&args),
         Command::Drive(args) => rt::drive(&args),
         Command::Track(args) => track::track(&args),

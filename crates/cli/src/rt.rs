@@ -3,19 +3,72 @@
 
 use crate::Failure;
 use ::rt::virtual_robot::{FaultInjection, RobotConfig};
-use ::rt::{Loaded, RunReport, Runner, UdpRobot};
+use ::rt::{Key, Loaded, RunReport, Runner, UdpRobot};
 use std::net::{SocketAddr, ToSocketAddrs, UdpSocket};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
+/// `amca keygen`.
+#[derive(clap::Args)]
+pub struct KeygenArgs {
+    /// The key file to create (refused if it exists).
+    file: PathBuf,
+}
+
+/// Writes a new key file.
+pub fn keygen(a: &KeygenArgs) -> Result<(), Failure> {
+    Key::write_new(&a.file).map_err(|e| match e {
+        ::rt::KeyError::Io { ref source, .. }
+            if source.kind() == std::io::ErrorKind::AlreadyExists =>
+        {
+            Failure::input(format!(
+                "{}: exists; a key is never replaced (remove it, or choose another name)",
+                a.file.display()
+            ))
+        }
+        e => Failure::output(e),
+    })?;
+    println!(
+        "wrote {} (mode 0600): give it to both sides with --key {}",
+        a.file.display(),
+        a.file.display()
+    );
+    Ok(())
+}
+
+/// The link's key: `--key FILE`, or none (loopback only, with a warning). `addr` is the
+/// address served or driven.
+fn link_key(key: Option<&Path>, addr: &SocketAddr, flag: &str) -> Result<Key, Failure> {
+    match key {
+        Some(path) => Key::load(path).map_err(Failure::input),
+        None if ::rt::allowed_without_key(addr) => {
+            eprintln!(
+                "warning: no --key: the link to {addr} is not authenticated (any local process may join it); loopback only. `amca keygen FILE`, then --key FILE on both sides."
+            );
+            Ok(Key::LOOPBACK)
+        }
+        None => Err(Failure::input(format!(
+            "{flag} {addr}: not a loopback address, and no --key: a link off this machine needs a shared key (`amca keygen FILE`, then --key FILE on both sides)"
+        ))),
+    }
+}
+
 /// `amca virtual-robot`.
 #[derive(clap::Args)]
 pub struct VirtualRobotArgs {
-    /// The scenario file (TOML; a `[runtime]` section is ignored here).
+    /// The scenario file (TOML; of its `[runtime]` section only `robot_timeout_periods`, the
+    /// robot's own watchdog, is read here).
     scenario: PathBuf,
     /// UDP address to serve on, e.g. 127.0.0.1:49152.
     #[arg(long)]
     listen: String,
+    /// The link's shared key (`amca keygen`); without it, loopback only.
+    #[arg(long, value_name = "FILE")]
+    key: Option<PathBuf>,
+    /// Output folder for the robot's own record: robot.csv (one row per control period) and
+    /// robot.json (what it saw), committed when the session ends.
+    #[arg(long)]
+    out: Option<PathBuf>,
     /// Override a scenario value by its TOML path.
     #[arg(long = "set", value_name = "PATH=VALUE")]
     set: Vec<String>,
@@ -60,6 +113,9 @@ pub struct DriveArgs {
     /// The robot's UDP address.
     #[arg(long)]
     robot: String,
+    /// The link's shared key (`amca keygen`); without it, loopback only.
+    #[arg(long, value_name = "FILE")]
+    key: Option<PathBuf>,
     /// Robot time to run, s (default: the scenario's duration).
     #[arg(long)]
     duration: Option<f64>,
@@ -127,17 +183,32 @@ pub fn virtual_robot(a: &VirtualRobotArgs) -> Result<(), Failure> {
     if idle <= 0.0 {
         return Err(Failure::input("--idle-timeout must be > 0"));
     }
+    let addr = address(&a.listen, "--listen")?;
+    let key = link_key(a.key.as_deref(), &addr, "--listen")?;
+    // the robot's own record, as `amca run` writes a folder: locked while written
+    let folder = a
+        .out
+        .as_deref()
+        .map(records::OutputDir::lock)
+        .transpose()
+        .map_err(Failure::output)?;
     let config = RobotConfig {
         faults,
+        key,
         idle_timeout: Duration::from_secs_f64(idle),
         max_duration: 86_400.0,
         zero_latency: a.zero_latency,
         realtime: a.realtime,
         cpu: None,
+        record: folder.is_some(),
     };
-    let addr = address(&a.listen, "--listen")?;
     let socket = UdpSocket::bind(addr)
         .map_err(|e| Failure::input(format!("cannot listen on {addr}: {e}")))?;
+    if addr.ip().is_unspecified() {
+        eprintln!(
+            "note: listening on every interface ({addr}); only holders of the key can open a session"
+        );
+    }
     eprintln!(
         "virtual robot on {addr}: h = {} ms, {} Hz camera; waiting for a controller",
         l.scenario.period() * 1e3,
@@ -147,6 +218,25 @@ pub fn virtual_robot(a: &VirtualRobotArgs) -> Result<(), Failure> {
     let report = ::rt::virtual_robot::serve(&l.scenario, &socket, pipeline, &config)
         .map_err(Failure::simulation)?;
     let json = serde_json::to_string_pretty(&report).map_err(Failure::simulation)?;
+    if let (Some(folder), Some(out)) = (folder, a.out.as_deref()) {
+        let staged = vec![
+            folder
+                .create_with(
+                    "robot.csv",
+                    ::rt::virtual_robot::robot_csv(&report.rows).as_bytes(),
+                )
+                .map_err(Failure::output)?,
+            folder
+                .create_with("robot.json", format!("{json}\n").as_bytes())
+                .map_err(Failure::output)?,
+        ];
+        folder.commit(staged).map_err(Failure::output)?;
+        eprintln!(
+            "wrote {} and {}",
+            out.join("robot.csv").display(),
+            out.join("robot.json").display()
+        );
+    }
     println!("{json}");
     Ok(())
 }
@@ -229,17 +319,23 @@ pub fn drive(a: &DriveArgs) -> Result<(), Failure> {
         )));
     }
     let addr = address(&a.robot, "--robot")?;
+    let key = link_key(a.key.as_deref(), &addr, "--robot")?;
     // the output folder as `amca run` writes one: locked while written, committed together
     let folder = records::OutputDir::lock(&a.out).map_err(Failure::output)?;
-    let mut hw = UdpRobot::connect(addr)
+    // SIGINT, SIGTERM, SIGHUP: the runner stops at its next step (zero volts, STOP), and the
+    // record below is committed.
+    let interrupt = ::rt::signals::install()
+        .map_err(|e| Failure::input(format!("cannot install the signal handlers: {e}")))?;
+    let mut hw = UdpRobot::connect(addr, key)
         .map_err(|e| Failure::input(format!("cannot open a UDP socket to {addr}: {e}")))?;
     let mut servo = l
         .scenario
         .servo()
         .map_err(|e| Failure::input(format!("cannot build the controller: {e}")))?;
     let start = Instant::now();
-    let report =
-        Runner::new(l.runtime().clone(), &l.scenario, duration).run(&mut hw, servo.as_mut());
+    let report = Runner::new(l.runtime().clone(), &l.scenario, duration)
+        .interrupted_by(interrupt)
+        .run(&mut hw, servo.as_mut());
     let wall = start.elapsed().as_secs_f64();
     // run.csv, the columns of `amca run` (yt and tau are NaN: the controller does not see them).
     let mut rec = sim::CsvRecorder::new(Vec::new(), l.scenario.n_theta(), l.scenario.decimation());
@@ -276,8 +372,16 @@ pub fn drive(a: &DriveArgs) -> Result<(), Failure> {
     );
     let f = report.faults;
     println!(
-        "datagrams: {} received, {} accepted, {} lost, {} stale, {} malformed, {} wrong version",
-        f.received, f.accepted, f.lost, f.stale, f.malformed, f.wrong_version
+        "datagrams: {} received, {} accepted, {} lost, {} stale, {} out of window, {} unauthenticated, {} of another session, {} malformed, {} wrong version",
+        f.received,
+        f.accepted,
+        f.lost,
+        f.stale,
+        f.out_of_window,
+        f.unauthenticated,
+        f.wrong_session,
+        f.malformed,
+        f.wrong_version
     );
     println!(
         "wrote {} and {}",

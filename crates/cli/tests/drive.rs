@@ -40,10 +40,12 @@ impl Drop for Robot {
     }
 }
 
+/// The robot process, with a lenient own watchdog (100 periods) unless `extra` sets one.
 fn robot(addr: &str, extra: &[&str]) -> Robot {
     let child = Command::new(env!("CARGO_BIN_EXE_amca"))
         .args(["virtual-robot", &paper(), "--listen", addr, "--realtime"])
         .args(["--idle-timeout", "3"])
+        .args(["--set", "runtime.robot_timeout_periods=100"])
         .args(extra)
         .stdout(Stdio::null())
         .stderr(Stdio::null())
@@ -56,12 +58,16 @@ fn robot(addr: &str, extra: &[&str]) -> Robot {
 /// `amca drive` of the paper scenario with a lenient hardware watchdog (50 periods: the
 /// shared test machine can starve even a real-time process for a few ms).
 fn drive(addr: &str, out: &std::path::Path, duration: &str) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_amca"))
-        .args(["drive", &paper(), "--robot", addr, "--duration", duration])
+    drive_cmd(addr, out, duration, &[]).output().unwrap()
+}
+
+fn drive_cmd(addr: &str, out: &std::path::Path, duration: &str, extra: &[&str]) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_amca"));
+    c.args(["drive", &paper(), "--robot", addr, "--duration", duration])
         .args(["--set", "runtime.hardware_timeout_periods=50"])
         .args(["--out", out.to_str().unwrap()])
-        .output()
-        .unwrap()
+        .args(extra);
+    c
 }
 
 fn summary(dir: &std::path::Path) -> serde_json::Value {
@@ -128,11 +134,11 @@ fn killing_the_robot_process_is_a_safety_stop_with_exit_code_5() {
 fn a_bad_runtime_section_is_bad_input() {
     let dir = tmp("bad");
     let sc = dir.join("bad.toml");
-    std::fs::write(&sc, "[runtime]\nmax_joint_speed = -1.0\n").unwrap();
+    std::fs::write(&sc, "[runtime]\nstop_joint_speed = -1.0\n").unwrap();
     let o = Command::new(env!("CARGO_BIN_EXE_amca"))
         .args(["drive", sc.to_str().unwrap(), "--robot", "127.0.0.1:9"])
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("runtime.max_joint_speed"));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("runtime.stop_joint_speed"));
 }

@@ -3,6 +3,9 @@
 //! grabber; everything else (the period, the law, the limits, the statistics) is the
 //! runner's.
 //!
+//! The arm's side must also stop on its own: zero the command after
+//! `runtime.robot_timeout_periods` periods without one, latched (docs/deploy.md).
+//!
 //! Runs as is against a stand-in that holds the arm still: `cargo run -p rt --example
 //! skeleton`.
 

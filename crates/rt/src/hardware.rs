@@ -30,20 +30,40 @@ pub struct Frame {
 pub struct FaultCounters {
     /// Datagrams (or readings) received.
     pub received: u64,
-    /// Accepted (well-formed and newer than the last accepted).
+    /// Accepted (authenticated, of the session and newer than the last accepted).
     pub accepted: u64,
-    /// Dropped: wrong size, magic, kind, checksum or a non-finite value.
+    /// Dropped: wrong size, magic or kind, or a non-finite value.
     pub malformed: u64,
     /// Dropped: another protocol version.
     pub wrong_version: u64,
-    /// Dropped: a sequence number not newer than the last accepted (late or duplicated).
+    /// Dropped: a MAC that is not the key's (forged, corrupted, or of an old session).
+    pub unauthenticated: u64,
+    /// Dropped: authenticated, but of another session number.
+    pub wrong_session: u64,
+    /// Dropped: a sequence number not newer than the last accepted (late, duplicated or
+    /// replayed).
     pub stale: u64,
+    /// Dropped: a sequence number more than `protocol::SEQ_WINDOW` ahead.
+    pub out_of_window: u64,
     /// Sequence numbers never seen (gaps): lost on the way.
     pub lost: u64,
     /// Receive errors (e.g. ICMP port unreachable when the robot is gone).
     pub recv_errors: u64,
     /// Send errors.
     pub send_errors: u64,
+}
+
+impl FaultCounters {
+    /// Counts a dropped datagram by its cause.
+    pub fn dropped(&mut self, e: crate::protocol::DecodeError) {
+        use crate::protocol::DecodeError as D;
+        match e {
+            D::Version => self.wrong_version += 1,
+            D::Unauthenticated => self.unauthenticated += 1,
+            D::Session => self.wrong_session += 1,
+            D::Size | D::Magic | D::Kind | D::NonFinite => self.malformed += 1,
+        }
+    }
 }
 
 /// A fault the hardware reports (an amplifier trip, a dead link): the runner stops.

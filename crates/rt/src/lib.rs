@@ -6,9 +6,11 @@
 //! accumulated drift; sleep, then a short spin), real-time scheduling, memory locking and
 //! CPU pinning when the process is allowed to ([`RealtimeSetup`] records what was
 //! granted), the safety limits and watchdogs of a `[runtime]` section
-//! ([`scenario::RuntimeSection`]), timing statistics in constant memory ([`Timing`]), a UDP protocol
-//! ([`protocol`]) with its controller side ([`UdpRobot`]) and a virtual robot
-//! ([`virtual_robot::serve`]) that integrates the scenario's true plant in real time.
+//! ([`scenario::RuntimeSection`]) in a core without I/O ([`core`], driven on a [`Clock`]:
+//! tests run it on a [`VirtualClock`]), timing statistics in constant memory ([`Timing`]),
+//! an authenticated UDP protocol ([`protocol`], a shared [`Key`]) with its controller side
+//! ([`UdpRobot`]) and a virtual robot ([`virtual_robot::serve`]) that integrates the
+//! scenario's true plant in real time and stops on its own when its controller goes quiet.
 //!
 //! ## Example
 //!
@@ -22,7 +24,7 @@
 //!     let pipeline = Box::new(sim::GeometricPipeline::new(0.0, false, 0));
 //!     rt::virtual_robot::serve(&sc, &socket, pipeline, &Default::default())
 //! });
-//! let mut robot = rt::UdpRobot::connect(addr).unwrap();
+//! let mut robot = rt::UdpRobot::connect(addr, rt::Key::LOOPBACK).unwrap();
 //! let mut servo = scenario.servo().unwrap();
 //! let report = rt::Runner::new(scenario.runtime().clone(), &scenario, 1.0).run(&mut robot, servo.as_mut());
 //! assert!(report.stop.is_none());
@@ -30,17 +32,24 @@
 //! ```
 
 mod config;
+pub mod core;
 mod hardware;
+mod key;
 mod os;
 pub mod protocol;
 mod runner;
+pub mod signals;
 mod timing;
 mod udp;
 pub mod virtual_robot;
 
 pub use config::Loaded;
+pub use core::MAX_RECORDED_STEPS;
 pub use hardware::{FaultCounters, Frame, Hardware, HardwareError, Joints};
+pub use key::{Key, KeyError};
 pub use os::{RealtimeSetup, make_normal, make_realtime};
-pub use runner::{MAX_RECORDED_STEPS, RunReport, Runner, SafetyStop, StopCause, sleep_until};
+pub use runner::{
+    Clock, MonotonicClock, RunReport, Runner, SafetyStop, StopCause, VirtualClock, sleep_until,
+};
 pub use timing::{Histogram, Stats, Timing};
-pub use udp::UdpRobot;
+pub use udp::{LinkError, UdpRobot, allowed_without_key};

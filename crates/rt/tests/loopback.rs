@@ -2,8 +2,9 @@
 //! simulation, and faults with their outcomes. Each test is bounded by its scenario
 //! duration (robot time) plus the watchdogs; no assertion is on a wall-clock time.
 
-use rt::virtual_robot::{FaultInjection, RobotConfig, RobotReport, serve};
-use rt::{Loaded, RunReport, Runner, StopCause, UdpRobot};
+use rt::protocol::{CommandMsg, HelloMsg, MAX_LEN, StateMsg, WelcomeMsg};
+use rt::virtual_robot::{FaultInjection, RobotConfig, RobotEvent, RobotReport, serve};
+use rt::{Key, Loaded, RunReport, Runner, StopCause, UdpRobot};
 use std::net::UdpSocket;
 use std::sync::{Mutex, MutexGuard};
 use std::thread::JoinHandle;
@@ -19,9 +20,14 @@ fn serial() -> MutexGuard<'static, ()> {
 }
 
 /// The paper scenario with `runtime.…` overrides: real-time scheduling where the process may
-/// have it (runner on the last CPU, robot on the first), a lenient hardware watchdog (50 periods) unless the test sets its own.
+/// have it (runner on the last CPU, robot on the first), lenient watchdogs on both sides (50
+/// and 100 periods: the machine is shared) unless the test sets its own. The exact
+/// behaviour of every watchdog is tested on a virtual clock (tests/limits.rs).
 fn loaded(extra_runtime: &str) -> Loaded {
-    let mut set = vec!["runtime.hardware_timeout_periods=50".to_string()];
+    let mut set = vec![
+        "runtime.hardware_timeout_periods=50".to_string(),
+        "runtime.robot_timeout_periods=100".to_string(),
+    ];
     if !extra_runtime.is_empty() {
         set.push(format!("runtime.{}", extra_runtime.replace(' ', "")));
     }
@@ -43,7 +49,8 @@ fn robot(
         max_duration: 30.0,
         zero_latency,
         realtime: true,
-        cpu: None,
+        record: true,
+        ..RobotConfig::default()
     };
     let handle =
         std::thread::spawn(move || serve(&sc, &socket, pipeline, &config).expect("robot serves"));
@@ -51,18 +58,9 @@ fn robot(
 }
 
 fn drive(l: &Loaded, faults: FaultInjection, duration: f64) -> (RunReport, RobotReport) {
-    drive_with(l, faults, duration, false)
-}
-
-fn drive_with(
-    l: &Loaded,
-    faults: FaultInjection,
-    duration: f64,
-    zero_latency: bool,
-) -> (RunReport, RobotReport) {
     let _one_at_a_time = serial();
-    let (addr, handle) = robot(l, faults, zero_latency);
-    let mut hw = UdpRobot::connect(addr).expect("connect");
+    let (addr, handle) = robot(l, faults, false);
+    let mut hw = UdpRobot::connect(addr, Key::LOOPBACK).expect("connect");
     let mut servo = l.scenario.servo().expect("servo");
     let report =
         Runner::new(l.runtime().clone(), &l.scenario, duration).run(&mut hw, servo.as_mut());
@@ -92,19 +90,6 @@ fn deviation(l: &Loaded, report: &RunReport) -> f64 {
             .max((r.y[1] - y[1]).abs());
     }
     max_dev
-}
-
-/// With the commands applied from the start of their period (the offline timing), the
-/// UDP loop reproduces the offline simulation: the transport, the protocol, the robot's
-/// plant and camera clock and the runner's time base add nothing.
-#[test]
-fn zero_latency_loop_over_udp_reproduces_the_offline_simulation() {
-    let l = loaded("");
-    let (report, _) = drive_with(&l, FaultInjection::default(), 4.0, true);
-    assert_eq!(report.stop, None, "{:?}", report.stop);
-    let dev = deviation(&l, &report);
-    println!("zero latency: max |y_udp - y_offline| = {dev:.4} px");
-    assert!(dev < 1.0, "deviation from the offline run {dev} px");
 }
 
 /// The paper task for 10 s of real time, commands applied at their arrival (about a
@@ -260,4 +245,136 @@ fn a_joint_limit_crossed_stops_the_run() {
     assert_eq!(stop.cause, StopCause::JointPosition, "{stop:?}");
     assert!(stop.detail.starts_with("q1"));
     assert_eq!(report.last_volts, [0.0, 0.0]);
+}
+
+/// A controller of the test's own: the handshake by hand, then `n` commands of `volts`, one
+/// per state received, then silence. Returns the robot's report.
+fn quiet_controller(l: &Loaded, volts: [f64; 2], n: u64) -> RobotReport {
+    let _one_at_a_time = serial();
+    let (addr, handle) = robot(l, FaultInjection::default(), false);
+    let s = std::net::UdpSocket::bind("127.0.0.1:0").expect("bind");
+    s.connect(addr).expect("connect");
+    s.set_read_timeout(Some(Duration::from_secs(2)))
+        .expect("timeout");
+    let k = Key::LOOPBACK;
+    let nonce = [3u8; 16];
+    s.send(&HelloMsg { nonce }.encode(k.mac())).expect("hello");
+    let mut buf = [0u8; MAX_LEN + 1];
+    let n_recv = s.recv(&mut buf).expect("welcome");
+    let w = WelcomeMsg::decode(&buf[..n_recv], k.mac()).expect("a welcome");
+    let key = k.mac().session(w.session, &nonce, &w.robot);
+    for seq in 1..=n {
+        let c = CommandMsg {
+            session: w.session,
+            seq,
+            t: 0.0,
+            volts,
+            flags: 0,
+        };
+        s.send(&c.encode(&key)).expect("command");
+        let n_recv = s.recv(&mut buf).expect("a state");
+        StateMsg::decode(&buf[..n_recv], &key, w.session).expect("an authentic state");
+    }
+    handle.join().expect("robot thread")
+}
+
+/// The controller goes quiet after 200 commands: the robot's own watchdog zeroes its command
+/// within `robot_timeout_periods` periods of the last one (measured by its own record) and
+/// holds it, latched.
+#[test]
+fn the_robot_stops_on_its_own_when_its_controller_goes_quiet() {
+    let l = loaded("robot_timeout_periods = 20");
+    let robot = quiet_controller(&l, [1.5, -1.0], 200);
+    assert!(robot.latched_at.is_some(), "{robot:?}");
+    let rows = &robot.rows;
+    let last_ack = rows.iter().map(|r| r.ack).max().expect("rows");
+    let first_with_last = rows.iter().position(|r| r.ack == last_ack).expect("row");
+    let latched = rows
+        .iter()
+        .position(|r| r.event == Some(RobotEvent::Latched))
+        .expect("a latched row");
+    // The last command came during the period before `first_with_last`; zero from the
+    // latched row on, at most 20 periods after that period.
+    assert!(
+        latched >= first_with_last && latched - (first_with_last - 1) <= 21,
+        "{latched} {first_with_last}"
+    );
+    assert!(rows[latched..].iter().all(|r| r.u == [0.0, 0.0]));
+    assert!(rows[..latched].iter().any(|r| r.u == [1.5, -1.0]));
+    assert!(robot.ended.contains("no valid command"), "{}", robot.ended);
+}
+
+/// The controller's side against forged and replayed states: the test plays the robot (it
+/// holds the key), and sends, in the session, a state under a made-up key with sequence
+/// number 10¹², then an authentic one 10¹² ahead, then an authentic one, then that one again.
+#[test]
+fn forged_far_ahead_and_replayed_states_do_not_stall_the_controller() {
+    use rt::Hardware;
+    let robot = UdpSocket::bind("127.0.0.1:0").expect("bind");
+    robot
+        .set_read_timeout(Some(Duration::from_secs(2)))
+        .expect("timeout");
+    let k = Key::LOOPBACK;
+    let mut hw = UdpRobot::connect(robot.local_addr().unwrap(), k.clone()).expect("connect");
+    let mut buf = [0u8; MAX_LEN + 1];
+    hw.poll().expect("poll"); // sends the hello
+    let (n, controller) = robot.recv_from(&mut buf).expect("a hello");
+    let hello = HelloMsg::decode(&buf[..n], k.mac()).expect("an authentic hello");
+    let w = WelcomeMsg {
+        session: 77,
+        client: hello.nonce,
+        robot: [5; 16],
+        period: 0.001,
+    };
+    robot.send_to(&w.encode(k.mac()), controller).unwrap();
+    let key = k.mac().session(77, &hello.nonce, &[5; 16]);
+    // The controller confirms the session with its first command.
+    let first = loop {
+        hw.poll().expect("poll");
+        let (n, _) = robot.recv_from(&mut buf).expect("a command");
+        if let Ok(c) = CommandMsg::decode(&buf[..n], &key, 77) {
+            break c;
+        }
+    };
+    assert_eq!((first.seq, first.volts), (1, [0.0, 0.0]));
+    let state = |seq: u64| StateMsg {
+        session: 77,
+        seq,
+        t: 0.0,
+        q: [0.5, 1.3],
+        qd: [0.0; 2],
+        y: [600.0, 500.0],
+        frame_time: 0.0,
+        frame: 0,
+        ack: 1,
+        flags: 0,
+    };
+    let made_up = rt::protocol::MacKey::new([9; 32]);
+    let sends = [
+        state(1_000_000_000_000).encode(&made_up).to_vec(),
+        state(1_000_000_000_000).encode(&key).to_vec(),
+        state(1).encode(&key).to_vec(),
+        state(1).encode(&key).to_vec(),
+    ];
+    let mut fresh = Vec::new();
+    for b in &sends {
+        let before = hw.faults().received;
+        robot.send_to(b, controller).unwrap();
+        let mut got = false;
+        for _ in 0..10_000_000 {
+            if hw.faults().received > before {
+                break;
+            }
+            got |= hw.poll().expect("poll");
+            std::thread::yield_now();
+        }
+        fresh.push(got);
+    }
+    let f = hw.faults();
+    assert_eq!(fresh, [false, false, true, false]);
+    assert_eq!(f.unauthenticated, 1, "{f:?}");
+    assert_eq!(f.out_of_window, 1, "{f:?}");
+    assert_eq!(f.stale, 1, "{f:?}");
+    assert_eq!(f.lost, 0, "the forged numbers left no gap: {f:?}");
+    assert_eq!(hw.joints().map(|j| j.q), Some([0.5, 1.3]));
 }

@@ -19,13 +19,18 @@ pub struct RuntimeSection {
     pub q_min: [f64; 2],
     /// Upper joint position limits, rad.
     pub q_max: [f64; 2],
-    /// |q̇_i| allowed, rad/s.
-    pub max_joint_speed: f64,
+    /// |q̇_i| above which the runner stops the robot, rad/s (a safety stop; not
+    /// `limits.max_joint_speed`, the simulation's divergence guard).
+    pub stop_joint_speed: f64,
     /// Camera watchdog: a frame older than this many camera periods (beyond the scenario's
     /// latency) stops the run.
     pub camera_timeout_frames: f64,
     /// Hardware watchdog: this many control periods without a new joint reading stop the run.
     pub hardware_timeout_periods: u64,
+    /// The robot's own watchdog (the virtual robot, and what docs/deploy.md asks of a real
+    /// arm's side): after this many control periods without a valid command the robot
+    /// commands zero volts and latches the stop until a new session.
+    pub robot_timeout_periods: u64,
     /// Singularity guard: |sin q₂| below this stops the run (the Jacobian loses rank at 0).
     pub min_abs_sin_q2: f64,
     /// Try SCHED_FIFO, mlockall and CPU pinning (each recorded as granted or refused).
@@ -47,9 +52,10 @@ impl Default for RuntimeSection {
             max_slew: 20_000.0,
             q_min: [-3.2, -3.2],
             q_max: [3.2, 3.2],
-            max_joint_speed: 10.0,
+            stop_joint_speed: 10.0,
             camera_timeout_frames: 5.0,
             hardware_timeout_periods: 5,
+            robot_timeout_periods: 5,
             min_abs_sin_q2: 0.05,
             realtime: true,
             priority: 80,
@@ -71,7 +77,7 @@ impl RuntimeSection {
         }
         for (key, v) in [
             ("max_slew", self.max_slew),
-            ("max_joint_speed", self.max_joint_speed),
+            ("stop_joint_speed", self.stop_joint_speed),
         ] {
             if v.is_nan() || v <= 0.0 {
                 r.bad(key, format_args!("{v}: must be > 0 (or inf for no limit)"));
@@ -100,12 +106,13 @@ impl RuntimeSection {
                 format_args!("{c}: must be finite and >= 1"),
             );
         }
-        let h = self.hardware_timeout_periods;
-        if !(1..=10_000).contains(&h) {
-            r.bad(
-                "hardware_timeout_periods",
-                format_args!("{h}: must be in 1..=10000"),
-            );
+        for (key, n) in [
+            ("hardware_timeout_periods", self.hardware_timeout_periods),
+            ("robot_timeout_periods", self.robot_timeout_periods),
+        ] {
+            if !(1..=10_000).contains(&n) {
+                r.bad(key, format_args!("{n}: must be in 1..=10000"));
+            }
         }
         let s = self.min_abs_sin_q2;
         if !(0.0..1.0).contains(&s) {

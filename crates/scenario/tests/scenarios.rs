@@ -235,7 +235,7 @@ fn runtime_is_a_section_like_the_others() {
     )
     .summary;
     let b = run(
-        &Scenario::from_toml("task.duration = 0.2\n[runtime]\nmax_joint_speed = 1e-3").unwrap(),
+        &Scenario::from_toml("task.duration = 0.2\n[runtime]\nstop_joint_speed = 1e-3").unwrap(),
         &mut (),
     )
     .summary;
