@@ -55,6 +55,13 @@ timeout 300 "$AMCA" sweep sweeps/calibration.toml --out "$WORK/sweep" >/dev/null
 timeout 120 "$AMCA" view "$WORK/paper" --out "$WORK/paper.html"
 timeout 120 "$AMCA" view "$WORK/paper" "$WORK/ideal" --out "$WORK/two.html"
 timeout 120 "$AMCA" view "$WORK/sweep" --out "$WORK/sweep.html"
+# Hostile names (issue #23's viewer findings): a placeholder plus markup, and a comment
+# opener before a script tag, as run folder names; the page must treat them as text.
+HOSTILE_A="$WORK/{{DATA}}<img src=x onerror=window.__pwned=1>"
+HOSTILE_B="$WORK/<!--<script>"
+cp -r "$WORK/paper" "$HOSTILE_A"
+cp -r "$WORK/ideal" "$HOSTILE_B"
+timeout 120 "$AMCA" view "$HOSTILE_A" "$HOSTILE_B" --out "$WORK/hostile.html"
 
 mkdir -p target/browser
 export AMCA_PAGE="$WORK/paper.html"
@@ -62,6 +69,7 @@ export AMCA_RUN_CSV="$WORK/paper/run.csv"
 export AMCA_TWO_PAGE="$WORK/two.html"
 export AMCA_SWEEP_PAGE="$WORK/sweep.html"
 export AMCA_SWEEP_CSV="$WORK/sweep/runs.csv"
+export AMCA_HOSTILE_PAGE="$WORK/hostile.html"
 export AMCA_SHOTS="$ROOT/target/browser"
 export AMCA_CHROMIUM=/usr/bin/chromium
 

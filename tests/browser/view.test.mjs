@@ -3,6 +3,8 @@
 //   AMCA_PAGE, AMCA_RUN_CSV      the paper run's page and its run.csv
 //   AMCA_TWO_PAGE                the paper and ideal-camera runs on one page
 //   AMCA_SWEEP_PAGE, AMCA_SWEEP_CSV  the calibration sweep's page and its runs.csv
+//   AMCA_HOSTILE_PAGE            two runs in folders named "{{DATA}}<img src=x onerror=…>"
+//                                and "<!--<script>"
 //   AMCA_SHOTS                   where screenshots go (target/browser)
 //   AMCA_CHROMIUM                the browser (/usr/bin/chromium)
 import { test, before, after } from "node:test";
@@ -24,6 +26,7 @@ const TWO_PAGE = env("AMCA_TWO_PAGE");
 const SWEEP_PAGE = env("AMCA_SWEEP_PAGE");
 const SWEEP_CSV = env("AMCA_SWEEP_CSV");
 const SHOTS = env("AMCA_SHOTS");
+const HOSTILE_PAGE = env("AMCA_HOSTILE_PAGE");
 const STEP = 30_000; // ms, the limit of every single browser step
 
 // Tolerances of the 5 s check. The page keeps every 4th..5th step of the run (2 500 of
@@ -284,5 +287,21 @@ test("two runs overlaid: both arms drawn, each can be hidden", async () => {
   const covered = Math.hypot(r1.q1 - r.q1, r1.q2 - r.q2) < 0.01;
   if (!covered) assert.notDeepEqual(after, before);
   assert.deepEqual(errors, []);
+  await page.close();
+});
+
+test("run names that hold markup, a placeholder or a comment opener stay text: no script runs, the page works", async () => {
+  const { page, errors, network } = await open(HOSTILE_PAGE);
+  assert.deepEqual(errors, [], `page errors: ${errors.join("; ")}`);
+  assert.deepEqual(network, []);
+  assert.equal(await page.evaluate(() => window.__pwned), undefined, "the onerror handler ran");
+  assert.equal(await page.locator("img").count(), 0, "an <img> element was made from a name");
+  const title = await page.title();
+  assert.ok(title.includes("{{DATA}}<img src=x onerror=window.__pwned=1>"), `title: ${title}`);
+  const text = await page.evaluate(() => document.body.innerText);
+  assert.ok(text.includes("<!--<script>"), "the second run's name is shown as text");
+  const ink = await inkShare(page, "canvas");
+  assert.ok(ink.share > 0.01, "the plots are drawn");
+  await page.screenshot({ path: path.join(SHOTS, "hostile-names.png") });
   await page.close();
 });
