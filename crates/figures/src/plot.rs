@@ -465,14 +465,36 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
         let chart = builder
             .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
             .map_err(err)?;
-        fill(chart, p, legend, &entries, x0, x1, |v| v.max(lo), |v| v)?;
+        let axis = AxisY {
+            range: (y0, y1),
+            log: true,
+        };
+        fill(
+            chart,
+            p,
+            legend,
+            &entries,
+            x0,
+            x1,
+            axis,
+            |v| v.max(lo),
+            |v| v,
+        )?;
     } else if p.invert_y {
         // An inverted axis is drawn as −y with labels negated back.
         let chart = builder.build_cartesian_2d(x0..x1, -y1..-y0).map_err(err)?;
-        fill(chart, p, legend, &entries, x0, x1, |v| -v, |v| -v)?;
+        let axis = AxisY {
+            range: (-y1, -y0),
+            log: false,
+        };
+        fill(chart, p, legend, &entries, x0, x1, axis, |v| -v, |v| -v)?;
     } else {
         let chart = builder.build_cartesian_2d(x0..x1, y0..y1).map_err(err)?;
-        fill(chart, p, legend, &entries, x0, x1, |v| v, |v| v)?;
+        let axis = AxisY {
+            range: (y0, y1),
+            log: false,
+        };
+        fill(chart, p, legend, &entries, x0, x1, axis, |v| v, |v| v)?;
     }
     if let Some(la) = legend_area {
         let font = ("sans-serif", 15).into_font().color(&BLACK);
@@ -504,9 +526,84 @@ fn swatch_segments(stroke: Stroke) -> [(i32, i32); 5] {
     }
 }
 
+/// A chart's y axis: its range in axis values, and whether it is logarithmic.
+#[derive(Debug, Clone, Copy)]
+struct AxisY {
+    range: (f64, f64),
+    log: bool,
+}
+
+impl AxisY {
+    /// An axis value in a coordinate that is linear on the page.
+    fn linear(&self, v: f64) -> f64 {
+        if self.log { v.log10() } else { v }
+    }
+    fn unlinear(&self, v: f64) -> f64 {
+        if self.log { 10f64.powf(v) } else { v }
+    }
+}
+
+/// The part of the segment a–b inside the box (Liang–Barsky), if any.
+fn clip_segment(
+    a: (f64, f64),
+    b: (f64, f64),
+    bx: (f64, f64),
+    by: (f64, f64),
+) -> Option<((f64, f64), (f64, f64))> {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for (p, q) in [
+        (-dx, a.0 - bx.0),
+        (dx, bx.1 - a.0),
+        (-dy, a.1 - by.0),
+        (dy, by.1 - a.1),
+    ] {
+        if p == 0.0 {
+            if q < 0.0 {
+                return None;
+            }
+        } else {
+            let r = q / p;
+            if p < 0.0 {
+                t0 = t0.max(r);
+            } else {
+                t1 = t1.min(r);
+            }
+            if t0 > t1 {
+                return None;
+            }
+        }
+    }
+    let at = |t: f64| (a.0 + t * dx, a.1 + t * dy);
+    Some((at(t0), at(t1)))
+}
+
+/// A polyline clipped to the box: the pieces inside, in order, each a polyline (a segment
+/// that leaves the box ends on its border, one that enters starts there). Every backend then
+/// draws inside the plot area.
+fn clip_polyline(pts: &[(f64, f64)], bx: (f64, f64), by: (f64, f64)) -> Vec<Vec<(f64, f64)>> {
+    let mut pieces: Vec<Vec<(f64, f64)>> = Vec::new();
+    let inside = |p: (f64, f64)| p.0 >= bx.0 && p.0 <= bx.1 && p.1 >= by.0 && p.1 <= by.1;
+    if pts.len() == 1 && inside(pts[0]) {
+        return vec![pts.to_vec()];
+    }
+    for w in pts.windows(2) {
+        let Some((a, b)) = clip_segment(w[0], w[1], bx, by) else {
+            continue;
+        };
+        match pieces.last_mut() {
+            Some(piece) if piece.last() == Some(&a) => piece.push(b),
+            _ => pieces.push(vec![a, b]),
+        }
+    }
+    pieces
+}
+
 /// Draws the mesh, the series and an inside legend on a built chart. `to_axis` maps a data
 /// value to the axis (negation for an inverted axis, clamping for a log axis), `to_label`
-/// maps an axis value back for the tick labels.
+/// maps an axis value back for the tick labels. Every series is clipped to the plot area
+/// (`axis`, x0..x1), and a line wider than 1 px is drawn segment by segment: a polyline's
+/// mitred joins at the sharp reversals of a chattering signal reach far outside it.
 #[allow(clippy::too_many_arguments)]
 fn fill<'a, DB, Y>(
     mut chart: ChartContext<'a, DB, Cartesian2d<RangedCoordf64, Y>>,
@@ -515,6 +612,7 @@ fn fill<'a, DB, Y>(
     entries: &[(String, ShapeStyle, Stroke)],
     x0: f64,
     x1: f64,
+    axis: AxisY,
     to_axis: impl Fn(f64) -> f64,
     to_label: impl Fn(f64) -> f64,
 ) -> Result<(), String>
@@ -556,24 +654,66 @@ where
             });
         }
     }
+    #[cfg(test)]
+    tests::PLOT_AREAS.with(|a| {
+        let (xr, yr) = chart.plotting_area().get_pixel_range();
+        a.borrow_mut().push((xr, yr));
+    });
+    let by = (
+        axis.linear(axis.range.0.min(axis.range.1)),
+        axis.linear(axis.range.0.max(axis.range.1)),
+    );
     for l in &p.lines {
         let style = l.color.stroke_width(l.width);
         let pts: Vec<(f64, f64)> = l
             .points
             .iter()
             .filter(|(a, b)| a.is_finite() && b.is_finite())
-            .map(|&(a, b)| (a, to_axis(b)))
+            .map(|&(a, b)| (a, axis.linear(to_axis(b))))
+            .filter(|(_, b)| b.is_finite())
+            .collect();
+        let pieces: Vec<Vec<(f64, f64)>> = clip_polyline(&pts, (x0, x1), by)
+            .into_iter()
+            .map(|piece| {
+                piece
+                    .into_iter()
+                    .map(|(a, b)| (a, axis.unlinear(b)))
+                    .collect()
+            })
             .collect();
         let anno = match l.stroke {
+            Stroke::Solid if l.width > 1 => chart
+                .draw_series(pieces.iter().flat_map(|piece| {
+                    piece
+                        .windows(2)
+                        .map(move |w| PathElement::new(vec![w[0], w[1]], style))
+                }))
+                .map_err(err)?,
             Stroke::Solid => chart
-                .draw_series(LineSeries::new(pts, style))
+                .draw_series(
+                    pieces
+                        .into_iter()
+                        .map(|piece| PathElement::new(piece, style)),
+                )
                 .map_err(err)?,
-            Stroke::Dashed => chart
-                .draw_series(DashedLineSeries::new(pts, 8, 5, style))
-                .map_err(err)?,
-            Stroke::Dotted => chart
-                .draw_series(DashedLineSeries::new(pts, 2, 4, style))
-                .map_err(err)?,
+            Stroke::Dashed | Stroke::Dotted => {
+                let (dash, gap) = if l.stroke == Stroke::Dashed {
+                    (8, 5)
+                } else {
+                    (2, 4)
+                };
+                let mut pieces = pieces.into_iter();
+                let first = pieces.next().unwrap_or_default();
+                for rest in pieces {
+                    chart
+                        .draw_series(DashedLineSeries::new(rest, dash, gap, style))
+                        .map_err(err)?;
+                }
+                // The first piece last: its series carries the legend entry.
+                chart
+                    .draw_series(DashedLineSeries::new(first, dash, gap, style))
+                    .map_err(err)?
+            }
         };
         if inside && !l.label.is_empty() {
             let stroke = l.stroke;
@@ -691,6 +831,77 @@ pub fn render(fig: &Figure) -> Result<Rendered, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    thread_local! {
+        /// The plot areas (pixel ranges) of the panels drawn last on this thread.
+        pub(super) static PLOT_AREAS: std::cell::RefCell<Vec<(std::ops::Range<i32>, std::ops::Range<i32>)>> =
+            const { std::cell::RefCell::new(Vec::new()) };
+    }
+
+    #[test]
+    fn clipping_keeps_what_is_inside_and_ends_pieces_on_the_border() {
+        let b = ((0.0, 1.0), (0.0, 1.0));
+        assert_eq!(
+            clip_polyline(&[(0.5, 0.5), (1.5, 0.5), (1.5, 0.7), (0.5, 0.7)], b.0, b.1),
+            vec![vec![(0.5, 0.5), (1.0, 0.5)], vec![(1.0, 0.7), (0.5, 0.7)]]
+        );
+        assert!(clip_polyline(&[(2.0, 2.0), (3.0, 3.0)], b.0, b.1).is_empty());
+        assert_eq!(
+            clip_polyline(&[(-1.0, 0.5), (2.0, 0.5)], b.0, b.1),
+            vec![vec![(0.0, 0.5), (1.0, 0.5)]]
+        );
+    }
+
+    /// A chattering, saturating series (the README's `camera.frame_rate=100`, k_p = 9 run
+    /// looks like this) and an x range narrower than the data: in the PNG, no pixel of the
+    /// series' colour lies outside its plot area (its own line width aside).
+    #[test]
+    fn a_chattering_series_stays_inside_its_plot_area_in_the_png() {
+        let red = RGBColor(255, 0, 0);
+        let n = 4000;
+        let chatter: Vec<(f64, f64)> = (0..n)
+            .map(|i| {
+                let t = i as f64 / n as f64 * 10.0;
+                let v = if i % 2 == 0 { 10.0 } else { -10.0 } * (t / 3.0).min(1.0);
+                (t, v + 0.3 * t.sin())
+            })
+            .collect();
+        let mut p = Panel::new("chatter", "t (s)", "V (V)");
+        p.x_range = Some((2.0, 8.0));
+        p.legend = Legend::Hidden;
+        p.lines.push(Line::new("V", chatter, red, Stroke::Solid, 2));
+        let fig = Figure {
+            name: "chatter".into(),
+            panels: vec![p],
+            size: (900, 500),
+        };
+        PLOT_AREAS.with(|a| a.borrow_mut().clear());
+        let png = render_png(&fig).unwrap();
+        let (xr, yr) = PLOT_AREAS.with(|a| a.borrow()[0].clone());
+        let img = image::load_from_memory(&png).unwrap().to_rgb8();
+        let (w, h) = img.dimensions();
+        let mut outside = 0;
+        let mut inside = 0;
+        for y in 0..h {
+            for x in 0..w {
+                let px = img.get_pixel(x, y).0;
+                if px[0] > 200 && px[1] < 80 && px[2] < 80 {
+                    let (x, y) = (x as i32, y as i32);
+                    // one line width of slack
+                    if x < xr.start - 2 || x > xr.end + 2 || y < yr.start - 2 || y > yr.end + 2 {
+                        outside += 1;
+                    } else {
+                        inside += 1;
+                    }
+                }
+            }
+        }
+        assert!(inside > 1000, "the series is drawn ({inside} px)");
+        assert_eq!(
+            outside, 0,
+            "{outside} px of the series outside {xr:?} × {yr:?}"
+        );
+    }
 
     use proptest::prelude::*;
 
