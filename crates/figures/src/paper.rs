@@ -302,12 +302,14 @@ fn parameters(runs: &[RunSeries]) -> Figure {
         };
     };
     let groups = parameter_groups(first);
+    // With several runs the legend names each run's stroke.
     let who = if runs.len() == 1 {
-        first.label.clone()
+        format!(" ({})", first.label)
     } else {
-        "solid: ".to_string() + &first.label
+        String::new()
     };
     let strokes = [Stroke::Solid, Stroke::Dashed, Stroke::Dotted];
+    let several = runs.len() > 1;
     let mut panels = Vec::new();
     for (g, (caption, idx)) in groups.iter().enumerate() {
         let mut lines = Vec::new();
@@ -317,10 +319,12 @@ fn parameters(runs: &[RunSeries]) -> Figure {
                 let Some(est) = r.theta_hat.get(j) else {
                     continue;
                 };
-                let label = if runs.len() == 1 {
-                    format!("θ{} estimate", j + 1)
+                // With several runs the legend says colour = parameter and stroke = run
+                // once (below), not once per line: 3 runs × 6 parameters ran off the page.
+                let label = if several {
+                    String::new()
                 } else {
-                    format!("θ{} estimate, {}", j + 1, r.label)
+                    format!("θ{} estimate", j + 1)
                 };
                 lines.push(Line::new(
                     label,
@@ -330,19 +334,63 @@ fn parameters(runs: &[RunSeries]) -> Figure {
                     2,
                 ));
             }
-            if let Some(&v) = first.true_theta.get(j) {
+            // Each run's own true value (runs of different arms differ), once per value.
+            let mut drawn: Vec<f64> = Vec::new();
+            for r in runs {
+                let Some(&v) = r.true_theta.get(j) else {
+                    continue;
+                };
+                if drawn
+                    .iter()
+                    .any(|d| (d - v).abs() <= 1e-12 * (1.0 + v.abs()))
+                {
+                    continue;
+                }
+                drawn.push(v);
+                let label = if several {
+                    String::new()
+                } else {
+                    format!("θ{} true", j + 1)
+                };
                 lines.push(Line::new(
-                    format!("θ{} true", j + 1),
+                    label,
                     vec![(0.0, v), (dur, v)],
                     color,
                     Stroke::Dotted,
                     1,
                 ));
             }
+            if several {
+                lines.push(Line::new(
+                    format!("θ{}", j + 1),
+                    Vec::new(),
+                    color,
+                    Stroke::Solid,
+                    3,
+                ));
+            }
+        }
+        if several {
+            for (k, r) in runs.iter().enumerate() {
+                lines.push(Line::new(
+                    format!("estimate, {}", r.label),
+                    Vec::new(),
+                    colors::BLACK,
+                    strokes[k % strokes.len()],
+                    2,
+                ));
+            }
+            lines.push(Line::new(
+                "true value (each run's)",
+                Vec::new(),
+                colors::BLACK,
+                Stroke::Dotted,
+                1,
+            ));
         }
         let mut p = time_panel(
             if g == 0 {
-                format!("Fig. 8: parameter estimates ({who}): {caption}")
+                format!("Fig. 8: parameter estimates{who}: {caption}")
             } else {
                 caption.clone()
             },
@@ -534,9 +582,46 @@ mod tests {
         // fig6: ±V_max once.
         assert_eq!(figs[4].panels[0].hlines.len(), 2);
         assert_eq!(figs[4].panels[0].x_range, Some((0.0, 5.0)));
-        // fig8: 2 parameters × 2 runs + 2 true lines, split by magnitude.
-        let n: usize = figs[6].panels.iter().map(|p| p.lines.len()).sum();
-        assert_eq!(n, 6);
+        // fig8: 2 parameters × 2 runs + 2 true lines (the runs share them), split by
+        // magnitude; the legend: a colour per parameter, a stroke per run, one for "true".
+        let data: usize = figs[6]
+            .panels
+            .iter()
+            .map(|p| p.lines.iter().filter(|l| !l.points.is_empty()).count())
+            .sum();
+        assert_eq!(data, 6);
+        for p in &figs[6].panels {
+            let legend: Vec<&str> = p
+                .lines
+                .iter()
+                .filter(|l| !l.label.is_empty())
+                .map(|l| l.label.as_str())
+                .collect();
+            let params = legend
+                .iter()
+                .filter(|l| l.chars().nth(1).is_some_and(|c| c.is_ascii_digit()))
+                .count();
+            assert_eq!(legend.len(), params + 2 + 1, "{legend:?}");
+            assert!(
+                legend.contains(&"estimate, a") && legend.contains(&"estimate, b"),
+                "{legend:?}"
+            );
+        }
+        // Runs of different arms: each run's true θ is drawn.
+        let mut heavy = run("b", 3.0);
+        heavy.true_theta = heavy.true_theta.iter().map(|v| 2.0 * v + 1.0).collect();
+        let figs8 = paper_figures(&[run("a", 0.0), heavy]);
+        let trues: usize = figs8[6]
+            .panels
+            .iter()
+            .map(|p| {
+                p.lines
+                    .iter()
+                    .filter(|l| l.points.len() == 2 && l.stroke == Stroke::Dotted)
+                    .count()
+            })
+            .sum();
+        assert_eq!(trues, 4, "2 parameters × 2 arms");
         // A different reference is drawn per run.
         let mut other = run("c", 0.0);
         other.y_d[0][3] += 1.0;
