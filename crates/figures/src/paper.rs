@@ -91,9 +91,10 @@ fn run_color(k: usize, n: usize) -> RGBColor {
     colors::pick(k, n)
 }
 
-/// Width of run `k` in time plots: the first run wide, the others thin and drawn on top.
-fn run_width(k: usize) -> u32 {
-    if k == 0 { 2 } else { 1 }
+/// Width of run `k` of `n` in time plots: the first run (and a run alone) 2 px in every
+/// figure, the others 1 px and drawn on top.
+fn run_width(k: usize, n: usize) -> u32 {
+    if k == 0 || n == 1 { 2 } else { 1 }
 }
 
 /// The distinct references among the runs (a y_d drawn once when runs share it).
@@ -148,7 +149,7 @@ pub fn paper_figures(runs: &[RunSeries]) -> Vec<Figure> {
                     r.series(&r.y[axis]),
                     run_color(k, n),
                     Stroke::Solid,
-                    run_width(k),
+                    run_width(k, n),
                 )
             })
             .collect();
@@ -195,7 +196,7 @@ pub fn paper_figures(runs: &[RunSeries]) -> Vec<Figure> {
                     r.series(&r.e[axis]),
                     run_color(k, n),
                     Stroke::Solid,
-                    run_width(k),
+                    run_width(k, n),
                 )
             })
             .collect();
@@ -223,8 +224,8 @@ pub fn paper_figures(runs: &[RunSeries]) -> Vec<Figure> {
                     r.series(&r.u[axis]),
                     run_color(k, n),
                     Stroke::Solid,
-                    // The first run thin: a rippling command would hide the others.
-                    if k == 0 { 1 } else { 2 },
+                    // With several runs all thin: a rippling command would hide the others.
+                    if n == 1 { run_width(k, n) } else { 1 },
                 )
             })
             .collect();
