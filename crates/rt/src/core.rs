@@ -15,15 +15,57 @@
 //!    deadline (deadlines already passed are skipped and counted as misses).
 
 use crate::hardware::{Frame, HardwareError, Joints};
-use crate::runner::{SafetyStop, StopCause};
 use nalgebra::Vector2;
 use scenario::{RuntimeSection, ServoCommand};
+use serde::{Deserialize, Serialize};
 use sim::{StepRecord, ThetaHat};
 use std::time::Duration;
 
 /// Most control steps a run records (10 min at 1 kHz, ~150 MB; the record buffer is
 /// allocated, and locked with mlockall, before the loop). A longer run ends there.
 pub const MAX_RECORDED_STEPS: u64 = 600_000;
+
+/// Why the runner stopped early (summary.json `safety_stop.cause`, kebab-case).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StopCause {
+    /// No first reading within `connect_timeout`.
+    NoConnection,
+    /// No new joint reading for `hardware_timeout_periods` control periods.
+    HardwareWatchdog,
+    /// The delivered frame is older than `camera_timeout_frames` camera periods.
+    CameraWatchdog,
+    /// q outside [q_min, q_max].
+    JointPosition,
+    /// |q̇| above `runtime.stop_joint_speed`.
+    JointSpeed,
+    /// |sin q₂| below `min_abs_sin_q2`.
+    Singularity,
+    /// |V| above `max_volts` (or not finite).
+    VoltageLimit,
+    /// |ΔV|/h above `max_slew`.
+    SlewLimit,
+    /// The law refused (e.g. a singular model matrix).
+    LawError,
+    /// The hardware reported a fault (or the robot stopped on its own).
+    HardwareFault,
+    /// SIGINT, SIGTERM or SIGHUP (`amca drive`): zero volts, the session stopped, the
+    /// record committed.
+    Signal,
+}
+
+/// A safety stop: why, when (robot time and control step) and the values.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SafetyStop {
+    /// The cause.
+    pub cause: StopCause,
+    /// Robot time of the step that stopped, s.
+    pub t: f64,
+    /// Control step (k of start + k h) that stopped.
+    pub step: u64,
+    /// What was seen.
+    pub detail: String,
+}
 
 /// How often the connect phase polls, on the loop's clock.
 pub const CONNECT_POLL: Duration = Duration::from_micros(50);

@@ -44,12 +44,10 @@ mod udp;
 pub mod virtual_robot;
 
 pub use config::Loaded;
-pub use core::MAX_RECORDED_STEPS;
+pub use core::{MAX_RECORDED_STEPS, SafetyStop, StopCause};
 pub use hardware::{FaultCounters, Frame, Hardware, HardwareError, Joints};
 pub use key::{Key, KeyError};
 pub use os::{RealtimeSetup, make_normal, make_realtime};
-pub use runner::{
-    Clock, MonotonicClock, RunReport, Runner, SafetyStop, StopCause, VirtualClock, sleep_until,
-};
+pub use runner::{Clock, MonotonicClock, RunReport, Runner, VirtualClock, sleep_until};
 pub use timing::{Histogram, Stats, Timing};
 pub use udp::{LinkError, UdpRobot, allowed_without_key};
