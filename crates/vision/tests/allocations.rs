@@ -1,8 +1,11 @@
 //! Zero heap allocations per frame after set-up (rendering and tracking), counted by a
-//! global allocator: a test of counts, not of time. The counter is per thread.
+//! global allocator: a test of counts, not of time. The counter is per thread. Also: the
+//! largest single allocation while a file is refused for its size (feature `io`).
 
 // A global allocator is unsafe by nature; it only forwards to System and counts.
 #![allow(unsafe_code)]
+
+mod common;
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -12,18 +15,24 @@ struct Counting;
 
 thread_local! {
     static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+    static LARGEST: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count(size: usize) {
+    ALLOCATIONS.with(|c| c.set(c.get() + 1));
+    LARGEST.with(|c| c.set(c.get().max(size)));
 }
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        count(layout.size());
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        count(new_size);
         unsafe { System.realloc(ptr, layout, new_size) }
     }
 }
@@ -35,6 +44,13 @@ fn allocations_during(f: impl FnOnce()) -> u64 {
     let before = ALLOCATIONS.with(Cell::get);
     f();
     ALLOCATIONS.with(Cell::get) - before
+}
+
+/// The largest single allocation `f` makes.
+fn largest_allocation_during(f: impl FnOnce()) -> usize {
+    LARGEST.with(|c| c.set(0));
+    f();
+    LARGEST.with(Cell::get)
 }
 
 #[test]
@@ -87,5 +103,23 @@ fn frames_do_not_allocate() {
             let _ = std::hint::black_box(p.measure(300, [-100.0, -100.0], [0.0, 0.0]));
         });
         assert_eq!(n, 0, "{n} allocations in 300 frames");
+    }
+}
+
+#[cfg(feature = "io")]
+#[test]
+fn a_frame_too_large_is_refused_before_it_is_allocated() {
+    use std::path::Path;
+    use vision::io::{IoErrorKind, ReadLimits, decode_image};
+    assert!(largest_allocation_during(|| drop(std::hint::black_box(vec![1u8; 5000]))) >= 5000);
+    // 16384 × 16384 RGBA16 (2 GiB decoded) and 16000 × 16000 RGB16 (1.5 GB): headers only
+    let idat = common::chunk(b"IDAT", &common::zlib_stored(&[]));
+    let png = common::png_header(16384, 16384, 16, 6, &[idat]);
+    for bytes in [&png[..], b"P6 16000 16000 65535 "] {
+        let largest = largest_allocation_during(|| {
+            let e = decode_image(Path::new("huge"), bytes, &ReadLimits::default()).unwrap_err();
+            assert_eq!(e.kind, IoErrorKind::FrameTooLarge, "{e}");
+        });
+        assert!(largest < 1 << 20, "an allocation of {largest} bytes");
     }
 }

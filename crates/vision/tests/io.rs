@@ -1,9 +1,15 @@
 //! PNG and PGM reading and writing round-trip (feature `io`).
 #![cfg(feature = "io")]
 
-use std::path::PathBuf;
+mod common;
+
+use common::{chunk, png_header, zlib_stored};
+use std::io::Read;
+use std::path::{Path, PathBuf};
 use vision::Image;
-use vision::io::{read_image, write_pgm, write_png};
+use vision::io::{
+    IoErrorKind, ReadLimits, decode_image, read_image, read_image_with, write_pgm, write_png,
+};
 
 fn dir(name: &str) -> PathBuf {
     let d = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("vision-io-{name}"));
@@ -72,42 +78,6 @@ fn bad_files_name_themselves() {
     std::fs::remove_dir_all(&d).unwrap();
 }
 
-/// A PNG chunk: length, type, data, CRC-32 (of type and data).
-fn chunk(kind: &[u8; 4], data: &[u8]) -> Vec<u8> {
-    let mut crc: u32 = 0xffff_ffff;
-    for &b in kind.iter().chain(data) {
-        crc ^= u32::from(b);
-        for _ in 0..8 {
-            crc = if crc & 1 == 1 {
-                (crc >> 1) ^ 0xedb8_8320
-            } else {
-                crc >> 1
-            };
-        }
-    }
-    let mut out = (data.len() as u32).to_be_bytes().to_vec();
-    out.extend_from_slice(kind);
-    out.extend_from_slice(data);
-    out.extend_from_slice(&(!crc).to_be_bytes());
-    out
-}
-
-/// zlib of `raw` in one stored (uncompressed) block.
-fn zlib_stored(raw: &[u8]) -> Vec<u8> {
-    let (mut a, mut b) = (1u32, 0u32);
-    for &x in raw {
-        a = (a + u32::from(x)) % 65521;
-        b = (b + a) % 65521;
-    }
-    let n = raw.len() as u16;
-    let mut out = vec![0x78, 0x01, 0x01];
-    out.extend_from_slice(&n.to_le_bytes());
-    out.extend_from_slice(&(!n).to_le_bytes());
-    out.extend_from_slice(raw);
-    out.extend_from_slice(&((b << 16) | a).to_be_bytes());
-    out
-}
-
 #[test]
 fn an_animated_png_whose_first_frame_is_smaller_is_an_error_not_a_panic() {
     // IHDR 4 × 4 grey, then acTL and an fcTL of 1 × 1 before IDAT: the decoder's first
@@ -163,4 +133,126 @@ fn a_palette_of_257_entries_with_transparency_is_an_error_not_a_panic() {
         "{e}"
     );
     std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn bytes_decode_as_the_file_does() {
+    let d = dir("bytes");
+    let img = ramp(9, 5, 12);
+    for name in ["b.png", "b.pgm"] {
+        let p = d.join(name);
+        if name.ends_with("png") {
+            write_png(&p, &img).unwrap();
+        } else {
+            write_pgm(&p, &img).unwrap();
+        }
+        let bytes = std::fs::read(&p).unwrap();
+        let from_bytes = decode_image(Path::new(name), &bytes[..], &ReadLimits::default());
+        assert_eq!(from_bytes.unwrap(), read_image(&p).unwrap());
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn a_png_whose_header_claims_16384_squared_rgba16_is_refused_before_decoding() {
+    // 74 bytes: IHDR 16384 × 16384, 16-bit RGBA (8 bytes a pixel: 2 GiB decoded), one
+    // empty IDAT. Before the bound, reading such a 2 MB file took 2.6 GB.
+    let png = png_header(16384, 16384, 16, 6, &[chunk(b"IDAT", &zlib_stored(&[]))]);
+    let e = decode_image(Path::new("huge.png"), &png[..], &ReadLimits::default()).unwrap_err();
+    assert_eq!(e.kind, IoErrorKind::FrameTooLarge, "{e}");
+    let text = e.to_string();
+    for part in [
+        "huge.png",
+        "16384 × 16384",
+        "4 channels of 2 bytes",
+        "2147483648",
+        "1073741824",
+    ] {
+        assert!(text.contains(part), "{text} lacks {part}");
+    }
+}
+
+#[test]
+fn the_frame_bound_counts_channels_and_sample_bytes() {
+    let d = dir("frame-bound");
+    let img = ramp(10, 10, 16);
+    let p = d.join("a.png");
+    write_png(&p, &img).unwrap();
+    // 10 × 10 grey of 2 bytes: 200 bytes
+    let at = |frame_bytes| read_image_with(&p, &ReadLimits { frame_bytes });
+    assert!(at(200).is_ok());
+    assert_eq!(at(199).unwrap_err().kind, IoErrorKind::FrameTooLarge);
+    // a binary PPM whose header claims 16 000 × 16 000 RGB of 16 bits (1.5 GB): refused
+    // with no pixel read
+    let e = decode_image(
+        Path::new("big.ppm"),
+        &b"P6 16000 16000 65535 "[..],
+        &ReadLimits::default(),
+    )
+    .unwrap_err();
+    assert_eq!(e.kind, IoErrorKind::FrameTooLarge, "{e}");
+    assert!(
+        e.to_string()
+            .contains("16000 × 16000 px, 3 channels of 2 bytes"),
+        "{e}"
+    );
+    let e = decode_image(
+        Path::new("p.pgm"),
+        &b"P5 70000 70000 255 "[..],
+        &ReadLimits::default(),
+    );
+    assert_eq!(e.unwrap_err().kind, IoErrorKind::TooManyPixels);
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// An endless input (its `count` says how many bytes were taken from it).
+struct Endless<'a> {
+    head: &'a [u8],
+    fill: u8,
+    count: u64,
+}
+
+impl Read for Endless<'_> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        for (k, b) in buf.iter_mut().enumerate() {
+            *b = self
+                .head
+                .get((self.count + k as u64) as usize)
+                .copied()
+                .unwrap_or(self.fill);
+        }
+        self.count += buf.len() as u64;
+        Ok(buf.len())
+    }
+}
+
+#[test]
+fn an_endless_input_is_read_to_the_file_bound_plus_one_byte() {
+    let limits = ReadLimits { frame_bytes: 100 };
+    let bound = limits.file_bytes();
+    assert_eq!(bound, 400 + vision::io::FILE_SLACK_BYTES);
+    // an ASCII PGM whose samples never come (whitespace forever), a binary PGM with a
+    // comment that never ends, a PNG of a 2 GiB ancillary chunk (which the decoder's own
+    // bound, the frame's + the slack, stops first)
+    let mut png = png_header(10, 10, 8, 0, &[]);
+    png.truncate(8 + 25); // the signature and IHDR
+    png.extend_from_slice(b"\x7f\xff\xff\xffzzzz"); // a 2 GiB ancillary chunk
+    let heads: [(&[u8], u8); 3] = [(b"P2 10 10 255\n", b' '), (b"P5 10 10 #", b'x'), (&png, 0)];
+    for (head, fill) in heads {
+        let mut input = Endless {
+            head,
+            fill,
+            count: 0,
+        };
+        let e = decode_image(Path::new("endless"), &mut input, &limits).unwrap_err();
+        assert!(e.kind.is_too_large(), "{e}");
+        if head[0] == b'P' {
+            assert_eq!(e.kind, IoErrorKind::FileTooLarge, "{e}");
+            assert!(
+                e.to_string().contains(&format!("more than {bound} bytes")),
+                "{e}"
+            );
+        }
+        assert!(input.count <= bound + 1, "read {} bytes", input.count);
+    }
 }
