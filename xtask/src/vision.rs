@@ -419,8 +419,14 @@ pub fn run(out: &Path) -> Result<Vec<PathBuf>, String> {
         - `amca render SCENARIO --frames DIR [--every N]` runs the scenario and writes the frames its \
         camera saw as PNG, with `frames.csv` (frame, t, file, true and measured centroid) and the run \
         in `DIR/run`; `amca track` on those PNGs finds the loop's centroids again.\n\
-        - On files: `amca track FRAME... [--seed U,V] [--weights binary|intensity] [--threshold T] [--halo N] [--out FILE]` \
-        writes `index,file,u,v,area,status`.\n\
+        - On files: `amca track FRAME... [--seed U,V] [--weights binary|intensity] [--threshold T] [--halo N] \
+        [--max-frame-bytes N] [--stop-on-error] [--out FILE]` writes `index,file,u,v,area,status`. Each file \
+        is read once, front to back, so pipes and FIFOs work (`amca track /dev/stdin`); a frame's decoded \
+        size from its header (width × height × channels × bytes per sample) above `--max-frame-bytes` \
+        (1 GiB) is refused before it is allocated, and no file is read beyond 4 × that + 1 MiB. A frame \
+        that cannot be read is a row with status `unreadable`, `too-large` or `size-differs` (empty \
+        values), the others are tracked, and the exit code is 2; `--stop-on-error` stops at the first \
+        such frame instead, with no CSV.\n\
         - Halo: with intensity weights and motion blur or defocus, use `halo` ≈ 2 + |ẏ| T_e/2 + 3σ_b px \
         so the soft rim is counted.\n";
     let path = out.join("vision.md");

@@ -8,7 +8,8 @@ pub enum Exit {
     Done,
     /// The simulation diverged (the record up to the failure is kept).
     Diverged,
-    /// Bad input: arguments, a scenario or sweep file, an override, an output too large.
+    /// Bad input: arguments, a scenario or sweep file, an override, an output too large, a
+    /// frame `amca track` could not read (its CSV is still written).
     BadInput,
     /// The task verdict failed under `--strict`.
     VerdictFailed,
@@ -49,7 +50,7 @@ impl Exit {
                 "the simulation diverged (run.csv and summary.json keep the record up to the failure)"
             }
             Exit::BadInput => {
-                "bad input: arguments, a scenario or sweep file, a `--set` override, an output too large"
+                "bad input: arguments, a scenario or sweep file, a `--set` override, an output too large, a frame `amca track` could not read (the CSV is still written; that row's `status` says why)"
             }
             Exit::VerdictFailed => {
                 "the task verdict failed under `run --strict` (its failed criteria: summary.json `verdict.failed`)"

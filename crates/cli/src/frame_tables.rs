@@ -53,18 +53,18 @@ pub const TRACK_CSV: &[FrameColumn] = &[
     col(
         "u",
         "px",
-        "the tracked centroid's u, 4 decimals (empty when tracking failed)",
+        "the tracked centroid's u, 4 decimals (empty unless the status is ok)",
     ),
     col("v", "px", "its v"),
     col(
         "area",
         "px",
-        "the blob's area in pixels (empty when tracking failed)",
+        "the blob's area in pixels (empty unless the status is ok)",
     ),
     col(
         "status",
         "",
-        "ok, or why tracking failed (left-image, left-region, area-changed, shape-changed, nothing-above-threshold)",
+        "ok; or why the tracker lost the target (left-image, left-region, area-changed, shape-changed, nothing-above-threshold); or why the frame was not tracked: unreadable (not a PNG/PGM/PPM it can decode, or the file cannot be read), too-large (above --max-frame-bytes or the pixel limit), size-differs (not the size of the first frame read)",
     ),
 ];
 
