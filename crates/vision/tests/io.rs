@@ -4,6 +4,7 @@
 mod common;
 
 use common::{chunk, png_header, zlib_stored};
+use proptest::prelude::*;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use vision::Image;
@@ -254,5 +255,54 @@ fn an_endless_input_is_read_to_the_file_bound_plus_one_byte() {
             );
         }
         assert!(input.count <= bound + 1, "read {} bytes", input.count);
+    }
+}
+
+/// A valid 8-bit PNG, 16-bit PNG, binary PGM and ASCII PPM of a small ramp (made once).
+fn seeds() -> &'static [Vec<u8>] {
+    static SEEDS: std::sync::OnceLock<Vec<Vec<u8>>> = std::sync::OnceLock::new();
+    SEEDS.get_or_init(make_seeds)
+}
+
+fn make_seeds() -> Vec<Vec<u8>> {
+    let d = dir("seeds");
+    let mut out = Vec::new();
+    for (bits, name) in [(8, "a.png"), (16, "b.png"), (12, "c.pgm")] {
+        let p = d.join(name);
+        let img = ramp(7, 5, bits);
+        if name.ends_with("png") {
+            write_png(&p, &img).unwrap();
+        } else {
+            write_pgm(&p, &img).unwrap();
+        }
+        out.push(std::fs::read(&p).unwrap());
+    }
+    out.push(b"P3 2 2 255\n255 0 0 0 255 0\n0 0 255 9 9 9\n".to_vec());
+    std::fs::remove_dir_all(&d).unwrap();
+    out
+}
+
+proptest! {
+    /// Any bytes, and valid files with bytes changed or cut short: decoding returns (an
+    /// image or an error), never panics, and an image it returns fits the bound.
+    #[test]
+    fn decoding_damaged_files_returns(
+        which in 0usize..4,
+        edits in proptest::collection::vec((any::<u16>(), any::<u8>()), 0..6),
+        cut in any::<u16>(),
+        noise in proptest::collection::vec(any::<u8>(), 0..64),
+    ) {
+        let mut bytes = seeds()[which].clone();
+        for (at, value) in edits {
+            let k = usize::from(at) % bytes.len();
+            bytes[k] = value;
+        }
+        bytes.truncate(usize::from(cut) % (bytes.len() + 1));
+        let limits = ReadLimits { frame_bytes: 4096 };
+        for input in [&bytes[..], &noise[..]] {
+            if let Ok(img) = decode_image(Path::new("p"), input, &limits) {
+                prop_assert!(u64::from(img.width()) * u64::from(img.height()) <= 4096);
+            }
+        }
     }
 }
