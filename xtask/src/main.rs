@@ -26,10 +26,11 @@ tasks:
       exposure (binary and intensity weights); writes vision.md and figures into DIR (default docs).
   test [--install] [SUITE...]
       Every test suite: the Rust tests (cargo test --workspace), then tests/python,
-      tests/slurm and tests/browser (their run.sh). A suite whose system components are
-      missing is skipped and named; --install installs them (Debian packages need root;
-      npm and pip go into project-local folders). SUITE: rust, python, slurm, browser.
-      Under CI=true a skipped suite fails the run.
+      tests/slurm, tests/browser and tests/fuzz (their run.sh; fuzz: the cargo-fuzz
+      targets, 105 s of fuzzing in all). A suite whose components are missing is skipped
+      and named; --install installs them (Debian packages need root; npm, pip and
+      cargo-fuzz go into project-local folders). SUITE: rust, python, slurm, browser,
+      fuzz. Under CI=true a skipped suite fails the run.
   bench
       Run the criterion benches briefly (robot-model, amca, sim) and callgrind on one
       controller step (if valgrind is installed); print the table of docs/performance.md.

@@ -1,19 +1,20 @@
 //! `cargo xtask test`: every test suite of the project — the Rust tests
-//! (`cargo test --workspace`), then each non-Rust suite `tests/<suite>/run.sh` (Python,
-//! Slurm, browser) — with one summary at the end.
+//! (`cargo test --workspace`), then each further suite `tests/<suite>/run.sh` (Python,
+//! Slurm, browser, and the cargo-fuzz targets for a bounded time) — with one summary at
+//! the end.
 //!
 //! A suite script follows one contract: it builds what it needs; when a system component
 //! is missing and `--install` was not given it prints `SKIP <suite>: …` and exits 77; with
-//! `--install` it installs what is missing (Debian packages, npm and pip into
-//! project-local folders) and runs; 0 means its tests passed. Under `CI` a skipped suite
+//! `--install` it installs what is missing (Debian packages; npm, pip and
+//! `cargo install` into project-local folders) and runs; 0 means its tests passed. Under `CI` a skipped suite
 //! counts as a failure: CI runs them all.
 
 use std::path::Path;
 use std::process::Command;
 use std::time::Instant;
 
-/// The non-Rust suites, in the order they run (`tests/<name>/run.sh`).
-pub const SUITES: [&str; 3] = ["python", "slurm", "browser"];
+/// The suites beyond `cargo test`, in the order they run (`tests/<name>/run.sh`).
+pub const SUITES: [&str; 4] = ["python", "slurm", "browser", "fuzz"];
 
 /// Exit status of a suite script that skipped for a missing component.
 pub const SKIPPED: i32 = 77;
@@ -100,4 +101,24 @@ pub fn summary(results: &[(String, Outcome, f64)]) -> String {
         count(Outcome::Failed)
     );
     t
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_suite_has_a_script_that_can_skip() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        for suite in SUITES {
+            let script = root.join("tests").join(suite).join("run.sh");
+            let text = std::fs::read_to_string(&script)
+                .unwrap_or_else(|e| panic!("{}: {e}", script.display()));
+            assert!(
+                text.contains("--install") && text.contains("SKIP") && text.contains("77"),
+                "{} does not follow the contract (--install, SKIP <suite>: …, exit 77)",
+                script.display()
+            );
+        }
+    }
 }
