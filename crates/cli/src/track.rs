@@ -42,7 +42,7 @@ pub struct TrackArgs {
     threshold: Option<f64>,
     /// The most bytes one decoded frame may take, width × height × channels × bytes per
     /// sample from its header (a 16-bit RGBA pixel is 8 bytes), checked before it is
-    /// allocated; a file may hold at most 4 × this + 1 MiB. Default: 1 GiB.
+    /// allocated (the default is 1 GiB); a file may hold at most 4 × this + 1 MiB.
     #[arg(long, value_name = "BYTES", default_value_t = vision::io::DEFAULT_MAX_FRAME_BYTES,
           value_parser = clap::value_parser!(u64).range(1..))]
     max_frame_bytes: u64,
