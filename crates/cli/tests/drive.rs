@@ -84,14 +84,18 @@ fn drive_writes_run_csv_and_a_summary_with_timing() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let s = summary(&out);
     assert_eq!(s["status"], "ok");
-    assert!(s["steps"].as_u64().unwrap() > 900);
+    // The robot's time reached the end; how many of the 1 000 deadlines were stepped rather
+    // than skipped (deadline_misses) depends on the machine's load, not on the code.
+    assert!(s["robot_time"].as_f64().unwrap() > 0.99, "{s}");
+    let steps = s["steps"].as_u64().unwrap();
+    assert!(steps > 0);
     for k in ["p50_us", "p99_us", "p999_us", "max_us"] {
         assert!(s["timing"]["jitter"][k].as_f64().is_some(), "{k}");
     }
     assert!(s["realtime"]["sched_fifo"].as_str().is_some());
     let csv = std::fs::read_to_string(out.join("run.csv")).unwrap();
     assert!(csv.starts_with("t,q1,q2,qd1,qd2,y1,y2,yd1,yd2,e1,e2,u1,u2"));
-    assert!(csv.lines().count() > 900);
+    assert_eq!(csv.lines().count() as u64, steps + 1);
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(stdout.contains("wake-up jitter"));
 }
