@@ -140,6 +140,23 @@ pub enum FailureCause {
 }
 
 impl FailureCause {
+    /// Every cause, in declaration order (held to the enum by a test).
+    pub const ALL: [FailureCause; 8] = [
+        FailureCause::NonFiniteState,
+        FailureCause::JointSpeed,
+        FailureCause::LeftFieldOfView,
+        FailureCause::Singularity,
+        FailureCause::Controller,
+        FailureCause::Plant,
+        FailureCause::TargetLost,
+        FailureCause::SafetyStop,
+    ];
+
+    /// The cause named `name` (as [`FailureCause::as_str`] writes it), if any.
+    pub fn parse(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|c| c.as_str() == name)
+    }
+
     /// The kebab-case name written in summaries and tables.
     pub fn as_str(self) -> &'static str {
         match self {
@@ -158,5 +175,30 @@ impl FailureCause {
 impl fmt::Display for FailureCause {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(self.as_str())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_failure_cause_is_listed_and_parses_back() {
+        for (i, c) in FailureCause::ALL.into_iter().enumerate() {
+            // Exhaustive: a new cause fails to compile here until it is in ALL.
+            let k = match c {
+                FailureCause::NonFiniteState => 0,
+                FailureCause::JointSpeed => 1,
+                FailureCause::LeftFieldOfView => 2,
+                FailureCause::Singularity => 3,
+                FailureCause::Controller => 4,
+                FailureCause::Plant => 5,
+                FailureCause::TargetLost => 6,
+                FailureCause::SafetyStop => 7,
+            };
+            assert_eq!(k, i);
+            assert_eq!(FailureCause::parse(c.as_str()), Some(c));
+        }
+        assert_eq!(FailureCause::parse("diverged"), None);
     }
 }

@@ -19,6 +19,14 @@ pub enum RunStatus {
 }
 
 impl RunStatus {
+    /// Every status, in declaration order (held to the enum by a test).
+    pub const ALL: [RunStatus; 3] = [RunStatus::Ok, RunStatus::Failed, RunStatus::SafetyStop];
+
+    /// The status named `name` (as [`RunStatus::as_str`] writes it), if any.
+    pub fn parse(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|s| s.as_str() == name)
+    }
+
     /// `"ok"`, `"failed"` or `"safety-stop"`.
     pub fn as_str(self) -> &'static str {
         match self {
@@ -226,5 +234,25 @@ impl SummaryAccumulator {
                 .map(|v| v.finish(finished))
                 .unwrap_or_default(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_status_is_listed_and_parses_back() {
+        for (i, s) in RunStatus::ALL.into_iter().enumerate() {
+            // Exhaustive: a new status fails to compile here until it is in ALL.
+            let k = match s {
+                RunStatus::Ok => 0,
+                RunStatus::Failed => 1,
+                RunStatus::SafetyStop => 2,
+            };
+            assert_eq!(k, i);
+            assert_eq!(RunStatus::parse(s.as_str()), Some(s));
+        }
+        assert_eq!(RunStatus::parse("invalid"), None);
     }
 }

@@ -97,6 +97,24 @@ pub enum Criterion {
 }
 
 impl Criterion {
+    /// Every criterion, in declaration order, which is the order [`Verdict::checks`] judges
+    /// them in (held to the enum by a test).
+    pub const ALL: [Criterion; 8] = [
+        Criterion::Reached,
+        Criterion::Settled,
+        Criterion::Overshoot,
+        Criterion::Saturation,
+        Criterion::Chatter,
+        Criterion::Drift,
+        Criterion::Timing,
+        Criterion::Finished,
+    ];
+
+    /// The criterion named `name` (as [`Criterion::as_str`] writes it), if any.
+    pub fn parse(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|c| c.as_str() == name)
+    }
+
     /// The kebab-case name.
     pub fn as_str(self) -> &'static str {
         match self {
@@ -466,6 +484,26 @@ impl VerdictAccumulator {
 mod tests {
     use super::*;
 
+    #[test]
+    fn every_criterion_is_listed_in_the_order_checks_judge_them() {
+        for (i, c) in Criterion::ALL.into_iter().enumerate() {
+            // Exhaustive: a new criterion fails to compile here until it is in ALL.
+            let k = match c {
+                Criterion::Reached => 0,
+                Criterion::Settled => 1,
+                Criterion::Overshoot => 2,
+                Criterion::Saturation => 3,
+                Criterion::Chatter => 4,
+                Criterion::Drift => 5,
+                Criterion::Timing => 6,
+                Criterion::Finished => 7,
+            };
+            assert_eq!(k, i);
+            assert_eq!(Criterion::parse(c.as_str()), Some(c));
+        }
+        assert_eq!(Criterion::parse("passed"), None);
+    }
+
     fn ctx() -> VerdictContext {
         VerdictContext {
             target: [100.0, 200.0],
@@ -515,6 +553,9 @@ mod tests {
             200,
         );
         assert!(v.pass, "{:?}", v.warnings);
+        // Every criterion judged, in the order of Criterion::ALL.
+        let judged: Vec<Criterion> = v.checks.iter().map(|c| c.criterion).collect();
+        assert_eq!(judged, Criterion::ALL);
         assert!(v.holds(&[
             Criterion::Reached,
             Criterion::Saturation,
