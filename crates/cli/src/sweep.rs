@@ -44,11 +44,14 @@ gains.k_p[0], gains.k_p[1]. An indexed path (gains.k_p[0]) varies one element.
 OUTPUT (--out DIR): runs.csv (one row per run: run, variant, the varied values, then
 {FIGURES}),
 summary.md (counts, quantiles, a table per varied value) and manifest.json (the sweep's
-content hash, shard K/N, the runs covered, the count done, the software version).
+content hash, shard K/N, the runs covered, the count done, the software version, the
+SHA-256 of runs.csv).
 
 SHARDS: --shard K/N runs the K-th of N contiguous blocks of run indices
-(runs floor((K-1)n/N) .. floor(Kn/N)); `amca merge DIR... --out DIR` checks the manifests
-and writes what the unsharded sweep writes. --resume keeps the complete rows an
+(runs floor((K-1)n/N) .. floor(Kn/N)); `amca merge DIR... --out DIR` checks the manifests,
+each runs.csv against its SHA-256 and every cell of every row against the sweep's plan and
+runs.csv's schema (exit 2 naming file, line, run and column), and writes what the
+unsharded sweep writes. --resume keeps the complete rows an
 interrupted run left in DIR/runs.csv.partial. DIR is locked while a process writes it.
 
 EXIT CODES: those of every command (amca --help); failed runs are rows, not errors."#;
@@ -176,6 +179,14 @@ pub fn sweep(args: &SweepArgs) -> Result<(), Failure> {
 pub fn merge(args: &MergeArgs) -> Result<(), Failure> {
     let start = Instant::now();
     let outcome = sweep::merge_dirs(&args.dirs, &args.out).map_err(failure)?;
+    for dir in &outcome.unhashed {
+        eprintln!(
+            "note: {}: its manifest ({}) records no hash of runs.csv; its rows were checked \
+             cell by cell only",
+            dir.display(),
+            sweep::MANIFEST_FORMAT_V1
+        );
+    }
     let mut stats = outcome.stats;
     print!("{}", stats.markdown(&outcome.manifest.title));
     println!(

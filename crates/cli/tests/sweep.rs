@@ -109,6 +109,48 @@ fn shards_merged_are_the_unsharded_sweep_byte_for_byte() {
 }
 
 #[test]
+fn an_edited_shard_is_refused_with_exit_2_naming_the_file_line_and_column() {
+    let dir = tmp("edited");
+    let f = sweep_file(&dir);
+    let dirs: Vec<PathBuf> = (1..=2).map(|k| dir.join(format!("shard-{k}"))).collect();
+    for (k, d) in dirs.iter().enumerate() {
+        let shard = format!("{}/2", k + 1);
+        let o = amca(&["sweep", s(&f), "--shard", &shard, "--out", s(d)]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    // Run 1's drawn payload, one digit changed: the same size, so only the hash and the
+    // check of the cells can see it.
+    let runs = dirs[0].join("runs.csv");
+    let text = std::fs::read_to_string(&runs).unwrap();
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let col = lines[0]
+        .split(',')
+        .position(|c| c == "robot.payload")
+        .unwrap();
+    let mut fields: Vec<String> = lines[2].split(',').map(str::to_string).collect();
+    assert_eq!(fields[0], "1");
+    let last = fields[col].pop().unwrap();
+    fields[col].push(if last == '1' { '2' } else { '1' });
+    lines[2] = fields.join(",");
+    std::fs::write(&runs, lines.join("\n") + "\n").unwrap();
+    assert_eq!(std::fs::read(&runs).unwrap().len(), text.len());
+    let out = dir.join("merged");
+    let o = amca(&["merge", s(&dirs[0]), s(&dirs[1]), "--out", s(&out)]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("not the file the shard wrote"), "{e}");
+    assert!(
+        e.contains(&format!(
+            "{}: line 3 (run 1), column `robot.payload`: `{}`, but the sweep's plan gives",
+            runs.display(),
+            fields[col]
+        )),
+        "{e}"
+    );
+    assert!(!out.join("runs.csv").exists());
+}
+
+#[test]
 fn resume_keeps_the_rows_already_written() {
     let dir = tmp("resume");
     let f = sweep_file(&dir);

@@ -543,6 +543,485 @@ fn merge_names_missing_duplicate_foreign_and_incomplete_shards() {
     assert!(msg.contains("run 6 where run 5 was expected"), "{msg}");
 }
 
+/// Three complete shards of [`SMALL`], in folders `name-1` … `name-3`.
+fn three_shards(s: &Sweep, name: &str) -> Vec<PathBuf> {
+    let dirs: Vec<PathBuf> = (1..=3).map(|k| tmp(&format!("{name}-{k}"))).collect();
+    for (k, dir) in dirs.iter().enumerate() {
+        let shard = Shard {
+            k: k as u64 + 1,
+            n: 3,
+        };
+        run_to_dir(s, dir, &opts(shard, 1), |_, _| {}).unwrap();
+    }
+    dirs
+}
+
+/// Sets the cells `(run, column, value)` of `dir/runs.csv`, written back as the writer
+/// quotes them; returns the 1-based line of each edited row.
+fn edit_cells(dir: &Path, edits: &[(u64, &str, &str)]) -> Vec<usize> {
+    let path = dir.join(RUNS);
+    let mut rows = read_csv(&path);
+    let mut lines = Vec::new();
+    for (run, column, value) in edits {
+        let c = rows[0].iter().position(|h| h == column).unwrap();
+        let r = rows
+            .iter()
+            .position(|row| row[0] == run.to_string())
+            .unwrap();
+        rows[r][c] = value.to_string();
+        lines.push(r + 1);
+    }
+    let mut w = csv::WriterBuilder::new()
+        .terminator(csv::Terminator::Any(b'\n'))
+        .from_writer(Vec::new());
+    for row in &rows {
+        w.write_record(row).unwrap();
+    }
+    std::fs::write(&path, w.into_inner().unwrap()).unwrap();
+    lines
+}
+
+/// The cell `column` of run `run` in `dir/runs.csv`.
+fn cell(dir: &Path, run: u64, column: &str) -> String {
+    let rows = read_csv(&dir.join(RUNS));
+    let c = rows[0].iter().position(|h| h == column).unwrap();
+    rows.iter().find(|row| row[0] == run.to_string()).unwrap()[c].clone()
+}
+
+/// Makes the shard's manifest hash and its complete.json agree with its files as they
+/// are now, as a careful hand editor would: only the check of the cells can tell.
+fn reseal(dir: &Path) {
+    let mut m = Manifest::read(dir).unwrap();
+    m.runs_sha256 = Some(file_sha256(&dir.join(RUNS)).unwrap());
+    std::fs::write(
+        dir.join(MANIFEST),
+        serde_json::to_string_pretty(&m).unwrap(),
+    )
+    .unwrap();
+    let marker = dir.join("complete.json");
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&marker).unwrap()).unwrap();
+    for f in v["files"].as_array_mut().unwrap() {
+        let len = std::fs::metadata(dir.join(f["name"].as_str().unwrap()))
+            .unwrap()
+            .len();
+        f["bytes"] = len.into();
+    }
+    std::fs::write(&marker, v.to_string()).unwrap();
+}
+
+/// The input error of merging `dirs`, and that nothing was committed to `out`.
+fn refused(dirs: &[PathBuf], out: &Path) -> String {
+    match merge_dirs(dirs, out) {
+        Err(e @ SweepError::Input(_)) => {
+            assert!(!out.join(RUNS).exists() && !out.join(MANIFEST).exists());
+            e.to_string()
+        }
+        other => panic!("expected an input error, got {other:?}"),
+    }
+}
+
+#[test]
+fn merge_refuses_any_edit_of_a_hashed_shard() {
+    // A same-size edit to another plausible number (the marker's sizes still match, the
+    // cell is one the writer could write): the hash sees it, and names it first.
+    let s = sweep(SMALL);
+    let d = three_shards(&s, "hash");
+    let old = cell(&d[1], 5, "rms_e");
+    let digit = if old.ends_with('1') { "2" } else { "1" };
+    let new = format!("{}{digit}", &old[..old.len() - 1]);
+    edit_cells(&d[1], &[(5, "rms_e", &new)]);
+    records::read_complete(&d[1]).unwrap();
+    let msg = refused(&d, &tmp("hash-out"));
+    let first = msg.lines().nth(1).unwrap_or_default();
+    assert!(
+        first.starts_with(&format!(
+            "  {}: not the file the shard wrote: its SHA-256 is sha256:",
+            d[1].join(RUNS).display()
+        )),
+        "{msg}"
+    );
+}
+
+#[test]
+fn merge_names_text_in_numeric_columns_by_file_line_run_and_column() {
+    // The reproducer of issue 23: `xyz` in nine columns of one row.
+    let s = sweep(SMALL);
+    let d = three_shards(&s, "xyz");
+    let columns = [
+        "failure_time",
+        "max_e1",
+        "max_e2",
+        "final_e1",
+        "final_e2",
+        "rms_e",
+        "max_u1",
+        "saturated_fraction",
+        "final_position_e1",
+    ];
+    let edits: Vec<(u64, &str, &str)> = columns.iter().map(|c| (9, *c, "xyz")).collect();
+    let line = edit_cells(&d[2], &edits)[0];
+    reseal(&d[2]);
+    let msg = refused(&d, &tmp("xyz-out"));
+    let runs = d[2].join(RUNS).display().to_string();
+    assert!(msg.contains("9 problems"), "{msg}");
+    for c in columns {
+        assert!(
+            msg.contains(&format!(
+                "{runs}: line {line} (run 9), column `{c}`: `xyz` is not"
+            )),
+            "{c}: {msg}"
+        );
+    }
+    // A number the writer cannot write: negative, NaN where it writes finite numbers, a
+    // fraction above 1.
+    let d = three_shards(&s, "range");
+    edit_cells(
+        &d[0],
+        &[
+            (1, "max_e1", "-1"),
+            (1, "max_u2", "NaN"),
+            (1, "saturated_fraction", "1.5"),
+        ],
+    );
+    reseal(&d[0]);
+    let msg = refused(&d, &tmp("range-out"));
+    for (c, what) in [
+        ("max_e1", "`-1` is not a finite number ≥ 0"),
+        ("max_u2", "`NaN` is not a finite number ≥ 0"),
+        ("saturated_fraction", "`1.5` is not a fraction in [0, 1]"),
+    ] {
+        assert!(msg.contains(&format!("column `{c}`: {what}")), "{msg}");
+    }
+    // The right number, not written as the writer writes it.
+    let d = three_shards(&s, "range");
+    let rms = cell(&d[0], 1, "rms_e");
+    edit_cells(&d[0], &[(1, "rms_e", &format!("+{rms}"))]);
+    reseal(&d[0]);
+    let msg = refused(&d, &tmp("range-out"));
+    assert!(
+        msg.contains(&format!(
+            "column `rms_e`: `+{rms}` is not as the writer writes it (`{rms}`)"
+        )),
+        "{msg}"
+    );
+}
+
+#[test]
+fn merge_names_a_varied_value_that_is_not_the_plans() {
+    let s = sweep(SMALL);
+    let d = three_shards(&s, "varied");
+    // Variants slowest, then φ error, samples fastest: run 5 is variant `a,b`, φ error
+    // 0.4 (its second sample), run 6 the first of variant `pd "quoted"`.
+    assert_eq!(cell(&d[1], 5, "calibration.phi_error"), "0.4");
+    let lines = edit_cells(
+        &d[1],
+        &[
+            (5, "calibration.phi_error", "999"),
+            (6, "variant", "a,b"),
+            (7, "robot.payload", "0.5"),
+        ],
+    );
+    reseal(&d[1]);
+    let msg = refused(&d, &tmp("varied-out"));
+    let runs = d[1].join(RUNS).display().to_string();
+    assert!(
+        msg.contains(&format!(
+            "{runs}: line {} (run 5), column `calibration.phi_error`: `999`, but the sweep's plan gives `0.4` for run 5",
+            lines[0]
+        )),
+        "{msg}"
+    );
+    assert!(
+        msg.contains(&format!(
+            "line {} (run 6), column `variant`: `a,b`, but the sweep's plan gives `pd \"quoted\"`",
+            lines[1]
+        )),
+        "{msg}"
+    );
+    assert!(
+        msg.contains(&format!(
+            "line {} (run 7), column `robot.payload`: `0.5`, but the sweep's plan gives",
+            lines[2]
+        )),
+        "{msg}"
+    );
+}
+
+#[test]
+fn merge_names_a_flipped_claims_hold() {
+    let s = sweep(SMALL);
+    let d = three_shards(&s, "claims");
+    let was = cell(&d[0], 2, "claims_hold");
+    let flipped = if was == "true" { "false" } else { "true" };
+    let line = edit_cells(&d[0], &[(2, "claims_hold", flipped)])[0];
+    reseal(&d[0]);
+    let msg = refused(&d, &tmp("claims-out"));
+    let runs = d[0].join(RUNS).display().to_string();
+    assert!(
+        msg.contains(&format!(
+            "{runs}: line {line} (run 2), column `claims_hold`: `{flipped}`, but the run's other cells give `{was}`"
+        )),
+        "{msg}"
+    );
+    // Not a flag at all.
+    edit_cells(&d[0], &[(2, "claims_hold", "yes")]);
+    reseal(&d[0]);
+    let msg = refused(&d, &tmp("claims-out"));
+    assert!(
+        msg.contains("column `claims_hold`: `yes` is not a flag (true or false)"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn merge_names_a_status_not_in_the_enum_and_cells_that_contradict_the_status() {
+    let s = sweep(SMALL);
+    let d = three_shards(&s, "status");
+    let line = edit_cells(&d[0], &[(0, "status", "exploded")])[0];
+    reseal(&d[0]);
+    let msg = refused(&d, &tmp("status-out"));
+    assert!(
+        msg.contains(&format!(
+            "line {line} (run 0), column `status`: `exploded` is not a status (one of ok, failed, safety-stop, invalid)"
+        )),
+        "{msg}"
+    );
+    // A finished run relabelled `failed`: its cause, time and verdict say otherwise.
+    let d = three_shards(&s, "status");
+    assert_eq!(cell(&d[0], 0, "status"), "ok");
+    edit_cells(&d[0], &[(0, "status", "failed")]);
+    reseal(&d[0]);
+    let msg = refused(&d, &tmp("status-out"));
+    for what in [
+        "column `failure_cause`: empty, but the run's status is `failed`",
+        "column `failure_time`: empty, but the run's status is `failed`",
+        "the `finished` criterion fails exactly when the run stopped early",
+    ] {
+        assert!(msg.contains(what), "{what}: {msg}");
+    }
+    // An unknown failure cause and verdict criterion; a verdict that contradicts its list.
+    let d = three_shards(&s, "status");
+    edit_cells(
+        &d[0],
+        &[
+            (0, "failure_cause", "gremlins"),
+            (1, "verdict_failed", "finished;reached"),
+            (2, "verdict", "pass"),
+        ],
+    );
+    reseal(&d[0]);
+    let msg = refused(&d, &tmp("status-out"));
+    assert!(
+        msg.contains("column `failure_cause`: `gremlins` is not a failure cause"),
+        "{msg}"
+    );
+    assert!(
+        msg.contains("column `verdict_failed`: `finished;reached`: the criteria are listed once each, in the order reached, settled,"),
+        "{msg}"
+    );
+    assert!(
+        msg.contains("(run 2), column `verdict`: `pass`, but the failed criteria"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn merge_lists_a_bounded_number_of_problems() {
+    let s = sweep(SMALL);
+    let d = three_shards(&s, "many");
+    let edits: Vec<(u64, &str, &str)> = (0..4)
+        .flat_map(|run| {
+            [
+                "max_e1", "max_e2", "final_e1", "final_e2", "rms_e", "max_u1", "max_u2",
+            ]
+            .into_iter()
+            .map(move |c| (run, c, "x"))
+        })
+        .collect();
+    edit_cells(&d[0], &edits);
+    reseal(&d[0]);
+    let msg = refused(&d, &tmp("many-out"));
+    assert!(
+        msg.contains(&format!("28 problems, the first {MAX_LISTED_PROBLEMS}")),
+        "{msg}"
+    );
+    assert!(msg.contains("… and 8 more"), "{msg}");
+    assert_eq!(msg.lines().count(), 1 + MAX_LISTED_PROBLEMS + 1, "{msg}");
+}
+
+#[test]
+fn a_clean_merge_of_ok_failed_and_invalid_runs_passes_and_is_the_unsharded_sweep() {
+    // Every kind of row the writer writes passes the check: runs that finish, runs that
+    // blow up (γ = 1e7) and runs whose scenario is invalid (a negative gain drawn).
+    let s = sweep(
+        r#"
+        seed = 3
+        samples = 6
+        set = ["task.duration=1", "gains.k_p=[1e-3, 1e-3]", "amplifier.v_max=1e9", "robot.d1=0", "robot.d2=0"]
+        [[vary]]
+        path = "gains.gamma"
+        values = [30.0, 1e7]
+        [[vary]]
+        path = "gains.k"
+        uniform = [-0.5, 1.5]
+        "#,
+    );
+    let whole = tmp("kinds-whole");
+    run_to_dir(&s, &whole, &opts(Shard::ALL, 1), |_, _| {}).unwrap();
+    let rows = read_csv(&whole.join(RUNS));
+    let status = rows[0].iter().position(|c| c == "status").unwrap();
+    let kinds: std::collections::BTreeSet<&str> =
+        rows[1..].iter().map(|r| r[status].as_str()).collect();
+    assert_eq!(
+        kinds,
+        ["failed", "invalid", "ok"].into_iter().collect(),
+        "{rows:?}"
+    );
+    let d: Vec<PathBuf> = (1..=2).map(|k| tmp(&format!("kinds-{k}"))).collect();
+    for (k, dir) in d.iter().enumerate() {
+        let shard = Shard {
+            k: k as u64 + 1,
+            n: 2,
+        };
+        run_to_dir(&s, dir, &opts(shard, 2), |_, _| {}).unwrap();
+    }
+    let out = tmp("kinds-merged");
+    let outcome = merge_dirs(&d, &out).unwrap();
+    assert!(outcome.unhashed.is_empty());
+    for f in [RUNS, SUMMARY, MANIFEST] {
+        assert!(
+            std::fs::read(out.join(f)).unwrap() == std::fs::read(whole.join(f)).unwrap(),
+            "{f} differs"
+        );
+    }
+    let m = Manifest::read(&out).unwrap();
+    assert_eq!(m.format, MANIFEST_FORMAT);
+    assert_eq!(m.runs_sha256, Some(file_sha256(&out.join(RUNS)).unwrap()));
+    // An invalid run's cells are exactly those of an invalid run.
+    let invalid = rows.iter().position(|r| r[status] == "invalid").unwrap() as u64 - 1;
+    let k = if invalid < s.len() / 2 { 0 } else { 1 };
+    edit_cells(&d[k], &[(invalid, "max_e1", "0")]);
+    reseal(&d[k]);
+    let msg = refused(&d, &tmp("kinds-refused"));
+    assert!(
+        msg.contains(&format!(
+            "(run {invalid}), column `max_e1`: `0`: an invalid run has empty"
+        )),
+        "{msg}"
+    );
+}
+
+#[test]
+fn shards_of_the_first_manifest_format_merge_on_their_cells_alone() {
+    // A shard written before manifests recorded runs_sha256 (format /1) still merges; it
+    // is reported as unhashed, and an edited cell is still found.
+    let s = sweep(SMALL);
+    let d = three_shards(&s, "v1");
+    let whole = tmp("v1-whole");
+    run_to_dir(&s, &whole, &opts(Shard::ALL, 1), |_, _| {}).unwrap();
+    let to_v1 = |dir: &Path| {
+        let mut m = Manifest::read(dir).unwrap();
+        m.format = MANIFEST_FORMAT_V1.into();
+        m.runs_sha256 = None;
+        std::fs::write(
+            dir.join(MANIFEST),
+            serde_json::to_string_pretty(&m).unwrap(),
+        )
+        .unwrap();
+        reseal_marker_only(dir);
+    };
+    to_v1(&d[1]);
+    let out = tmp("v1-out");
+    let outcome = merge_dirs(&d, &out).unwrap();
+    assert_eq!(outcome.unhashed, vec![d[1].clone()]);
+    assert!(std::fs::read(out.join(RUNS)).unwrap() == std::fs::read(whole.join(RUNS)).unwrap());
+    // A /2 manifest that lost its hash is refused.
+    let mut m = Manifest::read(&d[2]).unwrap();
+    m.runs_sha256 = None;
+    std::fs::write(
+        d[2].join(MANIFEST),
+        serde_json::to_string_pretty(&m).unwrap(),
+    )
+    .unwrap();
+    reseal_marker_only(&d[2]);
+    let msg = refused(&d, &tmp("v1-refused"));
+    assert!(
+        msg.contains("records runs_sha256, this one does not"),
+        "{msg}"
+    );
+    // An edited cell of the /1 shard.
+    let d = three_shards(&s, "v1");
+    to_v1(&d[1]);
+    edit_cells(&d[1], &[(4, "calibration.phi_error", "0.0")]);
+    reseal_marker_only(&d[1]);
+    let msg = refused(&d, &tmp("v1-refused"));
+    assert!(
+        msg.contains(
+            "(run 4), column `calibration.phi_error`: `0.0`, but the sweep's plan gives `0.4`"
+        ),
+        "{msg}"
+    );
+}
+
+#[test]
+fn resume_checks_the_rows_it_keeps_as_merge_does() {
+    let s = sweep(SMALL);
+    let shard = Shard::ALL;
+    let mut resume = opts(shard, 1);
+    resume.resume = true;
+    // An interrupted shard whose kept rows were edited: refused, naming the cell.
+    let dir = tmp("resume-edited");
+    run_to_dir(&s, &dir, &opts(shard, 1), |_, _| {}).unwrap();
+    let line = edit_cells(&dir, &[(3, "claims_hold", "maybe")])[0];
+    let mut m = Manifest::read(&dir).unwrap();
+    m.complete = false;
+    m.runs_sha256 = None;
+    std::fs::write(dir.join(MANIFEST), serde_json::to_string(&m).unwrap()).unwrap();
+    std::fs::rename(dir.join(RUNS), dir.join(PARTIAL)).unwrap();
+    let e = run_to_dir(&s, &dir, &resume, |_, _| {}).unwrap_err();
+    assert!(matches!(e, SweepError::Input(_)), "{e}");
+    assert!(
+        e.to_string().contains(&format!(
+            "line {line} (run 3), column `claims_hold`: `maybe` is not a flag"
+        )),
+        "{e}"
+    );
+    // A finished but uncommitted shard whose runs.csv changed after it was written:
+    // refused by the cell check when the new number is not in the writer's form, else by
+    // the hash.
+    let dir = tmp("resume-changed");
+    run_to_dir(&s, &dir, &opts(shard, 1), |_, _| {}).unwrap();
+    std::fs::remove_file(dir.join("complete.json")).unwrap();
+    let old = cell(&dir, 2, "rms_e");
+    let digit = if old.ends_with('1') { "2" } else { "1" };
+    edit_cells(
+        &dir,
+        &[(2, "rms_e", &format!("{}{digit}", &old[..old.len() - 1]))],
+    );
+    let e = run_to_dir(&s, &dir, &resume, |_, _| {})
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("not the one the shard wrote") || e.contains("rms_e"),
+        "{e}"
+    );
+}
+
+/// [`reseal`] without touching the manifest: complete.json's sizes only.
+fn reseal_marker_only(dir: &Path) {
+    let marker = dir.join("complete.json");
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&marker).unwrap()).unwrap();
+    for f in v["files"].as_array_mut().unwrap() {
+        let len = std::fs::metadata(dir.join(f["name"].as_str().unwrap()))
+            .unwrap()
+            .len();
+        f["bytes"] = len.into();
+    }
+    std::fs::write(&marker, v.to_string()).unwrap();
+}
+
 #[test]
 fn a_killed_shard_resumes_to_the_same_output() {
     let s = sweep(SMALL);
@@ -571,6 +1050,11 @@ fn a_killed_shard_resumes_to_the_same_output() {
             (kept as u64, 12 - kept as u64)
         );
         assert_eq!(std::fs::read_to_string(dir.join(RUNS)).unwrap(), runs);
+        // The hash covers the rows kept and the rows written after them.
+        assert_eq!(
+            Manifest::read(&dir).unwrap().runs_sha256,
+            Some(file_sha256(&dir.join(RUNS)).unwrap())
+        );
         assert_eq!(
             std::fs::read_to_string(dir.join(SUMMARY)).unwrap(),
             std::fs::read_to_string(reference.join(SUMMARY)).unwrap()

@@ -36,8 +36,9 @@
 //!
 //! A sweep is split into shards ([`Shard`]: K of N, contiguous blocks of run indices) run
 //! by [`run_to_dir`] anywhere, each writing `runs.csv`, `summary.md` and a
-//! `manifest.json` ([`Manifest`]); [`merge_dirs`] checks the manifests and writes exactly
-//! what the unsharded sweep writes.
+//! `manifest.json` ([`Manifest`], with the SHA-256 of its `runs.csv`); [`merge_dirs`]
+//! checks the manifests, each `runs.csv` against its hash and every cell of every row
+//! against the plan and the schema, and writes exactly what the unsharded sweep writes.
 //!
 //! ```
 //! use study::sweep::{Sweep, run_sweep, SweepOptions};
@@ -50,19 +51,22 @@
 //! assert_eq!(n, 2);
 //! ```
 
+mod check;
 mod execute;
 mod plan;
 mod shard;
 mod stats;
 
 pub use crate::engine::threads;
+pub use check::MAX_LISTED_PROBLEMS;
 pub use execute::{csv_header, csv_row, run_range, run_sweep};
 pub use plan::{
     Axis, DEFAULT_MAX_RUNS, EXACT_QUANTILES_UP_TO, MAX_LISTED_VALUES, RunRow, Sweep, SweepFile,
     SweepOptions, VariantFile, VariedAxis, VaryFile,
 };
 pub use shard::{
-    LOCK, MANIFEST, MANIFEST_FORMAT, Manifest, MergeOutcome, PARTIAL, RUNS, RunOptions, SUMMARY,
-    Shard, ShardOutcome, SweepError, merge_dirs, run_to_dir, software,
+    LOCK, MANIFEST, MANIFEST_FORMAT, MANIFEST_FORMAT_V1, Manifest, MergeOutcome, PARTIAL, RUNS,
+    RunOptions, SUMMARY, Shard, ShardOutcome, SweepError, file_sha256, merge_dirs, run_to_dir,
+    software,
 };
 pub use stats::SweepStats;

@@ -720,10 +720,20 @@ impl Sweep {
     /// [`FIGURES`]. The writer and Python's `amca.sweep` both take their rows from here.
     pub fn cells(&self, row: &RunRow) -> Vec<Cell> {
         let mut r = vec![Cell::Integer(row.index)];
+        self.varied_cells(&row.variant, &row.values, &mut r);
+        r.extend(runs_csv::cells(&row.result));
+        r
+    }
+
+    /// The cells of [`Sweep::varied_columns`] for a run of variant `variant` (its name)
+    /// with the varied values `values`, appended to `r`: what the writer puts between the
+    /// run index and the figures, and what a row read back must hold
+    /// ([`Sweep::point`] of its index gives the values).
+    pub(super) fn varied_cells(&self, variant: &str, values: &[Value], r: &mut Vec<Cell>) {
         if self.named_variants() {
-            r.push(Cell::Text(row.variant.clone()));
+            r.push(Cell::Text(variant.to_string()));
         }
-        for (a, v) in self.axes.iter().zip(&row.values) {
+        for (a, v) in self.axes.iter().zip(values) {
             match (a.width, v) {
                 (Some(n), Value::Array(xs)) => r.extend(
                     (0..n).map(|k| xs.get(k).map_or(Cell::Empty, |x| Cell::Value(x.clone()))),
@@ -732,8 +742,6 @@ impl Sweep {
                 (None, v) => r.push(Cell::Value(v.clone())),
             }
         }
-        r.extend(runs_csv::cells(&row.result));
-        r
     }
 
     /// The `runs.csv` fields of a row ([`Sweep::cells`] as text; one line: control

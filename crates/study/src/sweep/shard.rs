@@ -1,10 +1,12 @@
 //! Shards, manifests, output folders, merge.
 
+use super::check::{Problems, RowCheck};
 use super::execute::{csv_header, csv_line, csv_reader, csv_writer, run_range};
 use super::plan::{Sweep, SweepOptions};
 use super::stats::SweepStats;
 use crate::engine::{BATCH_PER_THREAD, threads};
 use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
 use std::fs::File;
 use std::io::{self, BufRead, BufReader, Read, Seek, Write};
 use std::ops::Range;
@@ -56,8 +58,12 @@ impl std::fmt::Display for Shard {
     }
 }
 
-/// The format tag of a manifest.
-pub const MANIFEST_FORMAT: &str = "amca-sweep-shard/1";
+/// The format tag of the manifests written: `/2` adds [`Manifest::runs_sha256`] to `/1`.
+pub const MANIFEST_FORMAT: &str = "amca-sweep-shard/2";
+
+/// The format tag of manifests written before `runs_sha256`: still read, and merged on
+/// the check of their rows alone.
+pub const MANIFEST_FORMAT_V1: &str = "amca-sweep-shard/1";
 
 /// What a sweep writes next to its rows in `manifest.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -84,6 +90,11 @@ pub struct Manifest {
     pub done: u64,
     /// Whether the shard finished (`runs.csv` and `summary.md` are in place).
     pub complete: bool,
+    /// SHA-256 of `runs.csv` as the shard (or merge) wrote it, `sha256:<hex>`: in every
+    /// complete manifest of format [`MANIFEST_FORMAT`]; absent while the shard runs and in
+    /// [`MANIFEST_FORMAT_V1`] manifests. `amca merge` refuses a `runs.csv` that differs.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub runs_sha256: Option<String>,
     /// The sweep text.
     pub sweep_text: String,
     /// The base scenario's text.
@@ -107,6 +118,7 @@ impl Manifest {
             end_run: r.end,
             done: 0,
             complete: false,
+            runs_sha256: None,
             sweep_text: sweep.text.clone(),
             base_text: sweep.base_text.clone(),
             set: sweep.cli_set.clone(),
@@ -129,9 +141,9 @@ impl Manifest {
         let m: Manifest = serde_json::from_str(&text).map_err(|e| {
             SweepError::Input(format!("{}: not a sweep manifest: {e}", path.display()))
         })?;
-        if m.format != MANIFEST_FORMAT {
+        if m.format != MANIFEST_FORMAT && m.format != MANIFEST_FORMAT_V1 {
             return Err(SweepError::Input(format!(
-                "{}: format `{}`, expected `{MANIFEST_FORMAT}`",
+                "{}: format `{}`, expected `{MANIFEST_FORMAT}` (or `{MANIFEST_FORMAT_V1}`)",
                 path.display(),
                 m.format
             )));
@@ -155,6 +167,57 @@ impl Manifest {
 /// The software version written to manifests.
 pub fn software() -> String {
     format!("amca-sim {}", env!("CARGO_PKG_VERSION"))
+}
+
+/// A SHA-256 digest as written in manifests: `sha256:<hex>`.
+fn hex(digest: Sha256) -> String {
+    use std::fmt::Write as _;
+    let mut hex = String::from("sha256:");
+    for b in digest.finalize() {
+        let _ = write!(hex, "{b:02x}");
+    }
+    hex
+}
+
+/// The SHA-256 of a file's bytes, `sha256:<hex>` (as [`Manifest::runs_sha256`]).
+pub fn file_sha256(path: &Path) -> io::Result<String> {
+    let mut r = Hashing::new(File::open(path)?);
+    io::copy(&mut r, &mut io::sink())?;
+    Ok(hex(r.hash))
+}
+
+/// A reader or writer that hashes every byte passing through it.
+struct Hashing<T> {
+    inner: T,
+    hash: Sha256,
+}
+
+impl<T> Hashing<T> {
+    fn new(inner: T) -> Self {
+        Self {
+            inner,
+            hash: Sha256::new(),
+        }
+    }
+}
+
+impl<R: Read> Read for Hashing<R> {
+    fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        self.hash.update(&buf[..n]);
+        Ok(n)
+    }
+}
+
+impl<W: Write> Write for Hashing<W> {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        let n = self.inner.write(buf)?;
+        self.hash.update(&buf[..n]);
+        Ok(n)
+    }
+    fn flush(&mut self) -> io::Result<()> {
+        self.inner.flush()
+    }
 }
 
 /// The manifest's file name.
@@ -254,13 +317,26 @@ pub fn run_to_dir(
     let partial = dir.join(PARTIAL);
     let io_err = |e| SweepError::io(partial.clone(), e);
     let mut resumed = 0;
+    // The hash of runs.csv, fed every byte of it: the rows kept, then those written.
+    let mut hash = Sha256::new();
     if options.resume
         && let Ok(old) = Manifest::read(dir)
     {
         check_same(&old, &manifest, dir)?;
         if old.complete && dir.join(RUNS).exists() {
             // Done already: recount from the rows and rewrite nothing.
-            let rows = read_rows(sweep, &dir.join(RUNS), range.clone(), &mut stats, false)?;
+            let runs = dir.join(RUNS);
+            let (rows, found) = read_rows(sweep, &runs, range.clone(), &mut stats, false)?;
+            if let Some(recorded) = &old.runs_sha256
+                && *recorded != hex(found)
+            {
+                return Err(SweepError::Input(format!(
+                    "{}: --resume: the file is not the one the shard wrote (its SHA-256 is not \
+                     the manifest's runs_sha256); remove the folder, choose another --out, or \
+                     drop --resume to start afresh",
+                    runs.display()
+                )));
+            }
             if rows == range.end - range.start {
                 // Finished but not committed (written before shards committed complete.json,
                 // or killed between the last rename and the marker): commit it now.
@@ -280,14 +356,17 @@ pub fn run_to_dir(
             }
             stats = SweepStats::for_runs(sweep, range.end - range.start);
         } else if partial.exists() {
-            resumed = read_rows(sweep, &partial, range.clone(), &mut stats, true)?;
+            (resumed, hash) = read_rows(sweep, &partial, range.clone(), &mut stats, true)?;
         }
     }
     let mut out = if resumed > 0 {
-        records::open_partial(&partial, true).map_err(io_err)?
+        Hashing {
+            inner: records::open_partial(&partial, true).map_err(io_err)?,
+            hash,
+        }
     } else {
         manifest.write(dir)?;
-        let mut f = records::open_partial(&partial, false).map_err(io_err)?;
+        let mut f = Hashing::new(records::open_partial(&partial, false).map_err(io_err)?);
         writeln!(f, "{}", csv_header(sweep)).map_err(io_err)?;
         f
     };
@@ -322,10 +401,10 @@ pub fn run_to_dir(
         .map_err(io_err)?;
         out.write_all(buf.as_bytes()).map_err(io_err)?;
     }
-    out.sync_all().map_err(io_err)?;
-    drop(out);
+    out.inner.sync_all().map_err(io_err)?;
     manifest.done = done;
     manifest.complete = true;
+    manifest.runs_sha256 = Some(hex(out.hash));
     // runs.csv (the grown partial file), summary.md and manifest.json committed together,
     // complete.json last.
     let summary = lock.create_with(SUMMARY, stats.markdown(&options.title).as_bytes())?;
@@ -371,7 +450,8 @@ fn check_same(old: &Manifest, new: &Manifest, dir: &Path) -> Result<(), SweepErr
 }
 
 /// Reads the rows of `path` (header first) into `stats`, checking that they are the runs
-/// `range.start, range.start + 1, …` in order; returns their count. With `cut_torn`, an
+/// `range.start, range.start + 1, …` in order, each as the writer gives it (every cell,
+/// [`RowCheck`]); returns their count and the hash of the file. With `cut_torn`, an
 /// incomplete last line (no newline: a kill mid-write) is cut off the file first.
 fn read_rows(
     sweep: &Sweep,
@@ -379,7 +459,7 @@ fn read_rows(
     range: Range<u64>,
     stats: &mut SweepStats,
     cut_torn: bool,
-) -> Result<u64, SweepError> {
+) -> Result<(u64, Sha256), SweepError> {
     let bad = |what: String| SweepError::Input(format!("{}: {what}", path.display()));
     let io_err = |e| SweepError::io(path.to_path_buf(), e);
     if cut_torn {
@@ -415,47 +495,134 @@ fn read_rows(
             f.set_len(keep).map_err(io_err)?;
         }
         if keep == 0 {
-            return Ok(0); // killed before the header was complete: start afresh
+            return Ok((0, Sha256::new())); // killed before the header was complete: start afresh
         }
     }
-    let file = File::open(path).map_err(io_err)?;
-    let mut lines = BufReader::with_capacity(1 << 16, file);
-    let mut header = String::new();
-    lines.read_line(&mut header).map_err(io_err)?;
-    if header.trim_end_matches('\n') != csv_header(sweep) {
-        return Err(bad(
-            "its header is not this sweep's (the columns differ)".to_string()
+    let mut problems = Problems::default();
+    let scanned = scan_rows(
+        &RowCheck::new(sweep),
+        &csv_header(sweep),
+        path,
+        range,
+        &mut problems,
+        |fields| {
+            stats
+                .add_record(sweep, fields)
+                .map_err(|e| bad(format!("run {}: {e}", fields[0])))
+        },
+        io_err,
+    )?;
+    if !problems.is_empty() {
+        return Err(SweepError::Input(problems.message(&format!(
+            "{}: --resume: its rows are not as `amca sweep` wrote them (remove the folder, \
+             choose another --out, or drop --resume to start afresh)",
+            path.display()
+        ))));
+    }
+    Ok((scanned.rows, scanned.hash))
+}
+
+/// What [`scan_rows`] read.
+struct Scanned {
+    /// Rows read in sequence (whether or not their cells passed).
+    rows: u64,
+    /// Whether the reading stopped before the end of the rows (a wrong header, a CSV error,
+    /// a row out of sequence).
+    stopped: bool,
+    /// The hash of the whole file (read to its end in any case).
+    hash: Sha256,
+}
+
+/// Reads the `runs.csv` at `path`: its first line must be `header`, and its rows the runs
+/// `range.start, range.start + 1, …` in order, each with every cell as the writer gives it
+/// for its run index ([`RowCheck`]). What is wrong goes to `problems`, naming the line,
+/// the run and the column; a wrong header, a CSV error or a row out of sequence ends the
+/// reading (the rows after it cannot be placed). `each` gets every row that passed, in
+/// order. `read_err` maps a failure to read the file.
+fn scan_rows(
+    check: &RowCheck<'_>,
+    header: &str,
+    path: &Path,
+    range: Range<u64>,
+    problems: &mut Problems,
+    mut each: impl FnMut(&[String]) -> Result<(), SweepError>,
+    read_err: impl Fn(io::Error) -> SweepError,
+) -> Result<Scanned, SweepError> {
+    let file = File::open(path).map_err(&read_err)?;
+    let mut lines = BufReader::with_capacity(1 << 16, Hashing::new(file));
+    let mut first = String::new();
+    lines.read_line(&mut first).map_err(&read_err)?;
+    let drain = |mut rest: BufReader<Hashing<File>>| -> Result<Sha256, SweepError> {
+        io::copy(&mut rest, &mut io::sink()).map_err(&read_err)?;
+        Ok(rest.into_inner().hash)
+    };
+    if first.trim_end_matches('\n') != header {
+        problems.push(format!(
+            "{}: line 1: its header is not this sweep's (the columns differ)",
+            path.display()
         ));
+        return Ok(Scanned {
+            rows: 0,
+            stopped: true,
+            hash: drain(lines)?,
+        });
     }
     let mut reader = csv_reader(lines);
     let mut record = csv::StringRecord::new();
     let mut fields: Vec<String> = Vec::new();
     let mut expected = range.start;
-    while reader
-        .read_record(&mut record)
-        .map_err(|e| bad(format!("not CSV: {e}")))?
-    {
+    let mut stopped = false;
+    loop {
+        match reader.read_record(&mut record) {
+            Ok(true) => {}
+            Ok(false) => break,
+            Err(e) => {
+                problems.push(format!("{}: not CSV: {e}", path.display()));
+                stopped = true;
+                break;
+            }
+        }
+        // The csv reader counts lines from the one after the header.
+        let line = record.position().map_or(0, csv::Position::line) + 1;
         fields.clear();
         fields.extend(record.iter().map(str::to_string));
-        let line = expected - range.start + 2;
-        if fields.first().map(String::as_str) != Some(&expected.to_string()) {
-            return Err(bad(format!(
-                "line {line}: run {} where run {expected} was expected (rows missing, duplicated or out of order)",
-                fields.first().map_or("", String::as_str)
-            )));
+        let run = fields.first().map_or("", String::as_str);
+        if expected >= range.end || run != expected.to_string() {
+            let what = if expected >= range.end {
+                format!(
+                    "run `{run}` after the last run the file holds ({}..{})",
+                    range.start, range.end
+                )
+            } else {
+                format!(
+                    "run {run} where run {expected} was expected (the file holds runs {}..{} \
+                     in order; rows missing, duplicated, out of order or edited)",
+                    range.start, range.end
+                )
+            };
+            problems.push(format!("{}: line {line}: {what}", path.display()));
+            stopped = true;
+            break;
         }
-        if expected >= range.end {
-            return Err(bad(format!(
-                "line {line}: run {expected} is outside the shard's runs {}..{}",
-                range.start, range.end
-            )));
+        if fields.len() != check.width() {
+            let what = format!("{} fields, expected {}", fields.len(), check.width());
+            problems.row(path, line, expected, &what);
+        } else {
+            let found = check.row(expected, &fields);
+            if found.is_empty() {
+                each(&fields)?;
+            }
+            for (column, what) in found {
+                problems.cell(path, line, expected, column, &what);
+            }
         }
-        stats
-            .add_record(sweep, &fields)
-            .map_err(|e| bad(format!("line {line}: {e}")))?;
         expected += 1;
     }
-    Ok(expected - range.start)
+    Ok(Scanned {
+        rows: expected - range.start,
+        stopped,
+        hash: drain(reader.into_inner())?,
+    })
 }
 
 /// What [`merge_dirs`] did.
@@ -465,27 +632,47 @@ pub struct MergeOutcome {
     pub stats: SweepStats,
     /// The merged manifest (shard 1/1).
     pub manifest: Manifest,
+    /// The shard folders whose manifest records no hash of their `runs.csv`
+    /// ([`MANIFEST_FORMAT_V1`]): their rows were checked cell by cell, but an edit that
+    /// keeps every cell one the writer could have written cannot be seen.
+    pub unhashed: Vec<PathBuf>,
 }
 
 /// Checks the manifests of the shard folders `inputs` (one sweep, every shard of N exactly
 /// once, each complete) and writes into `out` the `runs.csv`, `summary.md` and
 /// `manifest.json` the unsharded sweep writes, streaming the rows (memory flat).
+///
+/// Every row of every shard is checked before anything is committed: its run index in
+/// sequence, its variant and varied values against the sweep's plan for that index, its
+/// figures against runs.csv's schema ([`crate::runs_csv::check`]); and each `runs.csv`
+/// against the SHA-256 its manifest records ([`Manifest::runs_sha256`]). The problems
+/// found, up to [`MAX_LISTED_PROBLEMS`](super::MAX_LISTED_PROBLEMS) of them named by
+/// file, line, run and column, make one [`SweepError::Input`].
 pub fn merge_dirs(inputs: &[PathBuf], out: &Path) -> Result<MergeOutcome, SweepError> {
     let bad = |s: String| SweepError::Input(s);
     if inputs.is_empty() {
         return Err(bad("no shard folders given".into()));
     }
     let mut shards = Vec::new();
+    // What is wrong with the shards' files: listed together once the set of shards holds.
+    let mut problems = Problems::default();
     for dir in inputs {
         let m = Manifest::read(dir)?;
         // A shard is committed (complete.json) and its files are the sizes it lists.
         if m.complete
             && let Err(e) = records::read_complete(dir)
         {
-            return Err(bad(format!(
-                "{}: the shard's files are not as committed ({e}); rerun it with --resume",
+            // Killed between its last rename and the marker, `--resume` commits it; changed
+            // after the commit, it is to be rerun.
+            let fix = if dir.join(records::MARKER_FILE).exists() {
+                ""
+            } else {
+                "; finish it with --resume"
+            };
+            problems.push(format!(
+                "{}: the shard's files are not as committed ({e}){fix}",
                 dir.display()
-            )));
+            ));
         }
         shards.push((m, dir.clone()));
     }
@@ -614,63 +801,86 @@ pub fn merge_dirs(inputs: &[PathBuf], out: &Path) -> Result<MergeOutcome, SweepE
             )));
         }
     }
+    let mut unhashed = Vec::new();
+    for (m, dir) in &shards {
+        if m.runs_sha256.is_none() {
+            if m.format == MANIFEST_FORMAT_V1 {
+                unhashed.push(dir.clone());
+            } else {
+                problems.push(format!(
+                    "{}: a complete manifest of format `{}` records runs_sha256, this one \
+                     does not (edited?)",
+                    dir.join(MANIFEST).display(),
+                    m.format
+                ));
+            }
+        }
+    }
     let lock = records::OutputDir::lock(out)?;
     let runs_path = out.join(RUNS);
     let io_out = |e| SweepError::io(runs_path.clone(), e);
     let staged = lock.create(RUNS)?;
-    let mut w = csv_writer(staged);
+    let mut w = csv_writer(Hashing::new(staged));
     w.write_record(sweep.columns())
         .map_err(|e| io_out(e.into()))?;
     let mut stats = SweepStats::new(&sweep);
+    let check = RowCheck::new(&sweep);
+    let header = csv_header(&sweep);
     for (m, dir) in &shards {
         let path = dir.join(RUNS);
-        let bad_row = |what: String| SweepError::Input(format!("{}: {what}", path.display()));
-        let file = File::open(&path).map_err(|e| bad_row(format!("cannot read: {e}")))?;
-        let mut lines = BufReader::with_capacity(1 << 16, file);
-        let mut header = String::new();
-        lines
-            .read_line(&mut header)
-            .map_err(|e| bad_row(format!("cannot read: {e}")))?;
-        if header.trim_end_matches('\n') != csv_header(&sweep) {
-            return Err(bad_row("its header is not this sweep's".into()));
+        let mark = problems.mark();
+        let scanned = scan_rows(
+            &check,
+            &header,
+            &path,
+            m.first_run..m.end_run,
+            &mut problems,
+            |fields| {
+                stats.add_record(&sweep, fields).map_err(|e| {
+                    SweepError::Input(format!("{}: run {}: {e}", path.display(), fields[0]))
+                })?;
+                w.write_record(fields).map_err(|e| io_out(e.into()))
+            },
+            |e| SweepError::Input(format!("{}: cannot read: {e}", path.display())),
+        )?;
+        if !scanned.stopped && scanned.rows != m.runs() {
+            problems.push(format!(
+                "{}: holds runs {}..{}, its manifest says {}..{}: rows are missing",
+                path.display(),
+                m.first_run,
+                m.first_run + scanned.rows,
+                m.first_run,
+                m.end_run
+            ));
         }
-        let mut reader = csv_reader(lines);
-        let mut record = csv::StringRecord::new();
-        let mut fields: Vec<String> = Vec::new();
-        let mut expected = m.first_run;
-        while reader
-            .read_record(&mut record)
-            .map_err(|e| bad_row(format!("not CSV: {e}")))?
+        let found = hex(scanned.hash);
+        if let Some(recorded) = &m.runs_sha256
+            && *recorded != found
         {
-            fields.clear();
-            fields.extend(record.iter().map(str::to_string));
-            if expected >= m.end_run || fields.first() != Some(&expected.to_string()) {
-                return Err(bad_row(format!(
-                    "run {} where run {expected} was expected (shard {}/{} holds runs {}..{}; rows missing, duplicated or edited)",
-                    fields.first().map_or("", String::as_str),
-                    m.shard,
-                    m.shards,
-                    m.first_run,
-                    m.end_run
-                )));
-            }
-            stats
-                .add_record(&sweep, &fields)
-                .map_err(|e| bad_row(format!("run {expected}: {e}")))?;
-            w.write_record(&fields).map_err(|e| io_out(e.into()))?;
-            expected += 1;
-        }
-        if expected != m.end_run {
-            return Err(bad_row(format!(
-                "holds runs {}..{expected}, its manifest says {}..{}: rows are missing",
-                m.first_run, m.first_run, m.end_run
-            )));
+            problems.insert(
+                mark,
+                format!(
+                    "{}: not the file the shard wrote: its SHA-256 is {found}, its manifest \
+                     records {recorded}",
+                    path.display()
+                ),
+            );
         }
     }
-    let runs = w
+    if !problems.is_empty() {
+        // Nothing is committed: the staged runs.csv is removed with `w`.
+        return Err(SweepError::Input(problems.message(
+            "the shards are not as `amca sweep` wrote them (edited or damaged; rerun the \
+             shards named with `amca sweep SWEEP --shard K/N --out DIR`)",
+        )));
+    }
+    let hashed = w
         .into_inner()
         .map_err(|e| io_out(io::Error::other(e.to_string())))?;
+    let runs = hashed.inner;
     let mut manifest = first.clone();
+    manifest.format = MANIFEST_FORMAT.into();
+    manifest.runs_sha256 = Some(hex(hashed.hash));
     manifest.title = title;
     manifest.shard = 1;
     manifest.shards = 1;
@@ -682,7 +892,11 @@ pub fn merge_dirs(inputs: &[PathBuf], out: &Path) -> Result<MergeOutcome, SweepE
     let summary = lock.create_with(SUMMARY, stats.markdown(&manifest.title).as_bytes())?;
     let manifest_file = lock.create_with(MANIFEST, manifest.json().as_bytes())?;
     lock.commit(vec![runs, summary, manifest_file])?;
-    Ok(MergeOutcome { stats, manifest })
+    Ok(MergeOutcome {
+        stats,
+        manifest,
+        unhashed,
+    })
 }
 
 fn same_dir(a: &Path, b: &Path) -> bool {
