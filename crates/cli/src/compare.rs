@@ -284,9 +284,9 @@ pub fn compare(args: &CompareArgs) -> Result<(), Failure> {
     let runs = load_all(&args.runs)?;
     let (h, rows) = table(&runs);
     if args.markdown {
-        print!("{}", markdown(&h, &rows));
+        crate::out(&markdown(&h, &rows))?;
     } else {
-        print!("{}", text(&h, &rows));
+        crate::out(&text(&h, &rows))?;
     }
     Ok(())
 }

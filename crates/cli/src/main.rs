@@ -6,6 +6,15 @@
 //! written through [`out`]: a closed pipe (`amca model … | head -3`) ends the command
 //! quietly with success.
 
+/// `println!` through [`out`]: a closed pipe (`amca … | head -1`) is not a panic. Used
+/// for every line a verb prints on stdout (a write error other than a closed pipe is
+/// dropped here; `out` itself reports it where a verb's result depends on it).
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        let _ = $crate::out(&format!("{}\n", format_args!($($arg)*)));
+    }};
+}
+
 mod compare;
 mod exit;
 mod frame_tables;
@@ -46,9 +55,13 @@ enum Command {
     Run {
         /// The scenario file (TOML).
         scenario: PathBuf,
-        /// Output folder (locked while written; one writer at a time).
-        #[arg(long, default_value = "out")]
-        out: PathBuf,
+        /// Output folder (locked while written; one writer at a time). Default: a new
+        /// folder runs/<scenario>-<n> for every run.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Replace the run in an --out folder that is not empty.
+        #[arg(long)]
+        force: bool,
         /// Override a scenario value by its TOML path, e.g. --set gains.k_p[0]=8.
         #[arg(long = "set", value_name = "PATH=VALUE")]
         set: Vec<String>,
@@ -170,10 +183,12 @@ fn main() -> ExitCode {
         Command::Run {
             scenario,
             out,
+            force,
             set,
             allow_large_output,
             strict,
-        } => run(&scenario, &out, &set, allow_large_output, strict),
+        } => rundir::output_folder(out.as_deref(), force, &scenario)
+            .and_then(|out| run(&scenario, &out, &set, allow_large_output, strict)),
         Command::Tune(args) => tune::tune(&args),
         Command::Check { scenario, set } => check(&scenario, &set),
         Command::Scenario => out(scenario::DEFAULT_SCENARIO_TOML),

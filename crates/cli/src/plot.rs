@@ -41,7 +41,7 @@ pub fn plot(args: &PlotArgs) -> Result<(), Failure> {
         let [(svg_name, svg), (png_name, png)] = drawn.files();
         let svg = write(&args.out, &svg_name, svg)?;
         let png = write(&args.out, &png_name, png)?;
-        println!("wrote {} and {}", svg.display(), png.display());
+        say!("wrote {} and {}", svg.display(), png.display());
     }
     drop(lock);
     for r in &runs {

@@ -28,7 +28,7 @@ pub fn keygen(a: &KeygenArgs) -> Result<(), Failure> {
         }
         e => Failure::output(e),
     })?;
-    println!(
+    say!(
         "wrote {} (mode 0600): give it to both sides with --key {}",
         a.file.display(),
         a.file.display()
@@ -69,6 +69,9 @@ pub struct VirtualRobotArgs {
     /// robot.json (what it saw), committed when the session ends.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Replace the record in an --out folder that is not empty.
+    #[arg(long)]
+    force: bool,
     /// Override a scenario value by its TOML path.
     #[arg(long = "set", value_name = "PATH=VALUE")]
     set: Vec<String>,
@@ -119,9 +122,12 @@ pub struct DriveArgs {
     /// Robot time to run, s (default: the scenario's duration).
     #[arg(long)]
     duration: Option<f64>,
-    /// Output folder.
-    #[arg(long, default_value = "out")]
-    out: PathBuf,
+    /// Output folder. Default: a new folder runs/<scenario>-<n> for every run.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Replace the run in an --out folder that is not empty.
+    #[arg(long)]
+    force: bool,
     /// Override a scenario value by its TOML path.
     #[arg(long = "set", value_name = "PATH=VALUE")]
     set: Vec<String>,
@@ -186,6 +192,9 @@ pub fn virtual_robot(a: &VirtualRobotArgs) -> Result<(), Failure> {
     let addr = address(&a.listen, "--listen")?;
     let key = link_key(a.key.as_deref(), &addr, "--listen")?;
     // the robot's own record, as `amca run` writes a folder: locked while written
+    if let Some(out) = a.out.as_deref() {
+        crate::rundir::output_folder(Some(out), a.force, &a.scenario)?;
+    }
     let folder = a
         .out
         .as_deref()
@@ -237,7 +246,7 @@ pub fn virtual_robot(a: &VirtualRobotArgs) -> Result<(), Failure> {
             out.join("robot.json").display()
         );
     }
-    println!("{json}");
+    say!("{json}");
     Ok(())
 }
 
@@ -321,7 +330,8 @@ pub fn drive(a: &DriveArgs) -> Result<(), Failure> {
     let addr = address(&a.robot, "--robot")?;
     let key = link_key(a.key.as_deref(), &addr, "--robot")?;
     // the output folder as `amca run` writes one: locked while written, committed together
-    let folder = records::OutputDir::lock(&a.out).map_err(Failure::output)?;
+    let out = crate::rundir::output_folder(a.out.as_deref(), a.force, &a.scenario)?;
+    let folder = records::OutputDir::lock(&out).map_err(Failure::output)?;
     // SIGINT, SIGTERM, SIGHUP: the runner stops at its next step (zero volts, STOP), and the
     // record below is committed.
     let interrupt = ::rt::signals::install()
@@ -354,7 +364,7 @@ pub fn drive(a: &DriveArgs) -> Result<(), Failure> {
             .map_err(Failure::output)?,
     ];
     folder.commit(staged).map_err(Failure::output)?;
-    println!(
+    say!(
         "{} steps, robot time {:.3} s, final |e| = ({:.3}, {:.3}) px",
         report.records.len(),
         report.records.last().map_or(0.0, |s| s.t),
@@ -362,8 +372,8 @@ pub fn drive(a: &DriveArgs) -> Result<(), Failure> {
         summary.summary.final_abs_error[1],
     );
     crate::tune::print_verdict(&summary.summary.verdict);
-    println!("{}", report.timing.table());
-    println!(
+    say!("{}", report.timing.table());
+    say!(
         "real-time: SCHED_FIFO {}; mlockall {}; pinning {}; timer slack {}",
         report.realtime.sched_fifo,
         report.realtime.mlockall,
@@ -371,7 +381,7 @@ pub fn drive(a: &DriveArgs) -> Result<(), Failure> {
         report.realtime.timer_slack
     );
     let f = report.faults;
-    println!(
+    say!(
         "datagrams: {} received, {} accepted, {} lost, {} stale, {} out of window, {} unauthenticated, {} of another session, {} malformed, {} wrong version",
         f.received,
         f.accepted,
@@ -383,10 +393,10 @@ pub fn drive(a: &DriveArgs) -> Result<(), Failure> {
         f.malformed,
         f.wrong_version
     );
-    println!(
+    say!(
         "wrote {} and {}",
-        a.out.join("run.csv").display(),
-        a.out.join("summary.json").display()
+        out.join("run.csv").display(),
+        out.join("summary.json").display()
     );
     match report.stop {
         None => Ok(()),

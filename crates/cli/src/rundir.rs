@@ -113,6 +113,13 @@ impl RunDir {
                 dir.display()
             )));
         }
+        if !dir.join("run.csv").exists() && dir.join("runs.csv").exists() {
+            return Err(Failure::input(format!(
+                "{} is a sweep folder (runs.csv, one row per run), not a run folder: `amca view {}` shows a sweep; `amca plot` draws run folders (`amca run --out DIR`)",
+                dir.display(),
+                dir.display()
+            )));
+        }
         // A folder `amca run` wrote has its marker: say so when the files are not the ones
         // it wrote (edited since, or a write interrupted), and read them as they are.
         if dir.join(records::MARKER_FILE).is_file() {
@@ -267,4 +274,51 @@ pub fn load_all(dirs: &[PathBuf]) -> Result<Vec<RunDir>, Failure> {
 /// A failure to write output (exit code 4).
 pub fn output_failure(e: impl Into<Box<dyn std::error::Error>>) -> Failure {
     Failure::output(e)
+}
+
+/// Where a run goes: `--out DIR` (an existing folder that holds anything is replaced only
+/// with `--force`), or without `--out` a new folder `runs/<scenario>-<n>` (the first free
+/// n, claimed by creating it, so two runs at once never share one).
+pub fn output_folder(out: Option<&Path>, force: bool, scenario: &Path) -> Result<PathBuf, Failure> {
+    if let Some(dir) = out {
+        // records' own files (the lock, temporaries) start with a dot and do not count: a
+        // folder holding only them was never committed to.
+        let occupied = std::fs::read_dir(dir)
+            .map(|entries| {
+                entries
+                    .flatten()
+                    .any(|e| !e.file_name().to_string_lossy().starts_with('.'))
+            })
+            .unwrap_or(false);
+        if occupied && !force {
+            return Err(Failure::input(format!(
+                "{} exists and is not empty: pass --force to replace its run, or choose another --out (without --out each run gets a new folder under runs/)",
+                dir.display()
+            )));
+        }
+        return Ok(dir.to_path_buf());
+    }
+    let stem = scenario
+        .file_stem()
+        .map_or_else(|| "run".to_string(), |s| s.to_string_lossy().into_owned());
+    let parent = Path::new("runs");
+    std::fs::create_dir_all(parent)
+        .map_err(|e| Failure::output(format!("cannot create {}: {e}", parent.display())))?;
+    for n in 1..=1_000_000u32 {
+        let dir = parent.join(format!("{stem}-{n}"));
+        match std::fs::create_dir(&dir) {
+            Ok(()) => return Ok(dir),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
+            Err(e) => {
+                return Err(Failure::output(format!(
+                    "cannot create {}: {e}",
+                    dir.display()
+                )));
+            }
+        }
+    }
+    Err(Failure::output(format!(
+        "{}: a million runs of {stem} already; pass --out",
+        parent.display()
+    )))
 }

@@ -150,20 +150,28 @@ pub fn sweep(args: &SweepArgs) -> Result<(), Failure> {
         resume: args.resume,
         title: title.clone(),
     };
+    // Off a terminal (a Slurm job's log, a pipe): a plain line every 5 %.
+    let on_terminal = std::io::stderr().is_terminal();
+    let total = range.end - range.start;
+    let mut shown = 0u64;
     let mut outcome = sweep::run_to_dir(&sweep, &args.out, &options, |done, _| {
-        bar.set_position(done)
+        bar.set_position(done);
+        if !on_terminal && let Some(p) = plain_progress(done, total, shown) {
+            shown = p;
+            eprintln!("sweep {title}: {done}/{total} runs ({p} %)");
+        }
     })
     .map_err(failure)?;
     bar.finish_and_clear();
     if shard == Shard::ALL {
-        print!("{}", outcome.stats.markdown(&title));
+        crate::out(&outcome.stats.markdown(&title))?;
     }
     let resumed = if outcome.resumed > 0 {
         format!(" ({} kept from before)", outcome.resumed)
     } else {
         String::new()
     };
-    println!(
+    say!(
         "\nshard {shard}: runs {}..{} of {}{resumed}, {} run in {:.2} s on {threads} threads; wrote {}",
         range.start,
         range.end,
@@ -173,6 +181,16 @@ pub fn sweep(args: &SweepArgs) -> Result<(), Failure> {
         args.out.display()
     );
     Ok(())
+}
+
+/// The percentage to print after `done` of `total` runs, when it reaches the next multiple
+/// of 5 above `shown` (the last one printed; 0 before).
+fn plain_progress(done: u64, total: u64, shown: u64) -> Option<u64> {
+    if total == 0 {
+        return None;
+    }
+    let p = (u128::from(done) * 100 / u128::from(total)) as u64 / 5 * 5;
+    (p > shown).then_some(p)
 }
 
 /// `amca merge`.
@@ -188,8 +206,8 @@ pub fn merge(args: &MergeArgs) -> Result<(), Failure> {
         );
     }
     let mut stats = outcome.stats;
-    print!("{}", stats.markdown(&outcome.manifest.title));
-    println!(
+    crate::out(&stats.markdown(&outcome.manifest.title))?;
+    say!(
         "\nmerged {} shards, {} runs, in {:.2} s; wrote {}",
         args.dirs.len(),
         stats.runs,
@@ -217,4 +235,22 @@ fn looks_like_a_scenario(path: &Path) -> bool {
             .iter()
             .any(|k| t.contains_key(*k))
         })
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn plain_progress_prints_every_5_percent_once() {
+        let mut shown = 0;
+        let mut printed = Vec::new();
+        for done in 1..=1000 {
+            if let Some(p) = super::plain_progress(done, 1000, shown) {
+                shown = p;
+                printed.push(p);
+            }
+        }
+        assert_eq!(printed, (1..=20).map(|k| 5 * k).collect::<Vec<u64>>());
+        assert_eq!(super::plain_progress(3, 7, 0), Some(40));
+        assert_eq!(super::plain_progress(0, 0, 0), None);
+    }
 }

@@ -40,12 +40,12 @@ pub fn check_timing(sc: &Scenario) -> Result<(), Failure> {
 /// Prints the verdict line (stdout) and one warning per failed criterion (stderr).
 pub fn print_verdict(v: &Verdict) {
     if v.pass {
-        println!(
+        say!(
             "verdict                     pass (reached {:.3} px from y_f)",
             v.measured(sim::Criterion::Reached),
         );
     } else {
-        println!(
+        say!(
             "verdict                     FAILED: {}",
             v.failed_names(", ")
         );
@@ -83,9 +83,9 @@ fn scenario_margins(sc: &Scenario) -> Result<tuning::Margins, String> {
 pub fn print_margins(sc: &Scenario) {
     match scenario_margins(sc) {
         Ok(m) => {
-            println!("\n# discrete-time margins over the task (docs/tuning.md):");
+            say!("\n# discrete-time margins over the task (docs/tuning.md):");
             for line in m.table().lines() {
-                println!("#   {line}");
+                say!("#   {line}");
             }
             for w in m.warnings() {
                 eprintln!("warning: {w}");
@@ -109,11 +109,11 @@ pub fn tune(args: &TuneArgs) -> Result<(), Failure> {
         eprintln!("warning: {w}");
     }
     match &args.out {
-        None => print!("{text}"),
+        None => crate::out(&text)?,
         Some(path) => {
             records::write_atomic(path, text.as_bytes())
                 .map_err(|e| Failure::output(format!("cannot write {}: {e}", path.display())))?;
-            println!("wrote {}", path.display());
+            say!("wrote {}", path.display());
         }
     }
     Ok(())

@@ -405,7 +405,7 @@ pub fn view(args: &ViewArgs) -> Result<(), Failure> {
     }
     records::write_atomic(&out, html.as_bytes())
         .map_err(|e| output_failure(format!("cannot write {}: {e}", out.display())))?;
-    println!(
+    say!(
         "wrote {} ({:.2} MB); open it in a browser",
         out.display(),
         html.len() as f64 / 1e6

@@ -259,10 +259,19 @@ fn amca_in(args: &[&str], stdin_closed_stdout: bool) -> Output {
 
 #[test]
 fn a_closed_stdout_is_not_a_panic() {
+    let dir = tmp("closed-stdout");
+    let run = dir.join("run");
+    let run = run.to_str().unwrap();
+    let paper = paper();
     for args in [
         &["model", "--q", "0.5,1.3", "--qd", "0.1,0.2"][..],
         &["scenario"],
         &["--help"],
+        // issue #24: `amca run … | head -1` panicked ("failed printing to stdout")
+        &["run", &paper, "--set", "task.duration=0.05", "--out", run],
+        &["check", &paper],
+        &["tune", &paper],
+        &["compare", run, run],
     ] {
         let o = amca_in(args, true);
         assert_eq!(o.status.code(), Some(0), "{args:?}: {}", stderr(&o));
@@ -394,4 +403,82 @@ fn a_locked_output_folder_is_exit_4_and_a_huge_output_exit_2() {
         "{}",
         stderr(&o)
     );
+}
+
+/// Issue #24's messages: a run folder given as a scenario names its scenario.toml; a sweep
+/// folder given to `plot` points to `view`; an unknown key under an index is named with the
+/// nearest known one; a scalar for an array of numbers is set in every element.
+#[test]
+fn messages_point_to_what_was_meant() {
+    let dir = tmp("messages");
+    let run = dir.join("run");
+    let o = amca(&[
+        "run",
+        &paper(),
+        "--set",
+        "task.duration=0.05",
+        "--out",
+        run.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = amca(&["check", run.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("scenario.toml"), "{}", stderr(&o));
+    let sweep = dir.join("sweep");
+    std::fs::create_dir_all(&sweep).unwrap();
+    std::fs::write(sweep.join("runs.csv"), "run\n").unwrap();
+    let o = amca(&[
+        "plot",
+        sweep.to_str().unwrap(),
+        "--out",
+        dir.join("fig").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("amca view"), "{}", stderr(&o));
+    let o = amca(&["check", &paper(), "--set", "gains.kp[0]=8"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("did you mean `k_p`"), "{}", stderr(&o));
+    let o = amca(&["check", &paper(), "--set", "gains.k_p=7"]);
+    // (and an --out folder that holds a run is replaced only with --force)
+    let again = amca(&[
+        "run",
+        &paper(),
+        "--set",
+        "task.duration=0.05",
+        "--out",
+        run.to_str().unwrap(),
+    ]);
+    assert_eq!(again.status.code(), Some(2));
+    assert!(stderr(&again).contains("--force"), "{}", stderr(&again));
+    let forced = amca(&[
+        "run",
+        &paper(),
+        "--set",
+        "task.duration=0.05",
+        "--out",
+        run.to_str().unwrap(),
+        "--force",
+    ]);
+    assert!(forced.status.success(), "{}", stderr(&forced));
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains("k_p = [7.0, 7.0]"),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+}
+
+/// Without --out every run gets its own folder runs/<scenario>-<n>; nothing is replaced.
+#[test]
+fn runs_without_out_go_to_a_new_folder_each_time() {
+    let dir = tmp("no-out");
+    for n in 1..=2 {
+        let o = Command::new(env!("CARGO_BIN_EXE_amca"))
+            .args(["run", &paper(), "--set", "task.duration=0.05"])
+            .current_dir(&dir)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(dir.join(format!("runs/paper-{n}/run.csv")).is_file());
+    }
 }

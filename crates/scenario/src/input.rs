@@ -51,6 +51,22 @@ pub fn read_file(path: &Path) -> Result<String, ScenarioError> {
         path: path.to_path_buf(),
         source,
     };
+    if path.is_dir() {
+        // A run folder holds its resolved scenario; say which file was meant.
+        let inside = path.join("scenario.toml");
+        let hint = if inside.is_file() {
+            format!(
+                "a directory; the run's resolved scenario is {}",
+                inside.display()
+            )
+        } else {
+            "a directory, not a scenario file (TOML)".to_string()
+        };
+        return Err(io(std::io::Error::new(
+            std::io::ErrorKind::IsADirectory,
+            hint,
+        )));
+    }
     let file = std::fs::File::open(path).map_err(io)?;
     let too_big = |n: u64| ScenarioError::Parse {
         message: format!(

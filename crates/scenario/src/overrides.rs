@@ -3,7 +3,9 @@
 //! Paths are dotted keys with optional array indices: `gains.k_p[0]=8`,
 //! `controller.mode=voltage`, `task.target=[480, 450]`. The value is read as a TOML value
 //! and, if that fails, as a string. Overrides apply on top of the file merged over the
-//! defaults, so any default value can be indexed.
+//! defaults, so any default value can be indexed. A number given for an array of numbers
+//! (`gains.k_p=7`) is set in every element, as sweeps apply a scalar; an unknown key under
+//! an index (`gains.kp[0]=8`) is named with the nearest known keys.
 //!
 //! Paths and values are bounded ([`crate::input`]): at most 64 segments and 1024 bytes
 //! of path, 64 KiB of value, 32 levels of nesting.
@@ -61,9 +63,19 @@ pub fn set_path(table: &mut Table, path: &str, value: Value) -> Result<(), Strin
         if last {
             match index {
                 None => {
-                    current.insert(name.to_string(), value);
+                    // A scalar into an array of numbers: every element.
+                    let width = match current.get(name) {
+                        Some(Value::Array(old)) if !old.is_empty() && old.iter().all(is_number) => {
+                            Some(old.len())
+                        }
+                        _ => None,
+                    };
+                    current.insert(name.to_string(), widen(value, width));
                 }
                 Some(idx) => {
+                    if !current.contains_key(name) {
+                        return Err(unknown(name, current));
+                    }
                     let arr = current
                         .get_mut(name)
                         .and_then(Value::as_array_mut)
@@ -90,6 +102,60 @@ pub fn set_path(table: &mut Table, path: &str, value: Value) -> Result<(), Strin
     Ok(())
 }
 
+/// A number repeated `width` times for an array path (the one rule for `--set` and sweep
+/// axes: a scalar applies to every element); anything else, or no width, as it is.
+pub fn widen(v: Value, width: Option<usize>) -> Value {
+    match (width, v) {
+        (Some(n), v @ (Value::Float(_) | Value::Integer(_))) => Value::Array(vec![v; n]),
+        (_, v) => v,
+    }
+}
+
+fn is_number(v: &Value) -> bool {
+    matches!(v, Value::Integer(_) | Value::Float(_))
+}
+
+/// "unknown field `kp`, did you mean `k_p`?" — the keys of `table` nearest to `name`.
+fn unknown(name: &str, table: &Table) -> String {
+    let norm = |s: &str| s.to_ascii_lowercase().replace(['_', '-'], "");
+    let mut near: Vec<(usize, &str)> = table
+        .keys()
+        .map(|k| {
+            let d = if norm(k) == norm(name) {
+                0
+            } else {
+                edit_distance(k, name)
+            };
+            (d, k.as_str())
+        })
+        .filter(|(d, k)| *d <= 2.max(k.len() / 3))
+        .collect();
+    near.sort();
+    match near.first() {
+        Some((_, k)) => format!("unknown field `{name}`, did you mean `{k}`?"),
+        None => {
+            let keys: Vec<String> = table.keys().map(|k| format!("`{k}`")).collect();
+            format!("unknown field `{name}`; the keys here: {}", keys.join(", "))
+        }
+    }
+}
+
+/// Levenshtein distance (the keys are short).
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for (j, cb) in b.iter().enumerate() {
+            let cur = row[j + 1];
+            row[j + 1] = (prev + usize::from(ca != *cb)).min(row[j] + 1).min(cur + 1);
+            prev = cur;
+        }
+    }
+    row[b.len()]
+}
+
 fn parse_segment(seg: &str) -> Result<(&str, Option<usize>), String> {
     match seg.split_once('[') {
         None if !seg.is_empty() => Ok((seg, None)),
@@ -101,5 +167,41 @@ fn parse_segment(seg: &str) -> Result<(&str, Option<usize>), String> {
                 .ok_or_else(|| format!("`{seg}`: expected name[index]"))?;
             Ok((name, Some(idx)))
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn gains() -> Table {
+        "[gains]\nk_p = [1.0, 2.0]\nk = 3.0\nname = \"x\"\n"
+            .parse::<Table>()
+            .unwrap()
+    }
+
+    #[test]
+    fn a_scalar_is_set_in_every_element_of_an_array_of_numbers() {
+        let mut t = gains();
+        apply(&mut t, "gains.k_p=7").unwrap();
+        assert_eq!(t["gains"]["k_p"], Value::Array(vec![Value::Integer(7); 2]));
+        apply(&mut t, "gains.k=5").unwrap();
+        assert_eq!(
+            t["gains"]["k"],
+            Value::Integer(5),
+            "a scalar stays a scalar"
+        );
+        apply(&mut t, "gains.k_p=[8, 9]").unwrap();
+        assert_eq!(t["gains"]["k_p"][1], Value::Integer(9));
+    }
+
+    #[test]
+    fn an_unknown_key_under_an_index_is_named_with_the_nearest_known_one() {
+        let mut t = gains();
+        let e = apply(&mut t, "gains.kp[0]=8").unwrap_err().to_string();
+        assert!(e.contains("unknown field `kp`, did you mean `k_p`?"), "{e}");
+        let e = apply(&mut t, "gains.zzzzzz[0]=8").unwrap_err().to_string();
+        assert!(e.contains("unknown field `zzzzzz`; the keys here"), "{e}");
+        assert_eq!(edit_distance("kitten", "sitting"), 3);
     }
 }

@@ -175,10 +175,7 @@ impl VariedAxis {
 
     /// A scalar repeated to the width, for an array path.
     fn widen(&self, v: Value) -> Value {
-        match (self.width, v) {
-            (Some(n), v @ (Value::Float(_) | Value::Integer(_))) => Value::Array(vec![v; n]),
-            (_, v) => v,
-        }
+        scenario::overrides::widen(v, self.width)
     }
 }
 
