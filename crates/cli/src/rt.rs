@@ -355,6 +355,9 @@ pub fn drive(a: &DriveArgs) -> Result<(), Failure> {
     let csv = rec.finish().map_err(output)?;
     let summary = drive_summary(&l, &report, duration, wall);
     let json = serde_json::to_string_pretty(&summary).map_err(output)?;
+    // The resolved scenario beside them, as `amca run` writes it: plot, view and compare
+    // then draw this arm, camera and V_max, not the defaults.
+    let resolved = scenario::resolved::to_commented_toml(&l.file);
     let staged = vec![
         folder
             .create_with("run.csv", &csv)
@@ -362,8 +365,29 @@ pub fn drive(a: &DriveArgs) -> Result<(), Failure> {
         folder
             .create_with("summary.json", format!("{json}\n").as_bytes())
             .map_err(Failure::output)?,
+        folder
+            .create_with("scenario.toml", resolved.as_bytes())
+            .map_err(Failure::output)?,
     ];
     folder.commit(staged).map_err(Failure::output)?;
+    if let Some(s) = report.stop.as_ref()
+        && s.cause == ::rt::StopCause::NoConnection
+    {
+        // Nothing ran: no table of zeros, no final error of NaN.
+        say!(
+            "wrote {}, {} and {} (no step was taken)",
+            out.join("run.csv").display(),
+            out.join("summary.json").display(),
+            out.join("scenario.toml").display()
+        );
+        return Err(Failure::new(
+            crate::exit::Exit::SafetyStop,
+            format!(
+                "safety stop before the first step: {:?}: {}; is `amca virtual-robot` (or the robot) listening on {addr}, with the same --key?",
+                s.cause, s.detail
+            ),
+        ));
+    }
     say!(
         "{} steps, robot time {:.3} s, final |e| = ({:.3}, {:.3}) px",
         report.records.len(),
@@ -394,9 +418,10 @@ pub fn drive(a: &DriveArgs) -> Result<(), Failure> {
         f.wrong_version
     );
     say!(
-        "wrote {} and {}",
+        "wrote {}, {} and {}",
         out.join("run.csv").display(),
-        out.join("summary.json").display()
+        out.join("summary.json").display(),
+        out.join("scenario.toml").display()
     );
     match report.stop {
         None => Ok(()),

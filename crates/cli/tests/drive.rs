@@ -98,6 +98,9 @@ fn drive_writes_run_csv_and_a_summary_with_timing() {
     assert_eq!(csv.lines().count() as u64, steps + 1);
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(stdout.contains("wake-up jitter"));
+    // The resolved scenario beside the record, as `amca run` writes it.
+    let resolved = std::fs::read_to_string(out.join("scenario.toml")).unwrap();
+    assert!(resolved.contains("[runtime]"), "{resolved}");
 }
 
 #[test]

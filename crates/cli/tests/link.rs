@@ -204,6 +204,13 @@ fn a_controller_without_the_key_opens_no_session() {
         json(&out.join("summary.json"))["safety_stop"]["cause"],
         "no-connection"
     );
+    // Nothing ran: no timing table of zeros, no final error of NaN; a hint instead.
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        !stdout.contains("wake-up jitter") && !stdout.contains("NaN"),
+        "{stdout}"
+    );
+    assert!(String::from_utf8_lossy(&o.stderr).contains("same --key"));
     drop(robot); // it never had a session: nothing to record
 }
 
