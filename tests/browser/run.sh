@@ -47,7 +47,7 @@ trap cleanup EXIT
 
 echo "[$SUITE] building the CLI"
 timeout 1800 cargo build --release --quiet -p amca-cli
-AMCA="$ROOT/target/release/amca"
+AMCA="$(bash tests/target-dir.sh)/release/amca"
 echo "[$SUITE] running scenarios/paper.toml, scenarios/ideal-camera.toml and sweeps/calibration.toml"
 timeout 300 "$AMCA" run scenarios/paper.toml --out "$WORK/paper" >/dev/null
 timeout 300 "$AMCA" run scenarios/ideal-camera.toml --out "$WORK/ideal" >/dev/null

@@ -61,7 +61,7 @@ timeout 1800 "$VPY" -m pip install --disable-pip-version-check -q --no-build-iso
 # 4. pytest; each test bounded by pytest-timeout.
 REPORT=target/python-tests.xml
 set +e
-AMCA_CLI=target/release/amca timeout 1800 "$VPY" -m pytest tests/python -q \
+AMCA_CLI="$(bash tests/target-dir.sh)/release/amca" timeout 1800 "$VPY" -m pytest tests/python -q \
     -p no:cacheprovider --timeout=600 --junitxml="$REPORT"
 STATUS=$?
 set -e

@@ -99,7 +99,7 @@ free_port() {
 
 echo "# building the CLI (release)"
 timeout 1800 cargo build --release -p amca-cli --quiet
-export AMCA_BIN="$repo/target/release/amca"
+export AMCA_BIN="$(bash "$repo/tests/target-dir.sh")/release/amca"
 
 mkdir -p "$tmp"/{munge,state,spool,log,run,out}
 chmod 755 "$tmp/munge"

@@ -284,3 +284,30 @@ fn every_figure_a_doc_links_exists() {
         assert!(links > 0, "docs/{doc} shows no figure");
     }
 }
+
+/// The suites find the binaries they build where cargo puts them (tests/target-dir.sh:
+/// `cargo metadata`'s target directory), never at a hard-coded target/release: with
+/// CARGO_TARGET_DIR set (a shared target folder) that path does not exist (issue #24).
+#[test]
+fn suites_find_binaries_through_the_target_directory_cargo_reports() {
+    for suite in ["python", "slurm", "browser"] {
+        let path = root().join(format!("tests/{suite}/run.sh"));
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(
+            !text.contains("target/release/amca"),
+            "{}: use $(bash tests/target-dir.sh)/release/amca",
+            path.display()
+        );
+        assert!(text.contains("tests/target-dir.sh"), "{}", path.display());
+    }
+    let o = std::process::Command::new("bash")
+        .arg(root().join("tests/target-dir.sh"))
+        .env("CARGO_TARGET_DIR", "/tmp/a-shared-target")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        String::from_utf8_lossy(&o.stdout).trim(),
+        "/tmp/a-shared-target"
+    );
+}
