@@ -13,7 +13,8 @@ fn expected_series(name: &str) -> usize {
         "fig2-y1" | "fig3-y2" | "fig9-image-path" => 3,
         "fig4-error-y1" | "fig5-error-y2" => 2,
         "fig6-voltage-v1" | "fig7-voltage-v2" => 3,
-        "fig8-parameters" => 16,
+        // 8 parameters × (estimates 2 px, true value 1 px) + the runs' black stroke entries
+        "fig8-parameters" => 17,
         "fig0-overview" => 6,
         other => panic!("unknown figure {other}"),
     }

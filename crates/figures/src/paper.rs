@@ -367,7 +367,7 @@ fn parameters(runs: &[RunSeries]) -> Figure {
                     Vec::new(),
                     color,
                     Stroke::Solid,
-                    3,
+                    2,
                 ));
             }
         }
