@@ -45,3 +45,16 @@ def test_check_resolves_every_default():
     assert resolved["gains"]["k_p"] == [8.0, 7.0]
     assert resolved["rates"]["control_period"] == 0.001
     assert amca.check(resolved) == resolved
+
+
+def test_messages_speak_of_python_inputs_and_the_version_is_there(tmp_path):
+    """Issue #24: no `--set` in a Python error, a directory named as one, a version."""
+    with pytest.raises(amca.ScenarioError) as info:
+        amca.run(None, {"gains.k_p[5]": 3})
+    assert "--set" not in str(info.value)
+    assert "override" in str(info.value)
+    with pytest.raises(amca.ScenarioError) as info:
+        amca.run(tmp_path)
+    assert "directory" in str(info.value), str(info.value)
+    assert "TOML parse error" not in str(info.value)
+    assert isinstance(amca.__version__, str) and amca.__version__.count(".") == 2

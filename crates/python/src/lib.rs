@@ -203,12 +203,14 @@ pub(crate) fn load_scenario(
 }
 
 /// A string names a file (rather than holding TOML) when it is one line, names an
-/// existing file, or ends in `.toml` (then a missing file is reported as such).
+/// existing file or directory (a directory is then reported as such, with the run's
+/// scenario.toml when it has one), or ends in `.toml` (then a missing file is reported as
+/// such).
 fn looks_like_path(text: &str) -> bool {
     let one_line = !text.contains('\n');
     one_line
         && !text.trim().is_empty()
-        && (Path::new(text).is_file() || text.trim_end().ends_with(".toml"))
+        && (Path::new(text).exists() || text.trim_end().ends_with(".toml"))
 }
 
 /// Records every `decimation`-th step straight into one `Vec<f64>` per `run.csv` column
@@ -501,6 +503,8 @@ fn _rust_run_seconds<'py>(
 fn _amca(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ScenarioError", m.py().get_type::<ScenarioError>())?;
     m.add("DEFAULT_SCENARIO_TOML", scenario::DEFAULT_SCENARIO_TOML)?;
+    // The workspace's version (Cargo.toml), as the wheel's metadata has it.
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_class::<servo::Controller>()?;
     m.add_class::<servo::Step>()?;
     m.add_class::<servo::Plant>()?;

@@ -24,8 +24,9 @@ pub enum ScenarioError {
         /// The parser's message, with the line and the key.
         message: String,
     },
-    /// A `--set path=value` override that cannot be applied.
-    #[error("cannot apply --set {spec}: {reason}")]
+    /// A `path=value` override (`--set`, Python's overrides, a sweep's `set`) that cannot
+    /// be applied.
+    #[error("cannot apply the override `{spec}`: {reason}")]
     Override {
         /// The override as given.
         spec: String,

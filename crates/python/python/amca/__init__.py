@@ -34,8 +34,12 @@ import numpy as np
 from . import _amca
 from ._amca import Controller, Plant, ScenarioError, Step
 
+#: The package's version (the Rust workspace's, as in the wheel's metadata).
+__version__: str = _amca.__version__
+
 __all__ = [
     "DEFAULT_SCENARIO_TOML",
+    "__version__",
     "Controller",
     "Plant",
     "Run",

@@ -12,6 +12,7 @@ FloatArray = npt.NDArray[np.float64]
 Vec2 = Union[Sequence[float], FloatArray]
 
 DEFAULT_SCENARIO_TOML: str
+__version__: str
 
 class ScenarioError(ValueError):
     """Bad scenario input; the message names each invalid TOML path."""
