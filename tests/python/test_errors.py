@@ -58,3 +58,7 @@ def test_messages_speak_of_python_inputs_and_the_version_is_there(tmp_path):
     assert "directory" in str(info.value), str(info.value)
     assert "TOML parse error" not in str(info.value)
     assert isinstance(amca.__version__, str) and amca.__version__.count(".") == 2
+    # Run.summary names each θ̂ entry, as summary.json does.
+    params = amca.run(None, {"task.duration": 0.01}).summary["parameters"]
+    assert [p["column"] for p in params][:2] == ["theta1", "theta2"]
+    assert params[4]["name"] == "θ5" and params[4]["unit"] == "N·m"

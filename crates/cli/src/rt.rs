@@ -264,6 +264,8 @@ struct DriveSummary<'a> {
     realtime: &'a ::rt::RealtimeSetup,
     hardware: &'a ::rt::FaultCounters,
     runtime: &'a ::scenario::RuntimeSection,
+    /// What each θ̂ entry is (`Scenario::parameters_json`, as in `amca run`'s summary).
+    parameters: serde_json::Value,
 }
 
 fn drive_summary<'a>(
@@ -304,6 +306,7 @@ fn drive_summary<'a>(
         realtime: &r.realtime,
         hardware: &r.faults,
         runtime: l.runtime(),
+        parameters: sc.parameters_json(),
     }
 }
 

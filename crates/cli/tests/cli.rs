@@ -421,6 +421,11 @@ fn messages_point_to_what_was_meant() {
         run.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
+    // summary.json says what each θ̂ entry is (issue #24: θ1…θ8 were named nowhere).
+    let p = &summary(&run)["parameters"];
+    assert_eq!(p[0]["column"], "theta1");
+    assert_eq!(p[4]["name"], "θ5");
+    assert_eq!(p[0]["unit"], "kg·m²");
     let o = amca(&["check", run.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("scenario.toml"), "{}", stderr(&o));

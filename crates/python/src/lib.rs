@@ -292,7 +292,7 @@ fn run<'py>(
         (names, rec.cols, outcome)
     });
     let arrays = cols.into_iter().map(|c| c.into_pyarray(py)).collect();
-    let summary = serde_json::to_string(&outcome.summary)
+    let summary = serde_json::to_string(&sc.summary_json(&outcome.summary))
         .map_err(|e| PyValueError::new_err(format!("summary: {e}")))?;
     Ok((names, arrays, summary, outcome.error.map(|e| e.to_string())))
 }

@@ -434,6 +434,35 @@ impl Scenario {
         self.law.parameters()
     }
 
+    /// summary.json's `parameters`: what each θ̂ entry is, in order — its run.csv column
+    /// (`theta1` …), name, unit and meaning ([`Scenario::parameters`]). Every summary writer
+    /// (`amca run`, `amca drive`, Python's `Run.summary`) adds it.
+    pub fn parameters_json(&self) -> serde_json::Value {
+        serde_json::Value::Array(
+            self.parameters()
+                .iter()
+                .enumerate()
+                .map(|(i, p)| {
+                    serde_json::json!({
+                        "column": format!("theta{}", i + 1),
+                        "name": p.name,
+                        "unit": p.unit,
+                        "what": p.what,
+                    })
+                })
+                .collect(),
+        )
+    }
+
+    /// A run's summary as summary.json holds it: [`sim::Summary`] and `parameters`.
+    pub fn summary_json(&self, summary: &sim::Summary) -> serde_json::Value {
+        let mut v = serde_json::to_value(summary).unwrap_or(serde_json::Value::Null);
+        if let Some(o) = v.as_object_mut() {
+            o.insert("parameters".into(), self.parameters_json());
+        }
+        v
+    }
+
     /// Number of parameters the law estimates (8 torque, 11 voltage, …).
     pub fn n_theta(&self) -> usize {
         self.law.n_theta()

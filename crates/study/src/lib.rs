@@ -118,7 +118,7 @@ pub fn run_to_dir_with(
         error => RunOutcome { error, ..outcome },
     };
     let csv = rec.finish().map_err(io_at("run.csv"))?;
-    let json = serde_json::to_string_pretty(&outcome.summary)
+    let json = serde_json::to_string_pretty(&scenario.summary_json(&outcome.summary))
         .map_err(|e| io_at("summary.json")(io::Error::other(e)))?;
     let summary = out.create_with("summary.json", format!("{json}\n").as_bytes())?;
     let mut files = vec![csv, summary];
