@@ -104,10 +104,17 @@ pub fn tune(args: &TuneArgs) -> Result<(), Failure> {
     file.gains = gains;
     let tuned = Scenario::build(&file).map_err(Failure::input)?;
     let after = scenario_margins(&tuned).map_err(Failure::input)?;
-    let text = tuned_text(&args.scenario, &file, &original.gains, &before, &after)?;
-    for w in after.warnings() {
-        eprintln!("warning: {w}");
+    // Tune meets every safe margin it reports, or says the task is infeasible: no file
+    // of gains its own `check` would warn about (issue #24).
+    let unmet = after.warnings();
+    if !unmet.is_empty() {
+        return Err(Failure::input(format!(
+            "{}: no gains meet every safe margin for this arm, amplifier, control period and camera rate; nothing written. What is wrong with the best gains found:\n  {}\nChange the task (a slower path, a faster camera or control period, a larger V_max) and run `amca tune` again; `amca check` shows the margins.",
+            args.scenario.display(),
+            unmet.join("\n  ")
+        )));
     }
+    let text = tuned_text(&args.scenario, &file, &original.gains, &before, &after)?;
     match &args.out {
         None => crate::out(&text)?,
         Some(path) => {

@@ -3,11 +3,15 @@
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
+/// `amca ARGS`; a `run` here reruns into the same folder on purpose (the verdict, not the
+/// folder, is under test), so it passes `--force`.
 fn amca(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_amca"))
-        .args(args)
-        .output()
-        .unwrap()
+    let mut c = Command::new(env!("CARGO_BIN_EXE_amca"));
+    c.args(args);
+    if args.first() == Some(&"run") {
+        c.arg("--force");
+    }
+    c.output().unwrap()
 }
 
 fn paper() -> String {
@@ -216,4 +220,65 @@ fn the_overshoot_criterion_is_settable_and_reaches_every_reader() {
         "{}",
         text(&o.stderr)
     );
+}
+
+/// Tune meets every safe margin it reports or says the task is infeasible, exit 2, and
+/// writes nothing (issue #24: it exited 0 and wrote gains its own `check` warned about).
+#[test]
+fn tune_refuses_a_task_no_gains_can_meet() {
+    let dir = tmp("infeasible");
+    let out = dir.join("tuned.toml");
+    let o = amca(&[
+        "tune",
+        &paper(),
+        "--set",
+        "amplifier.v_max=0.5",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stderr).contains("infeasible"),
+        "{}",
+        text(&o.stderr)
+    );
+    assert!(text(&o.stderr).contains("nothing written"));
+    assert!(!out.exists());
+    // The researcher's arm at 50 Hz: whatever tune says, it never writes unsafe gains.
+    let arm = [
+        "robot.l1=0.4223",
+        "robot.l2=0.2602",
+        "robot.lc1=0.2436",
+        "robot.lc2=0.0690",
+        "robot.m1=1.687",
+        "robot.m2=4.500",
+        "robot.i1=0.01891",
+        "robot.i2=0.03101",
+        "robot.jm1=0.3092",
+        "robot.jm2=0.03497",
+        "robot.d1=0.4227",
+        "robot.d2=1.562",
+        "amplifier.k_a=[1.985, 1.865]",
+        "amplifier.k_a_hat=[1.985, 1.865]",
+        "camera.frame_rate=50",
+    ];
+    let mut args = vec![
+        "tune",
+        paper().leak() as &str,
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    for a in &arm {
+        args.push("--set");
+        args.push(a);
+    }
+    let o = amca(&args);
+    if o.status.success() {
+        let c = amca(&["check", out.to_str().unwrap()]);
+        assert!(c.status.success());
+        assert!(!text(&c.stderr).contains("warning"), "{}", text(&c.stderr));
+    } else {
+        assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+        assert!(!out.exists());
+    }
 }
