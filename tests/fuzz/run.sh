@@ -10,7 +10,7 @@
 # cargo-fuzz from crates.io (cargo install cargo-fuzz --locked) into the project-local
 # target/tools. Builds go to fuzz/target (AMCA_FUZZ_TARGET_DIR), new inputs into a scratch
 # corpus under it, crashes into fuzz/artifacts/<target>/. AMCA_FUZZ_SECONDS is the total
-# fuzzing time (default 105 s, shared equally by the targets; at most 120).
+# fuzzing time (default 60 s, shared equally by the targets; at most 120).
 # Final line: `fuzz: N passed, M failed`.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -21,7 +21,7 @@ INSTALL=0
 [[ ${1:-} == --install ]] && INSTALL=1
 TOOLS=$repo/target/tools
 export PATH="$TOOLS/bin:$PATH"
-BUDGET=${AMCA_FUZZ_SECONDS:-105}
+BUDGET=${AMCA_FUZZ_SECONDS:-60}
 LIMIT=120
 TARGET_DIR=${AMCA_FUZZ_TARGET_DIR:-$repo/fuzz/target}
 

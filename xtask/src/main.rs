@@ -27,7 +27,7 @@ tasks:
   test [--install] [SUITE...]
       Every test suite: the Rust tests (cargo test --workspace), then tests/python,
       tests/slurm, tests/browser and tests/fuzz (their run.sh; fuzz: the cargo-fuzz
-      targets, 105 s of fuzzing in all). A suite whose components are missing is skipped
+      targets, 60 s of fuzzing in all). A suite whose components are missing is skipped
       and named; --install installs them (Debian packages need root; npm, pip and
       cargo-fuzz go into project-local folders). SUITE: rust, python, slurm, browser,
       fuzz. Under CI=true a skipped suite fails the run.
