@@ -60,7 +60,10 @@ pub fn strict_verdict(v: &Verdict, strict: bool) -> Result<(), Failure> {
     if strict && !v.pass {
         return Err(Failure::new(
             crate::exit::Exit::VerdictFailed,
-            format!("the task verdict failed ({})", v.failed_names(", ")),
+            format!(
+                "the task verdict failed ({}); `amca check SCENARIO` shows the discrete-time margins, `amca tune SCENARIO` proposes gains that meet them",
+                v.failed_names(", ")
+            ),
         ));
     }
     Ok(())

@@ -487,3 +487,39 @@ fn runs_without_out_go_to_a_new_folder_each_time() {
         assert!(dir.join(format!("runs/paper-{n}/run.csv")).is_file());
     }
 }
+
+/// A sweep file whose `base` is not found names the key and the folder it was read against;
+/// a failed `run --strict` points to check and tune (issue #24).
+#[test]
+fn a_missing_base_names_the_key_and_strict_points_to_check_and_tune() {
+    let dir = tmp("base");
+    let sweep = dir.join("copied.toml");
+    std::fs::write(
+        &sweep,
+        "base = \"../scenarios/paper.toml\"\n[[vary]]\npath = \"gains.k\"\nvalues = [1.0, 2.0]\n",
+    )
+    .unwrap();
+    let o = amca(&[
+        "sweep",
+        sweep.to_str().unwrap(),
+        "--out",
+        dir.join("out").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("base = \"../scenarios/paper.toml\""),
+        "{}",
+        stderr(&o)
+    );
+    let o = amca(&[
+        "run",
+        &paper(),
+        "--set",
+        "task.duration=1",
+        "--strict",
+        "--out",
+        dir.join("strict").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(3));
+    assert!(stderr(&o).contains("amca tune"), "{}", stderr(&o));
+}

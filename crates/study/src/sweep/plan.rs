@@ -225,7 +225,14 @@ impl Sweep {
     ) -> Result<Self, ScenarioError> {
         let file = parse_file(text)?;
         let base_text = match &file.base {
-            Some(b) => scenario::input::read_file(&dir.join(b))?,
+            Some(b) => scenario::input::read_file(&dir.join(b)).map_err(|e| {
+                ScenarioError::Parse {
+                    message: format!(
+                        "base = {b:?} (the sweep's base scenario, read relative to the sweep file's folder {}): {e}",
+                        dir.display()
+                    ),
+                }
+            })?,
             None => String::new(),
         };
         Self::build(text, file, base_text, options)
