@@ -16,11 +16,82 @@ pub struct PlotArgs {
     /// Output folder for the figures.
     #[arg(long, default_value = "plots")]
     out: PathBuf,
+    /// Which files to write: svg, png, or both (svg,png).
+    #[arg(long, value_delimiter = ',', default_value = "svg,png")]
+    format: Vec<Format>,
+    /// Only these figures, by number or name (fig0 … fig9, e.g. --only fig6,fig8).
+    #[arg(long, value_delimiter = ',', value_name = "FIG")]
+    only: Vec<String>,
+    /// A run's name in the legends: --label out/paper=AMCA (default: the folder's name).
+    #[arg(long = "label", value_name = "DIR=NAME")]
+    labels: Vec<String>,
+    /// No titles above the plots (for a paper, whose captions carry them).
+    #[arg(long)]
+    no_titles: bool,
+    /// Every figure's size in px, WxH (100–8000 each; default: each figure's own).
+    #[arg(long, value_name = "WxH", value_parser = parse_size)]
+    size: Option<(u32, u32)>,
+}
+
+/// The files `amca plot` can write.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Format {
+    /// SVG (vector).
+    Svg,
+    /// PNG (raster, the figure's size in px).
+    Png,
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("`{s}`: expected WxH, e.g. 1200x700"))?;
+    let px = |v: &str| -> Result<u32, String> {
+        let n: u32 = v
+            .trim()
+            .parse()
+            .map_err(|_| format!("`{s}`: `{v}` is not a whole number of px"))?;
+        if (100..=8000).contains(&n) {
+            Ok(n)
+        } else {
+            Err(format!("`{s}`: {n} px is outside 100–8000"))
+        }
+    };
+    Ok((px(w)?, px(h)?))
+}
+
+/// Applies `--label DIR=NAME` to the runs (matched by the folder as given).
+fn apply_labels(runs: &mut [crate::rundir::RunDir], labels: &[String]) -> Result<(), Failure> {
+    for spec in labels {
+        let (dir, name) = spec
+            .split_once('=')
+            .ok_or_else(|| Failure::input(format!("--label {spec}: expected DIR=NAME")))?;
+        let wanted = Path::new(dir);
+        let run = runs
+            .iter_mut()
+            .find(|r| r.dir == wanted || r.dir.canonicalize().ok() == wanted.canonicalize().ok())
+            .ok_or_else(|| {
+                Failure::input(format!(
+                    "--label {spec}: {dir} is not one of the run folders given"
+                ))
+            })?;
+        run.label = name.to_string();
+    }
+    Ok(())
+}
+
+/// Whether figure `name` (`fig6-voltage-v1`) is selected by `--only` (`fig6`, or its name).
+fn selected(name: &str, only: &[String]) -> bool {
+    only.is_empty()
+        || only
+            .iter()
+            .any(|o| name == o || name.split('-').next() == Some(o.as_str()))
 }
 
 /// Draws the figures; prints each file written.
 pub fn plot(args: &PlotArgs) -> Result<(), Failure> {
-    let runs = load_all(&args.runs)?;
+    let mut runs = load_all(&args.runs)?;
+    apply_labels(&mut runs, &args.labels)?;
     let series = runs
         .iter()
         .map(|r| r.series())
@@ -36,12 +107,39 @@ pub fn plot(args: &PlotArgs) -> Result<(), Failure> {
             &format!("{}: y follows y_d", one.label),
         ));
     }
-    for fig in &figs {
-        let drawn = figures::render(fig).map_err(output_failure)?;
-        let [(svg_name, svg), (png_name, png)] = drawn.files();
-        let svg = write(&args.out, &svg_name, svg)?;
-        let png = write(&args.out, &png_name, png)?;
-        say!("wrote {} and {}", svg.display(), png.display());
+    let names: Vec<String> = figs.iter().map(|f| f.name.clone()).collect();
+    for o in &args.only {
+        if !names.iter().any(|n| selected(n, std::slice::from_ref(o))) {
+            return Err(Failure::input(format!(
+                "--only {o}: no such figure here; the figures: {}",
+                names.join(", ")
+            )));
+        }
+    }
+    for fig in figs.iter_mut().filter(|f| selected(&f.name, &args.only)) {
+        if args.no_titles {
+            for p in &mut fig.panels {
+                p.caption.clear();
+            }
+        }
+        if let Some(size) = args.size {
+            fig.size = size;
+        }
+        let mut wrote = Vec::new();
+        if args.format.contains(&Format::Svg) {
+            let svg = figures::render_svg(fig).map_err(output_failure)?;
+            wrote.push(write(
+                &args.out,
+                &format!("{}.svg", fig.name),
+                svg.as_bytes(),
+            )?);
+        }
+        if args.format.contains(&Format::Png) {
+            let png = figures::render_png(fig).map_err(output_failure)?;
+            wrote.push(write(&args.out, &format!("{}.png", fig.name), &png)?);
+        }
+        let list: Vec<String> = wrote.iter().map(|p| p.display().to_string()).collect();
+        say!("wrote {}", list.join(" and "));
     }
     drop(lock);
     for r in &runs {

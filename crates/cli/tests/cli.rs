@@ -523,3 +523,62 @@ fn a_missing_base_names_the_key_and_strict_points_to_check_and_tune() {
     assert_eq!(o.status.code(), Some(3));
     assert!(stderr(&o).contains("amca tune"), "{}", stderr(&o));
 }
+
+/// `amca plot` for a paper (issue #24): --only, --label, --no-titles, --size, --format.
+#[test]
+fn plot_draws_the_chosen_figures_with_the_chosen_names_and_size() {
+    let dir = tmp("plot-options");
+    let run = dir.join("paper");
+    let o = amca(&[
+        "run",
+        &paper(),
+        "--set",
+        "task.duration=0.5",
+        "--out",
+        run.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let figs = dir.join("figs");
+    let label = format!("{}=AMCA, paper gains", run.display());
+    let o = amca(&[
+        "plot",
+        run.to_str().unwrap(),
+        "--out",
+        figs.to_str().unwrap(),
+        "--only",
+        "fig6,fig8",
+        "--label",
+        &label,
+        "--no-titles",
+        "--size",
+        "800x450",
+        "--format",
+        "svg",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mut names: Vec<String> = std::fs::read_dir(&figs)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| !n.starts_with('.'))
+        .collect();
+    names.sort();
+    assert_eq!(names, ["fig6-voltage-v1.svg", "fig8-parameters.svg"]);
+    let svg = std::fs::read_to_string(figs.join("fig6-voltage-v1.svg")).unwrap();
+    assert!(
+        svg.contains("AMCA, paper gains"),
+        "the label is in the legend"
+    );
+    assert!(!svg.contains("Fig. 6"), "no title");
+    assert!(svg.contains("width=\"800\"") && svg.contains("height=\"450\""));
+    let o = amca(&[
+        "plot",
+        run.to_str().unwrap(),
+        "--only",
+        "fig42",
+        "--out",
+        figs.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("fig6-voltage-v1"), "{}", stderr(&o));
+}

@@ -454,8 +454,11 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
         p.legend
     };
     let mut builder = ChartBuilder::on(&plot_area);
+    // No caption, no space for one (`amca plot --no-titles`: a paper's caption carries it).
+    if !p.caption.is_empty() {
+        builder.caption(&p.caption, ("sans-serif", 22));
+    }
     builder
-        .caption(&p.caption, ("sans-serif", 22))
         .margin(12)
         .margin_right(24)
         .x_label_area_size(45)
