@@ -436,15 +436,17 @@ fn image_path(runs: &[RunSeries]) -> Figure {
     let refs = distinct(runs, |r| &r.y_d[0]);
     for &k in &refs {
         let r = &runs[k];
-        let label = if refs.len() == 1 {
-            "desired".to_string()
+        // One reference: black. Several: each in its run's colour, as in figs. 2 and 3
+        // (black for all made their legend entries look the same).
+        let (label, color) = if refs.len() == 1 {
+            ("desired".to_string(), colors::BLACK)
         } else {
-            format!("desired, {}", r.label)
+            (format!("desired, {}", r.label), run_color(k, n))
         };
         // Below the other runs' dashes (inserted after the wide first run).
         lines.insert(
             1.min(lines.len()),
-            Line::new(label, r.path(&r.y_d), colors::BLACK, Stroke::Dotted, 2),
+            Line::new(label, r.path(&r.y_d), color, Stroke::Dotted, 2),
         );
     }
     let mut p = Panel::new(
@@ -628,5 +630,14 @@ mod tests {
         other.y_d[0][3] += 1.0;
         let figs = paper_figures(&[run("a", 0.0), other]);
         assert_eq!(figs[0].panels[0].lines.len(), 4);
+        // … and in fig. 9 each reference in its run's colour, not two black ones alike.
+        let desired: Vec<_> = figs[7].panels[0]
+            .lines
+            .iter()
+            .filter(|l| l.label.starts_with("desired"))
+            .map(|l| l.color)
+            .collect();
+        assert_eq!(desired.len(), 2);
+        assert_ne!(desired[0], desired[1]);
     }
 }
