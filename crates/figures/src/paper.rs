@@ -157,9 +157,9 @@ pub fn paper_figures(runs: &[RunSeries]) -> Vec<Figure> {
         for &k in &refs {
             let r = &runs[k];
             let (label, color) = if refs.len() == 1 {
-                (format!("{sym}_d, desired"), colors::BLACK)
+                (format!("{sym}_{{d}}, desired"), colors::BLACK)
             } else {
-                (format!("{sym}_d, {}", r.label), run_color(k, n))
+                (format!("{sym}_{{d}}, {}", r.label), run_color(k, n))
             };
             lines.push(Line::new(
                 label,
@@ -205,7 +205,7 @@ pub fn paper_figures(runs: &[RunSeries]) -> Vec<Figure> {
             size,
             panels: vec![time_panel(
                 format!(
-                    "Fig. {}: tracking error {sym} = y − y_d of the received frame",
+                    "Fig. {}: tracking error {sym} = y − y_{{d}} of the received frame",
                     axis + 4
                 ),
                 format!("{sym} (px)"),
@@ -248,7 +248,7 @@ pub fn paper_figures(runs: &[RunSeries]) -> Vec<Figure> {
         limits.sort_by(f64::total_cmp);
         limits.dedup();
         for v in limits {
-            panel.hlines.push((v, format!("±V_max = {v} V")));
+            panel.hlines.push((v, format!("±V_{{max}} = {v} V")));
             panel.hlines.push((-v, String::new()));
         }
         figs.push(Figure {
@@ -395,7 +395,7 @@ fn parameters(runs: &[RunSeries]) -> Figure {
             } else {
                 caption.clone()
             },
-            "estimate of θ_i".into(),
+            "estimate of θ_{i}".into(),
             dur,
             lines,
         );
@@ -478,7 +478,7 @@ pub fn overview(run: &RunSeries, name: &str, caption: &str) -> Figure {
                 vec![
                     Line::new("y1", run.series(&run.y[0]), colors::BLUE, Stroke::Solid, 2),
                     Line::new(
-                        "y1_d",
+                        "y1_{d}",
                         run.series(&run.y_d[0]),
                         colors::BLUE,
                         Stroke::Dashed,
@@ -492,7 +492,7 @@ pub fn overview(run: &RunSeries, name: &str, caption: &str) -> Figure {
                         2,
                     ),
                     Line::new(
-                        "y2_d",
+                        "y2_{d}",
                         run.series(&run.y_d[1]),
                         colors::VERMILLION,
                         Stroke::Dashed,

@@ -800,7 +800,7 @@ pub fn render_svg(fig: &Figure) -> Result<String, String> {
         fig,
     )
     .map_err(|e| format!("{}.svg: {e}", fig.name))?;
-    Ok(svg)
+    Ok(crate::text::svg_subscripts(&svg))
 }
 
 /// Draws `fig` as a PNG file's bytes (RGB, 8 bits per channel, the `image` crate's default

@@ -7,6 +7,11 @@
 //! text out). [`TextFix`] wraps a backend and draws text itself: pen advance plus pair
 //! kerning for the layout, each glyph outlined at its own sub-pixel position and blended
 //! by coverage.
+//!
+//! **Subscripts.** A label's `_{…}` is set as a subscript in both backends: here at 70 % of
+//! the size, its baseline lowered by a quarter of the size; in SVG ([`svg_subscripts`]) as
+//! a `<tspan>` with `baseline-shift="sub"`. A bare `_` is an underscore (run names keep
+//! theirs): `y1_{d}` is y1 with subscript d, `run_a` stays `run_a`.
 
 use ab_glyph::{Font, FontRef, Glyph, GlyphId, PxScale, ScaleFont, point};
 use plotters_backend::text_anchor::{HPos, VPos};
@@ -29,33 +34,97 @@ fn font() -> Option<&'static FontRef<'static>> {
 pub struct Layout {
     /// Each glyph with its pen x position, px from the left end.
     pub glyphs: Vec<(GlyphId, f32)>,
+    /// Each glyph's size factor and baseline drop (1 and 0, or a subscript's), in the
+    /// order of `glyphs`.
+    pub shifts: Vec<(f32, f32)>,
     /// Total advance width, px.
     pub width: f32,
 }
 
+/// Size factor of a subscript.
+const SUB_SCALE: f32 = 0.7;
+/// Baseline drop of a subscript, in units of the size.
+const SUB_DROP: f32 = 0.25;
+
+/// `text` cut into runs of normal and subscript text (`_{…}`; an unclosed `_{` is text).
+pub fn runs(text: &str) -> Vec<(&str, bool)> {
+    let mut out = Vec::new();
+    let mut rest = text;
+    while let Some(at) = rest.find("_{") {
+        let Some(len) = rest[at + 2..].find('}') else {
+            break;
+        };
+        if at > 0 {
+            out.push((&rest[..at], false));
+        }
+        out.push((&rest[at + 2..at + 2 + len], true));
+        rest = &rest[at + 2 + len + 1..];
+    }
+    if !rest.is_empty() {
+        out.push((rest, false));
+    }
+    out
+}
+
+/// `text` as a reader sees it: the markup `_{…}` removed (for widths and tests).
+pub fn plain(text: &str) -> String {
+    runs(text).into_iter().map(|(s, _)| s).collect()
+}
+
 /// Lays out `text` at `size` px (plotters' font size, which ab_glyph takes as the font's
-/// ascent-to-descent height): advances plus pair kerning.
+/// ascent-to-descent height): advances plus pair kerning; `_{…}` as a subscript.
 pub fn layout(text: &str, size: f32) -> Layout {
     let Some(f) = font() else {
         return Layout {
             glyphs: Vec::new(),
+            shifts: Vec::new(),
             width: 0.0,
         };
     };
-    let f = f.as_scaled(PxScale::from(size));
     let mut glyphs = Vec::with_capacity(text.len());
+    let mut shifts = Vec::with_capacity(text.len());
     let mut pen = 0.0f32;
-    let mut prev: Option<GlyphId> = None;
-    for c in text.chars() {
-        let id = f.glyph_id(c);
-        if let Some(p) = prev {
-            pen += f.kern(p, id);
+    for (run, sub) in runs(text) {
+        let (k, drop) = if sub {
+            (SUB_SCALE, SUB_DROP * size)
+        } else {
+            (1.0, 0.0)
+        };
+        let sf = f.as_scaled(PxScale::from(size * k));
+        let mut prev: Option<GlyphId> = None;
+        for c in run.chars() {
+            let id = sf.glyph_id(c);
+            if let Some(p) = prev {
+                pen += sf.kern(p, id);
+            }
+            glyphs.push((id, pen));
+            shifts.push((k, drop));
+            pen += sf.h_advance(id);
+            prev = Some(id);
         }
-        glyphs.push((id, pen));
-        pen += f.h_advance(id);
-        prev = Some(id);
     }
-    Layout { glyphs, width: pen }
+    Layout {
+        glyphs,
+        shifts,
+        width: pen,
+    }
+}
+
+/// An SVG document with every `_{…}` of its text set as a subscript `<tspan>`.
+pub fn svg_subscripts(svg: &str) -> String {
+    if !svg.contains("_{") {
+        return svg.to_string();
+    }
+    runs(svg)
+        .into_iter()
+        .map(|(s, sub)| {
+            if sub {
+                format!("<tspan baseline-shift=\"sub\" font-size=\"70%\">{s}</tspan>")
+            } else {
+                s.to_string()
+            }
+        })
+        .collect()
 }
 
 /// Height of plotters' text box for a font size (its `ab_glyph` backend's convention, kept
@@ -74,8 +143,10 @@ pub fn rasterise(text: &str, size: f64, mut pixel: impl FnMut(i32, i32, f32)) {
         .outline_glyph(f.glyph_id('H').with_scale(scale))
         .map_or(0.6 * size as f32, |g| -g.px_bounds().min.y);
     let baseline = 0.5 * box_height(size) as f32 + 0.5 * cap;
-    for (id, x) in layout(text, size as f32).glyphs {
-        let glyph: Glyph = id.with_scale_and_position(scale, point(x, baseline));
+    let l = layout(text, size as f32);
+    for ((id, x), (k, drop)) in l.glyphs.into_iter().zip(l.shifts) {
+        let scale = PxScale::from(scale.x * k);
+        let glyph: Glyph = id.with_scale_and_position(scale, point(x, baseline + drop));
         if let Some(outline) = f.outline_glyph(glyph) {
             let b = outline.px_bounds();
             let (x0, y0) = (b.min.x as i32, b.min.y as i32);
@@ -264,6 +335,36 @@ mod tests {
         let first = cols.iter().position(|c| *c).unwrap();
         let second = starts.iter().copied().find(|&k| k > first).unwrap();
         assert!(((second - first) as f32 - adv).abs() <= 1.0);
+    }
+
+    #[test]
+    fn subscripts_are_smaller_lower_and_only_where_marked() {
+        assert_eq!(
+            runs("y1_{d}, run_a"),
+            vec![("y1", false), ("d", true), (", run_a", false)]
+        );
+        assert_eq!(plain("±V_{max} = 10 V"), "±V_max = 10 V".replace('_', ""));
+        assert_eq!(runs("a_{b"), vec![("a_{b", false)], "unclosed: text");
+        let l = layout("y_{d}", 20.0);
+        assert_eq!(l.shifts, vec![(1.0, 0.0), (0.7, 5.0)]);
+        assert!(l.width < layout("yd", 20.0).width);
+        // The subscript's ink sits lower than the base letter's.
+        let (mut y_base, mut y_sub) = (0, 0);
+        let d_x = l.glyphs[1].1 as i32;
+        rasterise("y_{d}", 20.0, |x, y, c| {
+            if c > 0.5 {
+                if x < d_x {
+                    y_base = y_base.max(y);
+                } else {
+                    y_sub = y_sub.max(y);
+                }
+            }
+        });
+        assert!(y_sub > y_base - 6, "{y_sub} {y_base}");
+        assert_eq!(
+            svg_subscripts("<text>y1_{d}, desired</text>"),
+            "<text>y1<tspan baseline-shift=\"sub\" font-size=\"70%\">d</tspan>, desired</text>"
+        );
     }
 
     #[test]
