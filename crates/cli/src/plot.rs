@@ -16,7 +16,7 @@ pub struct PlotArgs {
     /// Output folder for the figures.
     #[arg(long, default_value = "plots")]
     out: PathBuf,
-    /// Which files to write: svg, png, or both (svg,png).
+    /// Which files to write: svg, png, pdf (vector), comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "svg,png")]
     format: Vec<Format>,
     /// Only these figures, by number or name (fig0 … fig9, e.g. --only fig6,fig8).
@@ -40,6 +40,8 @@ pub enum Format {
     Svg,
     /// PNG (raster, the figure's size in px).
     Png,
+    /// PDF (vector, one page of the figure's size in pt, the font embedded).
+    Pdf,
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
@@ -137,6 +139,10 @@ pub fn plot(args: &PlotArgs) -> Result<(), Failure> {
         if args.format.contains(&Format::Png) {
             let png = figures::render_png(fig).map_err(output_failure)?;
             wrote.push(write(&args.out, &format!("{}.png", fig.name), &png)?);
+        }
+        if args.format.contains(&Format::Pdf) {
+            let pdf = figures::render_pdf(fig).map_err(output_failure)?;
+            wrote.push(write(&args.out, &format!("{}.pdf", fig.name), &pdf)?);
         }
         let list: Vec<String> = wrote.iter().map(|p| p.display().to_string()).collect();
         say!("wrote {}", list.join(" and "));

@@ -553,7 +553,7 @@ fn plot_draws_the_chosen_figures_with_the_chosen_names_and_size() {
         "--size",
         "800x450",
         "--format",
-        "svg",
+        "svg,pdf",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let mut names: Vec<String> = std::fs::read_dir(&figs)
@@ -563,7 +563,20 @@ fn plot_draws_the_chosen_figures_with_the_chosen_names_and_size() {
         .filter(|n| !n.starts_with('.'))
         .collect();
     names.sort();
-    assert_eq!(names, ["fig6-voltage-v1.svg", "fig8-parameters.svg"]);
+    assert_eq!(
+        names,
+        [
+            "fig6-voltage-v1.pdf",
+            "fig6-voltage-v1.svg",
+            "fig8-parameters.pdf",
+            "fig8-parameters.svg"
+        ]
+    );
+    assert!(
+        std::fs::read(figs.join("fig8-parameters.pdf"))
+            .unwrap()
+            .starts_with(b"%PDF-")
+    );
     let svg = std::fs::read_to_string(figs.join("fig6-voltage-v1.svg")).unwrap();
     assert!(
         svg.contains("AMCA, paper gains"),

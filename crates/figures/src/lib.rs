@@ -36,6 +36,7 @@ pub mod text;
 
 pub use paper::{RunSeries, overview, paper_figures};
 pub use plot::{
-    Figure, Legend, Line, Panel, Rendered, Stroke, colors, render, render_png, render_svg, thin,
+    Figure, Legend, Line, Panel, Rendered, Stroke, colors, render, render_pdf, render_png,
+    render_svg, thin,
 };
 pub use table::{Table, TableError};

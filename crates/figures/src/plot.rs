@@ -822,6 +822,30 @@ pub fn render_png(fig: &Figure) -> Result<Vec<u8>, String> {
     Ok(png)
 }
 
+/// Draws `fig` as a one-page vector PDF: its SVG ([`render_svg`]) converted by `svg2pdf`,
+/// the text set in the same embedded DejaVu Sans (glyphs embedded, subset).
+pub fn render_pdf(fig: &Figure) -> Result<Vec<u8>, String> {
+    use std::sync::OnceLock;
+    let svg = render_svg(fig)?;
+    static OPTIONS: OnceLock<svg2pdf::usvg::Options<'static>> = OnceLock::new();
+    let options = OPTIONS.get_or_init(|| {
+        let mut o = svg2pdf::usvg::Options::default();
+        let db = o.fontdb_mut();
+        db.load_font_data(FONT_BYTES.to_vec());
+        db.set_sans_serif_family("DejaVu Sans");
+        o.font_family = "DejaVu Sans".into();
+        o
+    });
+    let tree = svg2pdf::usvg::Tree::from_str(&svg, options)
+        .map_err(|e| format!("{}.pdf: the SVG does not parse: {e}", fig.name))?;
+    svg2pdf::to_pdf(
+        &tree,
+        svg2pdf::ConversionOptions::default(),
+        svg2pdf::PageOptions::default(),
+    )
+    .map_err(|e| format!("{}.pdf: {e}", fig.name))
+}
+
 /// Draws `fig` as SVG and PNG ([`render_svg`], [`render_png`]).
 pub fn render(fig: &Figure) -> Result<Rendered, String> {
     Ok(Rendered {
@@ -839,6 +863,38 @@ mod tests {
         /// The plot areas (pixel ranges) of the panels drawn last on this thread.
         pub(super) static PLOT_AREAS: std::cell::RefCell<Vec<(std::ops::Range<i32>, std::ops::Range<i32>)>> =
             const { std::cell::RefCell::new(Vec::new()) };
+    }
+
+    #[test]
+    fn a_figure_renders_to_a_one_page_pdf_with_its_text() {
+        let mut p = Panel::new("V_{max} check", "t (s)", "V (V)");
+        p.lines.push(Line::new(
+            "a line",
+            vec![(0.0, 0.0), (1.0, 1.0)],
+            colors::BLUE,
+            Stroke::Solid,
+            2,
+        ));
+        let fig = Figure {
+            name: "pdf".into(),
+            panels: vec![p],
+            size: (600, 400),
+        };
+        let pdf = render_pdf(&fig).unwrap();
+        assert!(pdf.starts_with(b"%PDF-"));
+        let text = String::from_utf8_lossy(&pdf);
+        assert_eq!(
+            text.matches("/Type /Page\n").count()
+                + text.matches("/Type /Page ").count()
+                + text.matches("/Type /Page/").count()
+                + text.matches("/Type /Page>").count(),
+            1,
+            "one page"
+        );
+        assert!(
+            text.contains("FontFile2") || text.contains("FontFile3"),
+            "the font is embedded"
+        );
     }
 
     #[test]
