@@ -145,7 +145,7 @@ impl Runner {
         }
     }
 
-    /// Stops the run (cause [`StopCause::Signal`]) at the first step after `flag` holds a
+    /// Stops the run (cause [`StopCause::Signal`](crate::StopCause::Signal)) at the first step after `flag` holds a
     /// non-zero signal number ([`crate::signals`] sets one from SIGINT, SIGTERM, SIGHUP).
     pub fn interrupted_by(mut self, flag: &'static AtomicI32) -> Self {
         self.interrupt = Some(flag);
