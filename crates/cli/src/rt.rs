@@ -345,6 +345,9 @@ pub fn drive(a: &DriveArgs) -> Result<(), Failure> {
         .scenario
         .servo()
         .map_err(|e| Failure::input(format!("cannot build the controller: {e}")))?;
+    eprintln!(
+        "driving {addr} for {duration} s of robot time (SIGINT, SIGTERM or SIGHUP: zero volts, the session stopped, the record committed)"
+    );
     let start = Instant::now();
     let report = Runner::new(l.runtime().clone(), &l.scenario, duration)
         .interrupted_by(interrupt)

@@ -70,7 +70,7 @@ impl Robot {
 fn robot(addr: SocketAddr, key: Option<&Path>, out: &Path, extra: &[&str]) -> Robot {
     let mut c = amca();
     c.args(["virtual-robot", &paper(), "--listen", &addr.to_string()])
-        .args(["--idle-timeout", "1", "--out", out.to_str().unwrap()])
+        .args(["--idle-timeout", "3", "--out", out.to_str().unwrap()])
         .args(["--set", "runtime.robot_timeout_periods=100"])
         .args(extra)
         .stdout(Stdio::null())
@@ -302,16 +302,22 @@ fn hijack_forgery_and_replay_fail_against_the_keyed_link() {
     assert!(robot.finish().success());
     let r = json(&robot_out.join("robot.json"));
     assert_eq!(r["sessions"], 1, "{r}");
-    assert_eq!(r["refused_sessions"], 0, "{r}");
     let link = &r["link"];
-    // The v1 command (another version), the made-up hello and command: refused.
+    // The v1 command (another version), the made-up hello (its MAC is not the key's) and
+    // the made-up command from an address with no handshake (foreign): refused.
     assert!(link["wrong_version"].as_u64().unwrap() >= 1, "{r}");
-    assert!(link["unauthenticated"].as_u64().unwrap() >= 2, "{r}");
+    assert!(link["unauthenticated"].as_u64().unwrap() >= 1, "{r}");
+    assert!(r["foreign"].as_u64().unwrap() >= 1, "{r}");
+    // During the session no hello is answered: the replayed ones are refused.
+    assert!(r["refused_sessions"].as_u64().unwrap() >= 1, "{r}");
     // Replayed from the session's own address and from a third socket (in a burst: the
     // kernel may drop part of it, so counts are bounds): nothing replayed is applied.
     assert!(replayed >= 300 && from_third >= 300);
     assert!(link["stale"].as_u64().unwrap() >= 1, "{r}");
-    assert!(link["unauthenticated"].as_u64().unwrap() >= 3, "{r}");
+    assert!(
+        link["unauthenticated"].as_u64().unwrap() + r["foreign"].as_u64().unwrap() >= 2,
+        "{r}"
+    );
     let steps = s["steps"].as_u64().unwrap();
     // Applied: the controller's commands only (one per step, the session's first, the hold
     // and the three STOPs, a few confirmations repeated while waiting for the first state).
@@ -330,7 +336,8 @@ fn hijack_forgery_and_replay_fail_against_the_keyed_link() {
     .map(|k| link[*k].as_u64().unwrap())
     .sum::<u64>()
         + r["foreign"].as_u64().unwrap()
-        + r["handshakes"].as_u64().unwrap();
+        + r["handshakes"].as_u64().unwrap()
+        + r["refused_sessions"].as_u64().unwrap();
     assert_eq!(counted, link["received"].as_u64().unwrap(), "{r}");
     // The robot followed the controller only: it reached the target as the run says.
     let rows = robot_rows(&robot_out);
@@ -358,7 +365,40 @@ fn hijack_forgery_and_replay_fail_against_the_keyed_link() {
     }
 }
 
-/// Lets a run get going (what is checked after does not depend on how long this was).
+/// Spawns `drive` with its stderr read by a thread; returns when it says it is driving (its
+/// signal handlers are installed then), plus `ms` for the run to take some steps — what is
+/// checked after does not depend on how long that was.
+fn spawn_driving(mut c: Command, ms: u64) -> (Child, std::sync::mpsc::Receiver<String>) {
+    let mut child = c
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let stderr = child.stderr.take().unwrap();
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        use std::io::BufRead;
+        for line in std::io::BufReader::new(stderr)
+            .lines()
+            .map_while(Result::ok)
+        {
+            if tx.send(line).is_err() {
+                break;
+            }
+        }
+    });
+    loop {
+        let line = rx
+            .recv_timeout(Duration::from_secs(120))
+            .expect("drive says it is driving");
+        if line.starts_with("driving ") {
+            break;
+        }
+    }
+    wait(ms);
+    (child, rx)
+}
+
 fn wait(ms: u64) {
     std::thread::sleep(Duration::from_millis(ms));
 }
@@ -376,12 +416,8 @@ fn drive_killed_the_robot_zeroes_its_command_within_its_watchdog_periods() {
         &robot_out,
         &["--set", "runtime.robot_timeout_periods=50"],
     );
-    let mut driver = drive(addr, Some(&key), &d.join("drive"), "8.0")
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    wait(1500);
+    let (mut driver, _stderr) =
+        spawn_driving(drive(addr, Some(&key), &d.join("drive"), "8.0"), 1000);
     driver.kill().unwrap(); // SIGKILL: no handler runs, no STOP is sent
     let _ = driver.wait();
     assert!(robot.finish().success());
@@ -410,24 +446,15 @@ fn sigterm_to_drive_stops_the_session_commits_the_record_and_exits_5() {
     let robot_out = d.join("robot");
     let robot = robot(addr, Some(&key), &robot_out, &[]);
     let out = d.join("drive");
-    let driver = drive(addr, Some(&key), &out, "8.0")
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    wait(1500);
+    let (mut driver, stderr) = spawn_driving(drive(addr, Some(&key), &out, "8.0"), 1000);
     let rc = Command::new("kill")
         .args(["-TERM", &driver.id().to_string()])
         .status()
         .unwrap();
     assert!(rc.success());
-    let o = driver.wait_with_output().unwrap();
-    assert_eq!(
-        o.status.code(),
-        Some(5),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    let status = driver.wait().unwrap();
+    let said: Vec<String> = stderr.try_iter().collect();
+    assert_eq!(status.code(), Some(5), "{said:?}");
     let s = json(&out.join("summary.json"));
     assert_eq!(s["status"], "safety-stop", "{s}");
     assert_eq!(s["safety_stop"]["cause"], "signal", "{s}");

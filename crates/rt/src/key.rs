@@ -123,6 +123,12 @@ impl Key {
             let s = std::str::from_utf8(chunk).map_err(|_| bad())?;
             b[i] = u8::from_str_radix(s, 16).map_err(|_| bad())?;
         }
+        if b == [0; 32] {
+            return Err(KeyError::Format {
+                path: p,
+                why: "the all-zero key is the no-key key (anyone can compute its MACs): write a real one with `amca keygen`".into(),
+            });
+        }
         Ok(Key {
             mac: MacKey::new(b),
             loopback: false,

@@ -14,14 +14,17 @@ extern "C" fn on_signal(sig: libc::c_int) {
 }
 
 /// Installs the handler for SIGINT, SIGTERM and SIGHUP (replacing the default, which ends
-/// the process without a word). Returns the flag.
+/// the process without a word) for the first such signal; a second one ends the process.
+/// Returns the flag.
 pub fn install() -> std::io::Result<&'static AtomicI32> {
     for sig in [libc::SIGINT, libc::SIGTERM, libc::SIGHUP] {
         // SAFETY: a zeroed sigaction is valid; the handler only stores to an atomic.
         let rc = unsafe {
             let mut sa: libc::sigaction = std::mem::zeroed();
             sa.sa_sigaction = on_signal as *const () as libc::sighandler_t;
-            sa.sa_flags = libc::SA_RESTART;
+            // SA_RESETHAND: a second signal ends the process the default way (a commit
+            // that hangs can still be interrupted).
+            sa.sa_flags = libc::SA_RESTART | libc::SA_RESETHAND;
             libc::sigemptyset(&mut sa.sa_mask);
             libc::sigaction(sig, &sa, std::ptr::null_mut())
         };

@@ -256,7 +256,8 @@ pub struct RobotReport {
     pub handshakes: u64,
     /// Sessions opened.
     pub sessions: u64,
-    /// Sessions refused because another was in force and not stopped.
+    /// Hellos (and first commands of other handshakes) refused because a session was in
+    /// force and not latched.
     pub refused_sessions: u64,
     /// Commands of a latched session, ignored.
     pub ignored_after_latch: u64,
@@ -376,7 +377,15 @@ impl Link {
                 return Ok(Heard::Nothing);
             }
         };
+        let in_force = active.as_ref().is_some_and(|a| !a.latched);
+        let from_session = active.as_ref().is_some_and(|a| a.addr == from);
         if crate::protocol::is_hello(b) {
+            if in_force {
+                // One session at a time: no handshake is answered (nor kept) while one is in
+                // force and not latched.
+                report.refused_sessions += 1;
+                return Ok(Heard::Nothing);
+            }
             match HelloMsg::decode(b, self.key.mac()) {
                 Err(e) => c.dropped(e),
                 Ok(h) => {
@@ -385,7 +394,11 @@ impl Link {
                         .iter()
                         .find(|p| p.addr == from && p.client == h.nonce)
                     {
-                        socket.send_to(&p.welcome, from)?;
+                        // A send error (the sender forged an address the robot cannot reach)
+                        // is counted, never the end of the robot's serve.
+                        if socket.send_to(&p.welcome, from).is_err() {
+                            c.send_errors += 1;
+                        }
                     } else {
                         let mut robot = [0u8; NONCE_LEN];
                         getrandom::fill(&mut robot).map_err(std::io::Error::other)?;
@@ -410,7 +423,9 @@ impl Link {
                             self.handshakes[self.next % HANDSHAKES] = p;
                             self.next += 1;
                         }
-                        socket.send_to(&welcome, from)?;
+                        if socket.send_to(&welcome, from).is_err() {
+                            c.send_errors += 1;
+                        }
                     }
                     report.handshakes += 1;
                 }
@@ -472,7 +487,7 @@ impl Link {
                 ));
             }
         }
-        if from_handshake {
+        if from_handshake || from_session {
             c.unauthenticated += 1;
         } else {
             match CommandMsg::decode(b, &MacKey::new([0; 32]), 0) {
@@ -747,6 +762,14 @@ pub fn serve(
     report.sessions += 1;
     report.link.accepted += 1;
     let mut ack = first.seq;
+    if first.flags & FLAG_STOP != 0 {
+        // A session opened and ended by the same command: nothing was integrated.
+        report.ended = "the controller ended the session".to_string();
+        if config.realtime {
+            crate::os::make_normal();
+        }
+        return Ok(report);
+    }
     let mut volts = Vector2::from(first.volts).map(|v| v.clamp(-v_max, v_max));
     let mut last_valid_at = Instant::now();
     let mut last_cmd_period = 0u64;
@@ -856,19 +879,40 @@ pub fn serve(
         let deadline = t0 + period.mul_f64((j + 1) as f64);
         let mut t_cur = t;
         let mut stop = false;
+        // A period that starts late (the robot was stalled) still reads what is queued —
+        // without waiting (a receive timeout is rounded up to the kernel's tick), at most 64
+        // datagrams — so that its watchdog never latches with valid commands waiting.
+        let mut drained = 0u32;
+        let mut nonblocking = false;
         loop {
             let now = Instant::now();
-            if now + Duration::from_micros(100) >= deadline {
-                break;
+            let late = now + Duration::from_micros(100) >= deadline;
+            if late {
+                if !nonblocking {
+                    socket.set_nonblocking(true)?;
+                    nonblocking = true;
+                }
+                drained += 1;
+                if drained > 64 {
+                    break;
+                }
+            } else {
+                socket.set_read_timeout(Some(deadline - now - Duration::from_micros(50)))?;
             }
-            socket.set_read_timeout(Some(deadline - now - Duration::from_micros(50)))?;
             let Ok((n, from)) = socket.recv_from(&mut buf) else {
+                if late {
+                    break;
+                }
                 continue;
             };
             let c = match link.hear(&buf[..n], from, Some(&mut active), socket, &mut report)? {
                 Heard::Nothing => continue,
                 Heard::Command(c) if active.latched => {
-                    let _ = c;
+                    if c.flags & FLAG_STOP != 0 {
+                        // The controller ends its latched session.
+                        stop = true;
+                        break;
+                    }
                     report.ignored_after_latch += 1;
                     continue;
                 }
@@ -879,6 +923,8 @@ pub fn serve(
                         continue;
                     }
                     active = a;
+                    // A new session numbers its states from 1 again.
+                    state_seq = 0;
                     report.sessions += 1;
                     event = Some(RobotEvent::Session);
                     c
@@ -894,7 +940,12 @@ pub fn serve(
                 break 'periods e;
             }
             t_cur = t_arr;
-            volts = Vector2::from(c.volts).map(|v| v.clamp(-v_max, v_max));
+            volts = if c.flags & FLAG_STOP != 0 {
+                // A stop commands zero, whatever volts it carries.
+                Vector2::zeros()
+            } else {
+                Vector2::from(c.volts).map(|v| v.clamp(-v_max, v_max))
+            };
             ack = c.seq;
             last_valid_at = Instant::now();
             last_cmd_period = j;
@@ -902,6 +953,9 @@ pub fn serve(
                 stop = true;
                 break;
             }
+        }
+        if nonblocking {
+            socket.set_nonblocking(false)?;
         }
         if let Err(e) = physics.integrate(&volts, t_cur, t_next) {
             break e;

@@ -94,7 +94,7 @@ fn deviation(l: &Loaded, report: &RunReport) -> f64 {
 
 /// The paper task for 10 s of real time, commands applied at their arrival (about a
 /// quarter period after the state they answer): the target is reached and the image
-/// trajectory stays within 3 px of the offline simulation's (measured: ~2 px; the
+/// trajectory stays near the offline simulation's (measured: ~2 px, asserted < 10 px; the
 /// discontinuous sign term of AMCA makes the loop sensitive to that extra delay).
 #[test]
 fn paper_task_over_udp_reaches_the_target_near_the_offline_trajectory() {
@@ -124,7 +124,11 @@ fn paper_task_over_udp_reaches_the_target_near_the_offline_trajectory() {
             robot.y_true
         );
     }
-    assert!(dev < 3.0, "deviation from the offline run {dev} px");
+    // How far the real-time loop strays from the offline run depends on the machine's load
+    // (measured ~2 px on a quiet machine, 3.25 px once beside a CI build): this bound only
+    // catches a broken loop. The exact equivalence of the runner and the offline loop is
+    // tested on the virtual clock (tests/limits.rs, lockstep, ≤ 1e-9).
+    assert!(dev < 10.0, "deviation from the offline run {dev} px");
 }
 
 #[test]
