@@ -73,7 +73,7 @@ fn plot_draws_the_figure_set_with_a_legend_entry_per_run() {
         let png = std::fs::read(figs.join(format!("{name}.png"))).unwrap();
         assert_eq!(&png[1..4], b"PNG");
     }
-    let v = std::fs::read_to_string(figs.join("fig6-voltage-v1.svg")).unwrap();
+    let v = plain(&std::fs::read_to_string(figs.join("fig6-voltage-v1.svg")).unwrap());
     assert!(v.contains("±V_max = 10 V"));
     // A run whose lyapunov column is empty (voltage mode) is read and drawn too.
     let volt = dir.join("voltage");
@@ -254,7 +254,7 @@ fn a_runs_scenario_toml_gives_v_max_and_the_arm() {
     let figs = dir.join("figs");
     let o = amca(&["plot", s(&a), "--out", s(&figs)]);
     assert!(o.status.success(), "{}", out(&o));
-    let v = std::fs::read_to_string(figs.join("fig6-voltage-v1.svg")).unwrap();
+    let v = plain(&std::fs::read_to_string(figs.join("fig6-voltage-v1.svg")).unwrap());
     assert!(
         v.contains("±V_max = 12 V"),
         "V_max not read from scenario.toml"
@@ -270,4 +270,10 @@ fn a_runs_scenario_toml_gives_v_max_and_the_arm() {
     assert_eq!(o.status.code(), Some(2));
     assert!(out(&o).contains("scenario.toml"), "{}", out(&o));
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// An SVG's text with its subscripts written back as `_` (V<tspan …>max</tspan> → V_max).
+fn plain(svg: &str) -> String {
+    svg.replace(r#"<tspan baseline-shift="sub" font-size="70%">"#, "_")
+        .replace("</tspan>", "")
 }
