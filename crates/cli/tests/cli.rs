@@ -410,7 +410,7 @@ fn a_locked_output_folder_is_exit_4_and_a_huge_output_exit_2() {
 /// nearest known one; a scalar for an array of numbers is set in every element.
 #[test]
 fn messages_point_to_what_was_meant() {
-    let dir = tmp("messages");
+    let dir = tmp("pointing");
     let run = dir.join("run");
     let o = amca(&[
         "run",
