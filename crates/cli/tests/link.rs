@@ -71,7 +71,7 @@ fn robot(addr: SocketAddr, key: Option<&Path>, out: &Path, extra: &[&str]) -> Ro
     let mut c = amca();
     c.args(["virtual-robot", &paper(), "--listen", &addr.to_string()])
         .args(["--idle-timeout", "3", "--out", out.to_str().unwrap()])
-        .args(["--set", "runtime.robot_timeout_periods=100"])
+        .args(["--set", "runtime.robot_timeout_periods=500"])
         .args(extra)
         .stdout(Stdio::null())
         .stderr(Stdio::null());
@@ -94,7 +94,7 @@ fn drive(addr: SocketAddr, key: Option<&Path>, out: &Path, duration: &str) -> Co
         "--duration",
         duration,
     ])
-    .args(["--set", "runtime.hardware_timeout_periods=50"])
+    .args(["--set", "runtime.hardware_timeout_periods=200"])
     .args(["--set", "runtime.connect_timeout=3"])
     .args(["--out", out.to_str().unwrap()]);
     if let Some(k) = key {
