@@ -62,3 +62,14 @@ def test_messages_speak_of_python_inputs_and_the_version_is_there(tmp_path):
     params = amca.run(None, {"task.duration": 0.01}).summary["parameters"]
     assert [p["column"] for p in params][:2] == ["theta1", "theta2"]
     assert params[4]["name"] == "θ5" and params[4]["unit"] == "N·m"
+
+
+def test_a_bad_dict_scenario_is_named_by_path_not_by_a_line_of_generated_text():
+    """Issue #24: a dict is no text; each problem is named by its path, all at once."""
+    with pytest.raises(amca.ScenarioError) as info:
+        amca.check({"gains": {"kp": [1.0, 1.0]}, "task": {"q0": "x", "qzero": 1}})
+    m = str(info.value)
+    assert "3 problems" in m, m
+    assert "gains.kp: unknown field `kp`, did you mean `k_p`?" in m, m
+    assert "task.qzero: unknown field" in m and "task.q0: invalid type" in m, m
+    assert "line 1" not in m and "TOML parse error" not in m, m

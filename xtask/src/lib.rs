@@ -14,6 +14,37 @@ pub mod tuning;
 pub mod vision;
 pub mod vision_loop;
 
+/// A label of the reports' prose (`ρ_h`, `σ_r`) as a figure's: each `_` followed by one
+/// character and then a non-letter is that character set as a subscript (`ρ_{h}`).
+///
+/// ```
+/// assert_eq!(xtask::subscripted("ρ_h (predicted)"), "ρ_{h} (predicted)");
+/// assert_eq!(xtask::subscripted("read noise σ_r"), "read noise σ_{r}");
+/// assert_eq!(xtask::subscripted("run_ab"), "run_ab");
+/// ```
+pub fn subscripted(label: &str) -> String {
+    let chars: Vec<char> = label.chars().collect();
+    let mut out = String::with_capacity(label.len() + 8);
+    let mut i = 0;
+    while i < chars.len() {
+        let single = chars[i] == '_'
+            && chars
+                .get(i + 1)
+                .is_some_and(|c| *c != '{' && !c.is_whitespace())
+            && chars.get(i + 2).is_none_or(|c| !c.is_alphanumeric());
+        if single {
+            out.push_str("_{");
+            out.push(chars[i + 1]);
+            out.push('}');
+            i += 2;
+        } else {
+            out.push(chars[i]);
+            i += 1;
+        }
+    }
+    out
+}
+
 /// Draws `fig` (the figures crate renders bytes) and writes `<dir>/<name>.svg` and
 /// `<dir>/<name>.png`, each atomically through `records`.
 pub fn write_figure(fig: &figures::Figure, dir: &std::path::Path) -> Result<(), String> {

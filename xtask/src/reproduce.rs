@@ -158,7 +158,7 @@ fn figures(paper: &Run, ideal: &Run) -> Vec<Figure> {
     figs.push(overview(
         &p,
         "fig0-overview",
-        "AMCA on the reference task: y follows y_d (33 Hz camera)",
+        "AMCA on the reference task: y follows y_{d} (33 Hz camera)",
     ));
     figs
 }

@@ -288,7 +288,7 @@ fn sweep_section(sw: &Sweep, curves: &[Vec<Point>], fig_dir: &Path) -> Result<St
             panels: vec![
                 Panel {
                     caption: format!("{} swept: chatter and saturation", sw.what),
-                    x_label: sw.margin_name.into(),
+                    x_label: crate::subscripted(sw.margin_name),
                     y_label: "fraction of control steps".into(),
                     lines: chatter,
                     hlines: vec![(0.3, "chatter threshold 0.3".into())],
@@ -300,7 +300,7 @@ fn sweep_section(sw: &Sweep, curves: &[Vec<Point>], fig_dir: &Path) -> Result<St
                 },
                 Panel {
                     caption: "the loop works (reached, no saturation, no chatter) = 1".into(),
-                    x_label: sw.margin_name.into(),
+                    x_label: crate::subscripted(sw.margin_name),
                     y_label: "works (0/1)".into(),
                     lines: miss,
                     hlines: vec![],
@@ -604,12 +604,12 @@ fn family_section(jobs: usize, fig_dir: &Path) -> Result<(String, f64), String> 
                     equal_aspect: false,
                     x_range: None,
                     log_y: false,
-                    legend: Legend::default(),
+                    legend: Legend::Outside,
                 },
                 Panel {
-                    caption: "feasible arms whose run works, by ρ_h of the paper's gains on them"
+                    caption: "feasible arms whose run works, by ρ_{h} of the paper's gains on them"
                         .into(),
-                    x_label: "log10 ρ_h with the paper's gains, bin centre".into(),
+                    x_label: "log10 ρ_{h} with the paper's gains, bin centre".into(),
                     y_label: "works (%)".into(),
                     lines: pair(&by_rho, &rho_edges),
                     hlines: vec![(95.0, "95 % goal".into())],
@@ -617,7 +617,7 @@ fn family_section(jobs: usize, fig_dir: &Path) -> Result<(String, f64), String> 
                     equal_aspect: false,
                     x_range: None,
                     log_y: false,
-                    legend: Legend::default(),
+                    legend: Legend::Outside,
                 },
             ],
         },

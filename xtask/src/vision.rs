@@ -255,7 +255,7 @@ fn figure(s: &Study, dir: &Path) -> Result<(), String> {
             size: (1000, 600),
             panels: vec![Panel {
                 caption: s.title.into(),
-                x_label: s.x_label.into(),
+                x_label: crate::subscripted(s.x_label),
                 y_label: y_label.into(),
                 lines,
                 hlines: vec![hline],
@@ -416,9 +416,9 @@ pub fn run(out: &Path) -> Result<Vec<PathBuf>, String> {
         - In a scenario: `camera.pipeline = \"image\"` with the `[target]` (r_t, I_t, I_b) and `[image]` \
         (bits, exposure, defocus, gain, read noise, threshold, weights, margins, tolerances) sections; \
         `amca scenario` prints them with their defaults, `scenarios/paper-image.toml` is an example.\n\
-        - `amca render SCENARIO --frames DIR [--every N]` runs the scenario and writes the frames its \
-        camera saw as PNG, with `frames.csv` (frame, t, file, true and measured centroid) and the run \
-        in `DIR/run`; `amca track` on those PNGs finds the loop's centroids again.\n\
+        - `amca render SCENARIO [--every N] [--frames DIR] [--out RUN_DIR]` runs the scenario and writes \
+        the frames its camera saw as PNG, with `frames.csv` (frame, t, file, true and measured centroid), \
+        in `RUN_DIR/frames` (default: a new run folder `runs/<scenario>-<n>`); `amca track` on those PNGs finds the loop's centroids again.\n\
         - On files: `amca track FRAME... [--seed U,V] [--weights binary|intensity] [--threshold T] [--halo N] \
         [--max-frame-bytes N] [--stop-on-error] [--out FILE]` writes `index,file,u,v,area,status`. Each file \
         is read once, front to back, so pipes and FIFOs work (`amca track /dev/stdin`); a frame's decoded \

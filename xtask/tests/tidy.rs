@@ -251,6 +251,7 @@ fn the_crate_graph_of_docs_architecture_holds() {
         ),
         ("figures", &[][..]),
         ("vision", &["records"][..]),
+        ("identify", &["robot-model"][..]),
     ] {
         for d in deps_of(krate) {
             assert!(

@@ -18,6 +18,7 @@ macro_rules! say {
 mod compare;
 mod exit;
 mod frame_tables;
+mod identify;
 mod model;
 mod plot;
 mod render;
@@ -86,6 +87,10 @@ enum Command {
     },
     /// Print the default scenario (the spec's reference task) as commented TOML.
     Scenario,
+    /// Identify the arm's base parameters θ from logs (run.csv or any CSV of t, q, u):
+    /// zero-phase filtered least squares with standard deviations, the condition number,
+    /// residuals and a physical-consistency check (spec 8).
+    Identify(identify::IdentifyArgs),
     /// Print H, C, g, D, Ḣ, J, θ and Y(q, q̇, v, a) of the arm at one state.
     Model(model::ModelArgs),
     /// Run a sweep (many runs of one scenario, values varied by TOML path) in parallel, or
@@ -192,6 +197,7 @@ fn main() -> ExitCode {
         Command::Tune(args) => tune::tune(&args),
         Command::Check { scenario, set } => check(&scenario, &set),
         Command::Scenario => out(scenario::DEFAULT_SCENARIO_TOML),
+        Command::Identify(args) => identify::identify(&args),
         Command::Model(args) => model::model(&args),
         Command::Sweep(args) => sweep::sweep(&args),
         Command::Merge(args) => sweep::merge(&args),

@@ -28,9 +28,24 @@ pub struct PlotArgs {
     /// No titles above the plots (for a paper, whose captions carry them).
     #[arg(long)]
     no_titles: bool,
-    /// Every figure's size in px, WxH (100–8000 each; default: each figure's own).
+    /// Every figure's size in px, WxH (100–8000 each; default: each figure's own): its
+    /// layout, at 96 px per inch (the SVG's size; the PDF page is the same size in inches).
     #[arg(long, value_name = "WxH", value_parser = parse_size)]
     size: Option<(u32, u32)>,
+    /// The PNG's resolution in dots per inch (24–1200): the same layout with N/96 as many
+    /// pixels per side, N dpi in the file (e.g. --size 672x420 --dpi 300 is a 7 in wide
+    /// figure of 2100 px).
+    #[arg(long, value_name = "N", default_value_t = figures::LAYOUT_DPI, value_parser = parse_dpi)]
+    dpi: u32,
+}
+
+fn parse_dpi(s: &str) -> Result<u32, String> {
+    let r = figures::DPI_RANGE;
+    match s.trim().parse::<u32>() {
+        Ok(n) if r.contains(&n) => Ok(n),
+        Ok(n) => Err(format!("{n} dpi is outside {}–{}", r.start(), r.end())),
+        Err(_) => Err(format!("`{s}`: expected a whole number of dots per inch")),
+    }
 }
 
 /// The files `amca plot` can write.
@@ -38,9 +53,9 @@ pub struct PlotArgs {
 pub enum Format {
     /// SVG (vector).
     Svg,
-    /// PNG (raster, the figure's size in px).
+    /// PNG (raster, the figure's size in px at 96 dpi, or --dpi).
     Png,
-    /// PDF (vector, one page of the figure's size in pt, the font embedded).
+    /// PDF (vector, one page of the figure's size at 96 px per inch, the font embedded).
     Pdf,
 }
 
@@ -106,7 +121,7 @@ pub fn plot(args: &PlotArgs) -> Result<(), Failure> {
         figs.push(figures::overview(
             one,
             "fig0-overview",
-            &format!("{}: y follows y_d", one.label),
+            &format!("{}: y follows y_{{d}}", one.label),
         ));
     }
     let names: Vec<String> = figs.iter().map(|f| f.name.clone()).collect();
@@ -137,7 +152,7 @@ pub fn plot(args: &PlotArgs) -> Result<(), Failure> {
             )?);
         }
         if args.format.contains(&Format::Png) {
-            let png = figures::render_png(fig).map_err(output_failure)?;
+            let png = figures::render_png_at(fig, args.dpi).map_err(output_failure)?;
             wrote.push(write(&args.out, &format!("{}.png", fig.name), &png)?);
         }
         if args.format.contains(&Format::Pdf) {

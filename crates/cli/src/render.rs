@@ -1,4 +1,5 @@
-//! `amca render SCENARIO --frames DIR`: the frames the camera saw during a run, as PNG.
+//! `amca render SCENARIO [--frames DIR] [--out RUN_DIR]`: the frames the camera saw during a
+//! run, as PNG, beside the run.
 
 use crate::Failure;
 use clap::Args;
@@ -21,15 +22,21 @@ pub struct RenderArgs {
     /// `[target]` and `[image]` would have seen along the same run.
     scenario: PathBuf,
     /// Folder for the frames: frame-NNNNNN.png (frame index n), and frames.csv written
-    /// last (frame,t,file,u_true,v_true,u,v,status).
+    /// last (frame,t,file,u_true,v_true,u,v,status). Default: RUN_DIR/frames. A folder
+    /// that holds anything is replaced only with --force.
     #[arg(long, value_name = "DIR")]
-    frames: PathBuf,
+    frames: Option<PathBuf>,
     /// Keep every N-th frame (frames 0, N, 2N, … and the last one).
     #[arg(long, value_name = "N", default_value_t = 1)]
     every: u64,
-    /// Where the run itself goes (run.csv, summary.json, scenario.toml). Default: DIR/run.
+    /// Where the run itself goes (run.csv, summary.json, scenario.toml). Default: a new
+    /// folder runs/<scenario>-<n> each time; a folder that holds anything is replaced
+    /// only with --force.
     #[arg(long, value_name = "RUN_DIR")]
     out: Option<PathBuf>,
+    /// Replace the run in a non-empty --out and the frames in a non-empty --frames.
+    #[arg(long)]
+    force: bool,
     /// Override a scenario value by its TOML path, e.g. --set target.radius=0.015.
     #[arg(long = "set", value_name = "PATH=VALUE")]
     set: Vec<String>,
@@ -79,7 +86,21 @@ pub fn render(args: &RenderArgs) -> Result<(), Failure> {
             MAX_RENDERED_BYTES as f64 / 1e9
         )));
     }
-    let run_dir = args.out.clone().unwrap_or_else(|| args.frames.join("run"));
+    // An explicit frames folder is checked before the run folder is claimed.
+    if let Some(dir) = &args.frames
+        && crate::rundir::occupied(dir)
+        && !args.force
+    {
+        return Err(Failure::input(format!(
+            "{} exists and is not empty: pass --force to replace its frames, or choose another --frames (without --frames they go in the run's folder, RUN_DIR/frames)",
+            dir.display()
+        )));
+    }
+    let run_dir = crate::rundir::output_folder(args.out.as_deref(), args.force, &args.scenario)?;
+    let frames_dir = args
+        .frames
+        .clone()
+        .unwrap_or_else(|| run_dir.join("frames"));
     let log = sim::FrameLog::new(args.every, kept as usize);
     let options = study::RunOptions {
         file: Some(&file),
@@ -92,14 +113,14 @@ pub fn render(args: &RenderArgs) -> Result<(), Failure> {
             e => Failure::output(e),
         })?;
     let frames = log.frames();
-    write_frames(&args.frames, &settings, &frames)?;
+    write_frames(&frames_dir, &settings, &frames)?;
     crate::out(&format!(
         "{} frames of {} × {} px ({} bits) in {}; frames.csv beside them; the run in {} ({})\n",
         frames.len(),
         r.width,
         r.height,
         r.bits,
-        args.frames.display(),
+        frames_dir.display(),
         run_dir.display(),
         outcome.summary.status
     ))?;

@@ -276,21 +276,24 @@ pub fn output_failure(e: impl Into<Box<dyn std::error::Error>>) -> Failure {
     Failure::output(e)
 }
 
+/// Whether `dir` holds anything. records' own files (the lock, temporaries) start with a
+/// dot and do not count: a folder holding only them was never committed to.
+pub fn occupied(dir: &Path) -> bool {
+    std::fs::read_dir(dir)
+        .map(|entries| {
+            entries
+                .flatten()
+                .any(|e| !e.file_name().to_string_lossy().starts_with('.'))
+        })
+        .unwrap_or(false)
+}
+
 /// Where a run goes: `--out DIR` (an existing folder that holds anything is replaced only
 /// with `--force`), or without `--out` a new folder `runs/<scenario>-<n>` (the first free
 /// n, claimed by creating it, so two runs at once never share one).
 pub fn output_folder(out: Option<&Path>, force: bool, scenario: &Path) -> Result<PathBuf, Failure> {
     if let Some(dir) = out {
-        // records' own files (the lock, temporaries) start with a dot and do not count: a
-        // folder holding only them was never committed to.
-        let occupied = std::fs::read_dir(dir)
-            .map(|entries| {
-                entries
-                    .flatten()
-                    .any(|e| !e.file_name().to_string_lossy().starts_with('.'))
-            })
-            .unwrap_or(false);
-        if occupied && !force {
+        if occupied(dir) && !force {
             return Err(Failure::input(format!(
                 "{} exists and is not empty: pass --force to replace its run, or choose another --out (without --out each run gets a new folder under runs/)",
                 dir.display()

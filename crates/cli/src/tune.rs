@@ -69,22 +69,10 @@ pub fn strict_verdict(v: &Verdict, strict: bool) -> Result<(), Failure> {
     Ok(())
 }
 
-/// The margins of an AMCA scenario, or why there are none.
-fn scenario_margins(sc: &Scenario) -> Result<tuning::Margins, String> {
-    let kind = sc.controller_kind();
-    if !kind.traits().amca_margins {
-        return Err(format!(
-            "the margins are those of the AMCA law; this scenario runs {}",
-            kind.as_str()
-        ));
-    }
-    tuning::margins(&sc.design()).map_err(|e| e.to_string())
-}
-
 /// Prints the margins as TOML comments after `amca check`'s resolved scenario, and one
 /// warning line (stderr) for each margin below its safe value.
 pub fn print_margins(sc: &Scenario) {
-    match scenario_margins(sc) {
+    match sc.margins() {
         Ok(m) => {
             say!("\n# discrete-time margins over the task (docs/tuning.md):");
             for line in m.table().lines() {
@@ -100,23 +88,15 @@ pub fn print_margins(sc: &Scenario) {
 
 /// `amca tune`: proposes gains and writes the scenario with them.
 pub fn tune(args: &TuneArgs) -> Result<(), Failure> {
-    let (original, sc) = Scenario::load_file(&args.scenario, &args.set).map_err(Failure::input)?;
-    let before = scenario_margins(&sc).map_err(Failure::input)?;
-    let gains = tuning::tune(&sc.design()).map_err(Failure::input)?;
-    let mut file = original.clone();
-    file.gains = gains;
-    let tuned = Scenario::build(&file).map_err(Failure::input)?;
-    let after = scenario_margins(&tuned).map_err(Failure::input)?;
+    let (original, _) = Scenario::load_file(&args.scenario, &args.set).map_err(Failure::input)?;
     // Tune meets every safe margin it reports, or says the task is infeasible: no file
-    // of gains its own `check` would warn about (issue #24).
-    let unmet = after.warnings();
-    if !unmet.is_empty() {
-        return Err(Failure::input(format!(
-            "{}: no gains meet every safe margin for this arm, amplifier, control period and camera rate; nothing written. What is wrong with the best gains found:\n  {}\nChange the task (a slower path, a faster camera or control period, a larger V_max) and run `amca tune` again; `amca check` shows the margins.",
-            args.scenario.display(),
-            unmet.join("\n  ")
-        )));
-    }
+    // of gains its own `check` would warn about (issue #24; the rule is scenario::tune's).
+    let scenario::Tuned {
+        file,
+        before,
+        after,
+    } = scenario::tune(&original)
+        .map_err(|e| Failure::input(format!("{}: {e}", args.scenario.display())))?;
     let text = tuned_text(&args.scenario, &file, &original.gains, &before, &after)?;
     match &args.out {
         None => crate::out(&text)?,

@@ -336,7 +336,10 @@ fn messages_name_one_path_a_line_and_print_once() {
     );
     std::fs::write(&f, "seed = 1\n[robot]\nl9 = 1.0\n").unwrap();
     let e = stderr(&amca(&["check", f.to_str().unwrap()]));
-    assert!(e.contains("line 2") && e.contains("`g0`, `payload`"), "{e}");
+    assert!(
+        e.contains("line 3") && e.contains("`g0`, `payload`)"),
+        "{e}"
+    );
     std::fs::write(&f, "[gains]\n\nkp = 1.0\n").unwrap();
     let e = stderr(&amca(&["check", f.to_str().unwrap()]));
     assert!(
@@ -584,6 +587,29 @@ fn plot_draws_the_chosen_figures_with_the_chosen_names_and_size() {
     );
     assert!(!svg.contains("Fig. 6"), "no title");
     assert!(svg.contains("width=\"800\"") && svg.contains("height=\"450\""));
+    // --dpi: the same 800×450 layout at 192 dpi is a PNG of 1600×900 px.
+    let hi = figs.join("dpi");
+    let o = amca(&[
+        "plot",
+        run.to_str().unwrap(),
+        "--out",
+        hi.to_str().unwrap(),
+        "--only",
+        "fig6",
+        "--size",
+        "800x450",
+        "--dpi",
+        "192",
+        "--format",
+        "png",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let png = std::fs::read(hi.join("fig6-voltage-v1.png")).unwrap();
+    let be = |i: usize| u32::from_be_bytes(png[i..i + 4].try_into().unwrap());
+    assert_eq!((be(16), be(20)), (1600, 900), "IHDR width and height");
+    let o = amca(&["plot", run.to_str().unwrap(), "--dpi", "5000"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("outside 24–1200"), "{}", stderr(&o));
     let o = amca(&[
         "plot",
         run.to_str().unwrap(),

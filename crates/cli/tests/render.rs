@@ -4,9 +4,18 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+/// The binary, run from a folder of this file's own: a render without --out writes
+/// runs/<scenario>-<n> there, never in the checkout.
 fn amca(args: &[&str]) -> Output {
+    let cwd = Path::new(env!("CARGO_TARGET_TMPDIR")).join("amca-render-cwd");
+    std::fs::create_dir_all(&cwd).unwrap();
+    amca_in(&cwd, args)
+}
+
+fn amca_in(cwd: &Path, args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_amca"))
         .args(args)
+        .current_dir(cwd)
         .output()
         .unwrap()
 }
@@ -59,6 +68,8 @@ fn render_writes_every_frame_the_loop_measured_and_the_tracker_finds_them_again(
         &scenario("paper-image.toml"),
         "--frames",
         &s(&dir),
+        "--out",
+        &s(&dir.join("run")),
         "--set",
         "task.duration=0.5",
     ]);
@@ -133,11 +144,12 @@ fn render_keeps_every_nth_frame_and_the_last() {
     let (_, frames) = csv(&dir.join("frames.csv"));
     let kept: Vec<&str> = frames.iter().map(|f| f[0].as_str()).collect();
     assert_eq!(kept, ["0", "5", "10", "15", "16"]);
-    // a second render into the same folder leaves only its own frames
+    // a second render into the same folders (--force) leaves only its own frames
     std::fs::write(dir.join("notes.txt"), "mine").unwrap();
     let o = amca(&[
         "render",
         &scenario("paper-image.toml"),
+        "--force",
         "--frames",
         &s(&dir),
         "--every",
@@ -291,4 +303,34 @@ fn a_lost_target_stops_the_run_with_its_time_and_cause_and_keeps_the_record() {
     assert_eq!(summary["failure_cause"], "target-lost", "{summary}");
     assert!(dir.join("run.csv").is_file());
     assert!(stderr(&o).contains("frame"), "{}", stderr(&o));
+}
+
+/// Issue #24: without --out each render gets a new folder, runs/<scenario>-<n>, with its
+/// frames in it; an explicit folder that holds anything is replaced only with --force.
+#[test]
+fn render_without_out_writes_a_new_folder_each_time_and_replaces_only_with_force() {
+    let cwd = tmp("default-folders");
+    std::fs::create_dir_all(&cwd).unwrap();
+    let args = ["render", &scenario("paper-image.toml"), "--every", "8"];
+    let quick = ["--set", "task.duration=0.2"];
+    for n in 1..=2 {
+        let o = amca_in(&cwd, &[&args[..], &quick[..]].concat());
+        assert!(o.status.success(), "{}", stderr(&o));
+        let run = cwd.join(format!("runs/paper-image-{n}"));
+        assert!(run.join("complete.json").is_file(), "{}", run.display());
+        assert!(run.join("frames/frames.csv").is_file());
+    }
+    let frames = cwd.join("runs/paper-image-1/frames");
+    let frames = s(&frames);
+    let again = [&args[..], &quick[..], &["--frames", frames.as_str()][..]].concat();
+    let o = amca_in(&cwd, &again);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--force"), "{}", stderr(&o));
+    assert!(
+        !cwd.join("runs/paper-image-3").exists(),
+        "nothing claimed on a refusal"
+    );
+    let o = amca_in(&cwd, &[&again[..], &["--force"][..]].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let _ = std::fs::remove_dir_all(&cwd);
 }

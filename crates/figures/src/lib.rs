@@ -36,7 +36,7 @@ pub mod text;
 
 pub use paper::{RunSeries, overview, paper_figures};
 pub use plot::{
-    Figure, Legend, Line, Panel, Rendered, Stroke, colors, render, render_pdf, render_png,
-    render_svg, thin,
+    DPI_RANGE, Figure, LAYOUT_DPI, Legend, Line, Panel, Rendered, Stroke, colors, render,
+    render_pdf, render_png, render_png_at, render_svg, thin,
 };
 pub use table::{Table, TableError};

@@ -278,6 +278,16 @@ fn bounds(panel: &Panel) -> ((f64, f64), (f64, f64)) {
     (x, (y.0 - 0.08 * span, y.1 + 0.08 * span))
 }
 
+/// A tick label on a linear axis spanning `span`: a value within 10⁻⁹ of the span of
+/// zero is zero (the axis' steps are sums of floats: "0", never "-2e-16").
+fn tick_on(v: f64, span: f64) -> String {
+    if v.abs() <= span.abs() * 1e-9 {
+        "0".into()
+    } else {
+        tick(v)
+    }
+}
+
 /// Tick label: whole numbers without decimals, others with up to three, trailing zeros
 /// removed ("10", "2.5", "0.125").
 fn tick(v: f64) -> String {
@@ -624,8 +634,13 @@ where
     Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
 {
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("{e:?}");
-    let y_fmt = |v: &f64| tick(to_label(*v));
-    let x_fmt = |v: &f64| tick(*v);
+    let y_span = if axis.log {
+        0.0
+    } else {
+        axis.range.1 - axis.range.0
+    };
+    let y_fmt = |v: &f64| tick_on(to_label(*v), y_span);
+    let x_fmt = |v: &f64| tick_on(*v, x1 - x0);
     chart
         .configure_mesh()
         .x_desc(&p.x_label)
@@ -822,28 +837,106 @@ pub fn render_png(fig: &Figure) -> Result<Vec<u8>, String> {
     Ok(png)
 }
 
-/// Draws `fig` as a one-page vector PDF: its SVG ([`render_svg`]) converted by `svg2pdf`,
-/// the text set in the same embedded DejaVu Sans (glyphs embedded, subset).
-pub fn render_pdf(fig: &Figure) -> Result<Vec<u8>, String> {
+/// A figure's px per inch: its size is a layout in CSS px, so the SVG, the PDF page and the
+/// PNG (in its pHYs chunk) all say the same physical size, `size / 96` inches.
+pub const LAYOUT_DPI: u32 = 96;
+/// The resolutions [`render_png_at`] draws at, dots per inch.
+pub const DPI_RANGE: std::ops::RangeInclusive<u32> = 24..=1200;
+/// The most pixels of one PNG at another resolution (200 megapixels, 600 MB of RGB).
+pub const MAX_PNG_PIXELS: u64 = 200_000_000;
+
+/// The usvg options of the PDF and the rasterised PNG: the embedded DejaVu Sans only.
+fn usvg_options() -> &'static svg2pdf::usvg::Options<'static> {
     use std::sync::OnceLock;
-    let svg = render_svg(fig)?;
     static OPTIONS: OnceLock<svg2pdf::usvg::Options<'static>> = OnceLock::new();
-    let options = OPTIONS.get_or_init(|| {
+    OPTIONS.get_or_init(|| {
         let mut o = svg2pdf::usvg::Options::default();
         let db = o.fontdb_mut();
         db.load_font_data(FONT_BYTES.to_vec());
         db.set_sans_serif_family("DejaVu Sans");
         o.font_family = "DejaVu Sans".into();
         o
-    });
-    let tree = svg2pdf::usvg::Tree::from_str(&svg, options)
-        .map_err(|e| format!("{}.pdf: the SVG does not parse: {e}", fig.name))?;
+    })
+}
+
+fn svg_tree(fig: &Figure, ext: &str) -> Result<svg2pdf::usvg::Tree, String> {
+    let svg = render_svg(fig)?;
+    svg2pdf::usvg::Tree::from_str(&svg, usvg_options())
+        .map_err(|e| format!("{}.{ext}: the SVG does not parse: {e}", fig.name))
+}
+
+/// Draws `fig` as a one-page vector PDF: its SVG ([`render_svg`]) converted by `svg2pdf`,
+/// the text set in the same embedded DejaVu Sans (glyphs embedded, subset). The page is
+/// the figure's size at [`LAYOUT_DPI`] (a 960 px wide figure is 10 in, 720 pt).
+pub fn render_pdf(fig: &Figure) -> Result<Vec<u8>, String> {
+    let tree = svg_tree(fig, "pdf")?;
     svg2pdf::to_pdf(
         &tree,
         svg2pdf::ConversionOptions::default(),
-        svg2pdf::PageOptions::default(),
+        svg2pdf::PageOptions {
+            dpi: LAYOUT_DPI as f32,
+        },
     )
     .map_err(|e| format!("{}.pdf: {e}", fig.name))
+}
+
+/// Draws `fig` as a PNG at `dpi` dots per inch: at [`LAYOUT_DPI`] exactly [`render_png`]'s
+/// bytes; at another resolution the same layout with `dpi / 96` as many pixels per side —
+/// the figure's SVG rasterised by resvg — and the resolution in the PNG's pHYs chunk.
+pub fn render_png_at(fig: &Figure, dpi: u32) -> Result<Vec<u8>, String> {
+    if dpi == LAYOUT_DPI {
+        return render_png(fig);
+    }
+    if !DPI_RANGE.contains(&dpi) {
+        return Err(format!(
+            "{}.png: {dpi} dpi is outside {}–{} dpi",
+            fig.name,
+            DPI_RANGE.start(),
+            DPI_RANGE.end()
+        ));
+    }
+    let (w, h) = checked_size(fig)?;
+    let scale = dpi as f32 / LAYOUT_DPI as f32;
+    let (pw, ph) = (
+        (w as f32 * scale).round() as u32,
+        (h as f32 * scale).round() as u32,
+    );
+    if u64::from(pw) * u64::from(ph) > MAX_PNG_PIXELS {
+        return Err(format!(
+            "{}.png: {pw}×{ph} px at {dpi} dpi is more than {MAX_PNG_PIXELS} pixels: lower --dpi or --size",
+            fig.name
+        ));
+    }
+    let tree = svg_tree(fig, "png")?;
+    let mut pixmap = resvg::tiny_skia::Pixmap::new(pw, ph)
+        .ok_or_else(|| format!("{}.png: cannot allocate {pw}×{ph} px", fig.name))?;
+    pixmap.fill(resvg::tiny_skia::Color::WHITE);
+    resvg::render(
+        &tree,
+        resvg::tiny_skia::Transform::from_scale(scale, scale),
+        &mut pixmap.as_mut(),
+    );
+    // Opaque (white underneath): RGB, as render_png writes.
+    let rgb: Vec<u8> = pixmap
+        .data()
+        .chunks_exact(4)
+        .flat_map(|p| [p[0], p[1], p[2]])
+        .collect();
+    let mut out = Vec::with_capacity(rgb.len() / 4);
+    let mut enc = png::Encoder::new(&mut out, pw, ph);
+    enc.set_color(png::ColorType::Rgb);
+    enc.set_depth(png::BitDepth::Eight);
+    let per_metre = (f64::from(dpi) / 0.0254).round() as u32;
+    enc.set_pixel_dims(Some(png::PixelDimensions {
+        xppu: per_metre,
+        yppu: per_metre,
+        unit: png::Unit::Meter,
+    }));
+    let err = |e: png::EncodingError| format!("{}.png: {e}", fig.name);
+    let mut writer = enc.write_header().map_err(err)?;
+    writer.write_image_data(&rgb).map_err(err)?;
+    writer.finish().map_err(err)?;
+    Ok(out)
 }
 
 /// Draws `fig` as SVG and PNG ([`render_svg`], [`render_png`]).
@@ -894,6 +987,82 @@ mod tests {
         assert!(
             text.contains("FontFile2") || text.contains("FontFile3"),
             "the font is embedded"
+        );
+    }
+
+    /// `--dpi`: twice the resolution is twice the pixels per side of the same drawing (the
+    /// series where the 96 dpi bitmap has it, about four times the dark pixels), 192 dpi in
+    /// pHYs.
+    #[test]
+    fn a_png_at_another_resolution_is_the_same_figure_with_more_pixels() {
+        let mut p = Panel::new("y_{1} against t", "t (s)", "y (px)");
+        p.lines.push(Line::new(
+            "a line",
+            (0..200)
+                .map(|i| (i as f64, (i as f64 / 20.0).sin()))
+                .collect(),
+            colors::BLUE,
+            Stroke::Solid,
+            2,
+        ));
+        let fig = Figure {
+            name: "dpi".into(),
+            panels: vec![p],
+            size: (600, 400),
+        };
+        assert_eq!(render_png_at(&fig, 96).unwrap(), render_png(&fig).unwrap());
+        let decode = |bytes: &[u8]| {
+            let d = png::Decoder::new(std::io::Cursor::new(bytes.to_vec()));
+            let mut r = d.read_info().unwrap();
+            let dims = r.info().pixel_dims;
+            let mut buf = vec![0; r.output_buffer_size()];
+            let info = r.next_frame(&mut buf).unwrap();
+            (info.width, info.height, dims, buf)
+        };
+        let (w, h, dims, hi) = decode(&render_png_at(&fig, 192).unwrap());
+        assert_eq!((w, h), (1200, 800));
+        let dims = dims.expect("a pHYs chunk");
+        assert_eq!((dims.xppu, dims.unit), (7559, png::Unit::Meter));
+        let (_, _, _, lo) = decode(&render_png(&fig).unwrap());
+        // The series' box (its blue pixels) in both, in 96 dpi px: the same place.
+        let blue_box = |img: &[u8], w: usize, k: f64| {
+            let mut b = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+            for (i, px) in img.chunks_exact(3).enumerate() {
+                if px[2] > 120 && px[0] < 60 && px[1] < 140 && px[1] > 60 {
+                    let (x, y) = ((i % w) as f64 / k, (i / w) as f64 / k);
+                    b = (b.0.min(x), b.1.max(x), b.2.min(y), b.3.max(y));
+                }
+            }
+            b
+        };
+        let (a, b) = (blue_box(&hi, 1200, 2.0), blue_box(&lo, 600, 1.0));
+        for (u, v) in [(a.0, b.0), (a.1, b.1), (a.2, b.2), (a.3, b.3)] {
+            assert!(
+                (u - v).abs() <= 2.0,
+                "series box {a:?} at 192 dpi, {b:?} at 96"
+            );
+        }
+        // Dark (text and axis) pixels: about four times as many at twice the resolution.
+        let dark = |img: &[u8]| {
+            img.chunks_exact(3)
+                .filter(|p| p.iter().all(|c| *c < 80))
+                .count()
+        };
+        let ratio = dark(&hi) as f64 / dark(&lo) as f64;
+        assert!((2.5..6.0).contains(&ratio), "dark pixels ×{ratio:.2}");
+        assert!(
+            render_png_at(&fig, 5)
+                .unwrap_err()
+                .contains("outside 24–1200 dpi")
+        );
+        let huge = Figure {
+            size: (8000, 8000),
+            ..fig
+        };
+        assert!(
+            render_png_at(&huge, 1200)
+                .unwrap_err()
+                .contains("lower --dpi")
         );
     }
 
@@ -972,6 +1141,9 @@ mod tests {
         assert_eq!(tick(-0.0), "0");
         assert_eq!(tick(512.0), "512");
         assert_eq!(tick(1e-6), "1e-6");
+        // A zero made of float steps, on an axis from −1.2 to 1.2.
+        assert_eq!(tick_on(-2.2e-16, 2.4), "0");
+        assert_eq!(tick_on(1e-6, 1e-5), "1e-6");
     }
 
     #[test]

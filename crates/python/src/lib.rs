@@ -177,11 +177,13 @@ pub(crate) fn load_scenario(
         Some(s) if s.is_none() => from_text(""),
         Some(s) => {
             if let Ok(d) = s.cast::<PyDict>() {
+                // Read as a table, not as text: its problems are named by path, with no
+                // "line 1" of a text the user never wrote.
                 let table = to_table(d, "", 0)?;
-                let text = toml::to_string(&table).map_err(|e| {
-                    ScenarioError::new_err(format!("the dict cannot be written as TOML: {e}"))
-                })?;
-                from_text(&text)
+                ScenarioFile::from_table_with(table, &set).and_then(|file| {
+                    let sc = Scenario::build(&file)?;
+                    Ok((file, sc))
+                })
             } else if let Ok(text) = s.cast::<PyString>() {
                 let text: String = text.extract()?;
                 if looks_like_path(&text) {
@@ -458,18 +460,98 @@ fn sweep<'py>(
 }
 
 /// The scenario resolved with every default filled in (as `amca check` prints it), as a
-/// dict of the scenario file's layout.
+/// dict of the scenario file's layout; its margins as JSON, or why it has none.
 #[pyfunction]
 #[pyo3(signature = (scenario=None, overrides=None))]
 fn check<'py>(
     py: Python<'py>,
     scenario: Option<&Bound<'py, PyAny>>,
     overrides: Option<&Bound<'py, PyAny>>,
-) -> PyResult<Bound<'py, PyAny>> {
-    let (file, _) = load_scenario(py, scenario, overrides)?;
+) -> PyResult<(Bound<'py, PyAny>, Option<String>, Option<String>)> {
+    let (file, sc) = load_scenario(py, scenario, overrides)?;
     let table = toml::Table::try_from(&file)
         .map_err(|e| PyValueError::new_err(format!("the resolved scenario: {e}")))?;
-    from_toml(py, &toml::Value::Table(table))
+    // The margins `amca check` prints (as JSON, scenario::margins_json), or why none.
+    let (margins, why) = match sc.margins() {
+        Ok(m) => (Some(scenario::margins_json(&m).to_string()), None),
+        Err(why) => (None, Some(why)),
+    };
+    Ok((from_toml(py, &toml::Value::Table(table))?, margins, why))
+}
+
+/// `amca tune`: the tuned scenario resolved (a dict of the file's layout) and the margins
+/// before and after as JSON; a ScenarioError when no gains meet every safe margin (the
+/// message names each unmet one), as the CLI.
+#[pyfunction]
+#[pyo3(signature = (scenario=None, overrides=None))]
+fn tune<'py>(
+    py: Python<'py>,
+    scenario: Option<&Bound<'py, PyAny>>,
+    overrides: Option<&Bound<'py, PyAny>>,
+) -> PyResult<(Bound<'py, PyAny>, String, String)> {
+    let (file, _) = load_scenario(py, scenario, overrides)?;
+    let t = py
+        .detach(|| scenario::tune(&file))
+        .map_err(|e| ScenarioError::new_err(e.to_string()))?;
+    let table = toml::Table::try_from(&t.file)
+        .map_err(|e| PyValueError::new_err(format!("the tuned scenario: {e}")))?;
+    Ok((
+        from_toml(py, &toml::Value::Table(table))?,
+        scenario::margins_json(&t.before).to_string(),
+        scenario::margins_json(&t.after).to_string(),
+    ))
+}
+
+/// `amca identify`: θ from logs, as the CLI's `--json` (`identify::to_json`), as JSON text.
+#[pyfunction]
+#[pyo3(signature = (logs, scenario=None, form="torque", cutoff=identify::DEFAULT_CUTOFF_HZ, columns=None, validate=None))]
+fn identify_logs<'py>(
+    py: Python<'py>,
+    logs: Vec<PathBuf>,
+    scenario: Option<&Bound<'py, PyAny>>,
+    form: &str,
+    cutoff: f64,
+    columns: Option<Vec<String>>,
+    validate: Option<Vec<PathBuf>>,
+) -> PyResult<String> {
+    let form = match form {
+        "torque" => identify::Form::Torque,
+        "voltage" => identify::Form::Voltage,
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "form: `{other}` is not torque or voltage"
+            )));
+        }
+    };
+    let k_a = load_scenario(py, scenario, None)?
+        .1
+        .controller_config()
+        .k_a_hat;
+    let columns = identify::Columns::with(&columns.unwrap_or_default())
+        .map_err(|e| PyValueError::new_err(e.replace("--columns", "columns")))?;
+    let opts = identify::Options {
+        form,
+        cutoff_hz: cutoff,
+        k_a,
+    };
+    let validate = validate.unwrap_or_default();
+    let json = py.detach(|| -> Result<String, String> {
+        let read = |p: &PathBuf| identify::Log::read(p, &columns).map_err(|e| e.to_string());
+        let logs = logs.iter().map(read).collect::<Result<Vec<_>, _>>()?;
+        let got = identify::identify(&logs, &opts).map_err(|e| e.to_string())?;
+        let checks = validate
+            .iter()
+            .map(|p| read(p).map(|l| identify::validate(&l, &opts, &got.theta)))
+            .collect::<Result<Vec<_>, _>>()?;
+        let end = logs.iter().rev().find_map(|l| l.theta_end.clone());
+        Ok(identify::to_json(&got, &opts, &checks, end.as_deref()).to_string())
+    });
+    json.map_err(|e| {
+        PyValueError::new_err(
+            e.replace("--cutoff", "cutoff")
+                .replace("--columns", "columns="),
+        )
+    })
 }
 
 /// For the performance comparison (docs/performance.md): the wall time, in seconds, of the
@@ -512,6 +594,8 @@ fn _amca(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(model, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_function(wrap_pyfunction!(check, m)?)?;
+    m.add_function(wrap_pyfunction!(tune, m)?)?;
+    m.add_function(wrap_pyfunction!(identify_logs, m)?)?;
     m.add_function(wrap_pyfunction!(_rust_run_seconds, m)?)?;
     Ok(())
 }

@@ -120,7 +120,7 @@ pub fn parse_error(e: toml::de::Error) -> ScenarioError {
     let message = if e.span().is_some() {
         e.to_string()
     } else {
-        with_path(&e)
+        path_and_message(&e)
     };
     ScenarioError::Parse {
         message: clip_lines(message.trim_end(), MESSAGE_EXCERPT_BYTES),
@@ -128,7 +128,7 @@ pub fn parse_error(e: toml::de::Error) -> ScenarioError {
 }
 
 /// `path: message` of an error without a span (toml prints ``message\nin `path` ``).
-fn with_path(e: &toml::de::Error) -> String {
+pub(crate) fn path_and_message(e: &toml::de::Error) -> String {
     let shown = e.to_string();
     let path = shown
         .lines()
@@ -149,7 +149,7 @@ fn with_path(e: &toml::de::Error) -> String {
 /// The message of an error inside the table `section` read as one value (as `[robot]`
 /// is): one path, `robot.l1: …`; `extra_keys` are added to an unknown-field list.
 pub fn section_error(section: &str, e: &toml::de::Error, extra_keys: &[&str]) -> String {
-    let mut message = with_path(e);
+    let mut message = path_and_message(e);
     if message.starts_with("unknown field") {
         for k in extra_keys {
             message.push_str(&format!(", `{k}`"));

@@ -25,6 +25,7 @@
 //! ```
 
 mod error;
+pub mod file_problems;
 pub mod input;
 mod laws;
 pub mod overrides;
@@ -49,6 +50,7 @@ pub use scenario::{
     MAX_STEPS, MIN_CONTROL_PERIOD, NEAR_SINGULAR_SIN_Q2, NoiseSection, RatesSection, RecordSection,
     RobotSection, Scenario, ScenarioFile, TaskSection,
 };
+pub use tuning_design::{TuneError, Tuned, margins_json, tune};
 pub use vision_sections::{
     CameraSection, ImageSection, ImageSettings, MAX_IMAGE_PIXELS, MIN_TARGET_RADIUS_PX,
     PipelineKind, TargetSection, ThresholdSpec, WeightsSpec,

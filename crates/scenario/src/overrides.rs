@@ -74,7 +74,11 @@ pub fn set_path(table: &mut Table, path: &str, value: Value) -> Result<(), Strin
                 }
                 Some(idx) => {
                     if !current.contains_key(name) {
-                        return Err(unknown(name, current));
+                        let section = match &segments[..i] {
+                            [] => "the file".to_string(),
+                            parents => format!("[{}]", parents.join(".")),
+                        };
+                        return Err(unknown(name, current, &section));
                     }
                     let arr = current
                         .get_mut(name)
@@ -115,45 +119,11 @@ fn is_number(v: &Value) -> bool {
     matches!(v, Value::Integer(_) | Value::Float(_))
 }
 
-/// "unknown field `kp`, did you mean `k_p`?" — the keys of `table` nearest to `name`.
-fn unknown(name: &str, table: &Table) -> String {
-    let norm = |s: &str| s.to_ascii_lowercase().replace(['_', '-'], "");
-    let mut near: Vec<(usize, &str)> = table
-        .keys()
-        .map(|k| {
-            let d = if norm(k) == norm(name) {
-                0
-            } else {
-                edit_distance(k, name)
-            };
-            (d, k.as_str())
-        })
-        .filter(|(d, k)| *d <= 2.max(k.len() / 3))
-        .collect();
-    near.sort();
-    match near.first() {
-        Some((_, k)) => format!("unknown field `{name}`, did you mean `{k}`?"),
-        None => {
-            let keys: Vec<String> = table.keys().map(|k| format!("`{k}`")).collect();
-            format!("unknown field `{name}`; the keys here: {}", keys.join(", "))
-        }
-    }
-}
-
-/// Levenshtein distance (the keys are short).
-fn edit_distance(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut row: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut prev = row[0];
-        row[0] = i + 1;
-        for (j, cb) in b.iter().enumerate() {
-            let cur = row[j + 1];
-            row[j + 1] = (prev + usize::from(ca != *cb)).min(row[j] + 1).min(cur + 1);
-            prev = cur;
-        }
-    }
-    row[b.len()]
+/// "unknown field `kp`, did you mean `k_p`? (… has …)" — the one wording of an unknown key
+/// ([`crate::file_problems::unknown_field`]), with the keys of `table` (`section`'s).
+fn unknown(name: &str, table: &Table, section: &str) -> String {
+    let keys: Vec<&str> = table.keys().map(String::as_str).collect();
+    crate::file_problems::unknown_field(name, &keys, section)
 }
 
 fn parse_segment(seg: &str) -> Result<(&str, Option<usize>), String> {
@@ -201,7 +171,10 @@ mod tests {
         let e = apply(&mut t, "gains.kp[0]=8").unwrap_err().to_string();
         assert!(e.contains("unknown field `kp`, did you mean `k_p`?"), "{e}");
         let e = apply(&mut t, "gains.zzzzzz[0]=8").unwrap_err().to_string();
-        assert!(e.contains("unknown field `zzzzzz`; the keys here"), "{e}");
-        assert_eq!(edit_distance("kitten", "sitting"), 3);
+        assert!(
+            e.contains("unknown field `zzzzzz` ([gains] has `k`, `k_p`, `name`)"),
+            "{e}"
+        );
+        assert_eq!(crate::file_problems::edit_distance("kitten", "sitting"), 3);
     }
 }

@@ -268,15 +268,43 @@ impl ScenarioFile {
     }
 
     /// Parses scenario text over the defaults and applies `path=value` overrides (as
-    /// `amca run --set`); the values are not validated yet (see [`Scenario::build`]).
+    /// `amca run --set`); the values are not validated yet (see [`Scenario::build`]). A
+    /// problem of the file as written is reported against it: every unknown key and every
+    /// value of the wrong type at once, each at its line (`file_problems`).
     pub fn from_toml_with(text: &str, overrides: &[String]) -> Result<Self, ScenarioError> {
         crate::input::check_text(text)?;
+        let user: toml::Table = text.parse().map_err(crate::input::parse_error)?;
+        Self::from_user(user, Some(text), overrides)
+    }
+
+    /// [`from_toml_with`](Self::from_toml_with) of a table built in code (Python's dict
+    /// scenarios): its problems are named by their paths, there being no text to point into.
+    pub fn from_table_with(user: toml::Table, overrides: &[String]) -> Result<Self, ScenarioError> {
+        Self::from_user(user, None, overrides)
+    }
+
+    fn from_user(
+        user: toml::Table,
+        text: Option<&str>,
+        overrides: &[String],
+    ) -> Result<Self, ScenarioError> {
         let parse = crate::input::parse_error;
-        let user: toml::Table = text.parse().map_err(parse)?;
-        // A problem of the file as written is reported against it, with its line: the
-        // spanned parse of the text alone, done only when something failed (the file, once
+        // The file as written is checked alone only when something failed (the file, once
         // merged over the defaults, deserialises in one pass otherwise).
-        let file_error = || toml::from_str::<ScenarioFile>(text).err().map(parse);
+        let file_error = |user: &toml::Table| {
+            let (problems, more) = crate::file_problems::problems::<ScenarioFile>(user);
+            if !problems.is_empty() {
+                return Some(ScenarioError::Parse {
+                    message: crate::file_problems::render(&problems, more, text),
+                });
+            }
+            match text {
+                Some(t) => toml::from_str::<ScenarioFile>(t).err().map(parse),
+                None => ScenarioFile::deserialize(toml::Value::Table(user.clone()))
+                    .err()
+                    .map(parse),
+            }
+        };
         let mut table = Self::default_table();
         // A file that names an absolute target drops the default offset.
         if user
@@ -287,15 +315,16 @@ impl ScenarioFile {
         {
             task.remove("target_offset");
         }
+        let file = user.clone();
         crate::overrides::merge(&mut table, user);
         for o in overrides {
             if let Err(e) = crate::overrides::apply(&mut table, o) {
-                return Err(file_error().unwrap_or(e));
+                return Err(file_error(&file).unwrap_or(e));
             }
         }
         table
             .try_into()
-            .map_err(|e| file_error().unwrap_or_else(|| parse(e)))
+            .map_err(|e| file_error(&file).unwrap_or_else(|| parse(e)))
     }
 }
 

@@ -14,6 +14,9 @@ Functions and classes:
 * :func:`run` -- simulate a scenario (the GIL is released); returns a :class:`Run`.
 * :func:`model` -- the arm model at one state (the keys of ``amca model --json``).
 * :func:`sweep` -- run a sweep file in parallel; the rows of ``runs.csv``.
+* :func:`check` -- a scenario resolved, with its discrete-time margins (``amca check``).
+* :func:`tune` -- gains by the tuning rules that meet every safe margin (``amca tune``).
+* :func:`identify` -- the arm's base parameters θ from its logs (``amca identify``).
 * :class:`Controller` -- the scenario's control law and desired path, one measurement at a
   time, to drive a real robot or another simulator from Python; ``step(t, q, qd, y,
   frame_time)`` returns a :class:`Step` (the volts to apply and every signal).
@@ -45,8 +48,12 @@ __all__ = [
     "Run",
     "Step",
     "ScenarioError",
+    "Checked",
+    "Tuned",
     "check",
+    "identify",
     "model",
+    "tune",
     "run",
     "sweep",
 ]
@@ -231,19 +238,127 @@ def model(
     return _amca.model(q, qd, v, a, _scenario_arg(scenario))
 
 
-def check(scenario: ScenarioLike = None, overrides: Overrides = None) -> Dict[str, Any]:
+class Checked(dict):  # type: ignore[type-arg]
+    """A resolved scenario (a dict of the scenario file's layout) and its margins.
+
+    It is the dict :func:`check` returns, equal to the plain dict, plus:
+
+    * ``margins`` -- the discrete-time margins ``amca check`` prints (docs/tuning.md), a
+      dict: ``rho_h``, ``rho_y``, ``rho_a``, ``rho_sigma``, ``rho_v`` (each ``value``, the
+      worst over the task, ``at_tau``, ``at_q0``, ``safe``, ``limit``, ``is_safe``),
+      ``feasibility``, ``path_volts``, ``kick_volts``, ``gravity_sag_px``, ``residual_px``,
+      ``omega_s``, ``delay_frames``, ``warnings``; ``None`` for a law without them.
+    * ``warnings`` -- the margins' warnings (``amca check``'s), or why there are no margins.
+    """
+
+    margins: Optional[Dict[str, Any]]
+    warnings: List[str]
+
+    def __init__(
+        self, resolved: Dict[str, Any], margins: Optional[Dict[str, Any]], warnings: List[str]
+    ) -> None:
+        super().__init__(resolved)
+        self.margins = margins
+        self.warnings = warnings
+
+
+class Tuned(dict):  # type: ignore[type-arg]
+    """The tuned scenario (a dict of the scenario file's layout, ready for :func:`run`),
+    with ``before`` and ``after``: the margins with the scenario's gains and with the
+    tuned ones (as :attr:`Checked.margins`; every margin of ``after`` is safe), and
+    ``gains``: the tuned ``[gains]`` section."""
+
+    before: Dict[str, Any]
+    after: Dict[str, Any]
+
+    def __init__(
+        self, tuned: Dict[str, Any], before: Dict[str, Any], after: Dict[str, Any]
+    ) -> None:
+        super().__init__(tuned)
+        self.before = before
+        self.after = after
+
+    @property
+    def gains(self) -> Dict[str, Any]:
+        """The tuned ``[gains]`` section."""
+        return dict(self["gains"])
+
+
+def check(scenario: ScenarioLike = None, overrides: Overrides = None) -> Checked:
     """Validate a scenario and return it resolved, every default filled in (``amca check``).
 
     ``scenario`` and ``overrides`` are as for :func:`run`. The result is a dict with the
     scenario file's layout (``{"seed": 0, "controller": {...}, "gains": {...}, ...}``); it
-    can be edited and passed back to :func:`run`.
+    can be edited and passed back to :func:`run`. It also carries the margins ``amca
+    check`` prints: ``check(...).margins["rho_v"]["value"]``, ``check(...).warnings``
+    (:class:`Checked`).
 
     Raises
     ------
     ScenarioError
         As :func:`run`: the message names each invalid TOML path.
     """
-    return _amca.check(_scenario_arg(scenario), overrides)
+    resolved, margins, why = _amca.check(_scenario_arg(scenario), overrides)
+    if margins is None:
+        return Checked(resolved, None, [f"no margins: {why}"])
+    m = json.loads(margins)
+    return Checked(resolved, m, list(m["warnings"]))
+
+
+def tune(scenario: ScenarioLike = None, overrides: Overrides = None) -> Tuned:
+    """Propose gains by the tuning rules of docs/tuning.md (``amca tune``).
+
+    ``scenario`` and ``overrides`` are as for :func:`run`. Returns the scenario with the
+    tuned gains (:class:`Tuned`, a dict to pass to :func:`run`), whose margins all meet
+    their safe values.
+
+    Raises
+    ------
+    ScenarioError
+        The scenario cannot be loaded, or no gains meet every safe margin for its arm,
+        amplifier, rates and task (the message names each unmet margin).
+    """
+    tuned, before, after = _amca.tune(_scenario_arg(scenario), overrides)
+    return Tuned(tuned, json.loads(before), json.loads(after))
+
+
+def identify(
+    logs: Union[str, "os.PathLike[str]", Sequence[Union[str, "os.PathLike[str]"]]],
+    scenario: ScenarioLike = None,
+    form: str = "torque",
+    cutoff: float = 20.0,
+    columns: Optional[Mapping[str, str]] = None,
+    validate: Optional[Sequence[Union[str, "os.PathLike[str]"]]] = None,
+) -> Dict[str, Any]:
+    """The arm's base parameters from logs (``amca identify``; spec 8).
+
+    ``logs``: one or more CSV logs (run.csv, or any CSV with t, q1, q2, u1, u2 columns,
+    named through ``columns={"t": "time", "q1": ...}``), stacked into one estimate.
+    ``scenario`` gives the believed amplifier gains K̂_a (torque form; default the
+    reference scenario's); ``form`` is ``"torque"`` (θ, 8 parameters) or ``"voltage"``
+    (θ_v, 11); ``cutoff`` the zero-phase filter's, Hz; ``validate``: held-out logs.
+
+    Returns the dict ``amca identify --json`` prints: ``form``, ``parameters`` (name,
+    unit, what, value, std), ``theta``, ``theta_std``, ``condition_number``,
+    ``residual_rms``, ``inconsistencies``, ``theta_hat_end``, ``validation``, ...
+
+    Raises
+    ------
+    ValueError
+        A log that cannot be used (the message names its file, row or column), or logs
+        that do not determine θ (the message names the parameters).
+    """
+    paths = [logs] if isinstance(logs, (str, os.PathLike)) else list(logs)
+    specs = [f"{k}={v}" for k, v in (columns or {}).items()]
+    text = _amca.identify_logs(
+        [os.fspath(p) for p in paths],
+        _scenario_arg(scenario),
+        form,
+        float(cutoff),
+        specs,
+        [os.fspath(p) for p in (validate or [])],
+    )
+    return dict(json.loads(text))
 
 
 def sweep(

@@ -47,7 +47,32 @@ class Run:
     def to_pandas(self) -> Any: ...
 
 def run(scenario: ScenarioLike = None, overrides: Overrides = None) -> Run: ...
-def check(scenario: ScenarioLike = None, overrides: Overrides = None) -> Dict[str, Any]: ...
+class Checked(Dict[str, Any]):
+    margins: Optional[Dict[str, Any]]
+    warnings: List[str]
+    def __init__(
+        self, resolved: Dict[str, Any], margins: Optional[Dict[str, Any]], warnings: List[str]
+    ) -> None: ...
+
+class Tuned(Dict[str, Any]):
+    before: Dict[str, Any]
+    after: Dict[str, Any]
+    def __init__(
+        self, tuned: Dict[str, Any], before: Dict[str, Any], after: Dict[str, Any]
+    ) -> None: ...
+    @property
+    def gains(self) -> Dict[str, Any]: ...
+
+def check(scenario: ScenarioLike = None, overrides: Overrides = None) -> Checked: ...
+def tune(scenario: ScenarioLike = None, overrides: Overrides = None) -> Tuned: ...
+def identify(
+    logs: Union[str, os.PathLike[str], Sequence[Union[str, os.PathLike[str]]]],
+    scenario: ScenarioLike = None,
+    form: str = "torque",
+    cutoff: float = 20.0,
+    columns: Optional[Mapping[str, str]] = None,
+    validate: Optional[Sequence[Union[str, os.PathLike[str]]]] = None,
+) -> Dict[str, Any]: ...
 def model(
     q: Vec2,
     qd: Vec2,

@@ -760,9 +760,8 @@ fn issue(path: String, reason: String) -> scenario::Issue {
 }
 
 fn parse_file(text: &str) -> Result<SweepFile, ScenarioError> {
-    scenario::input::check_text(text)?;
-    // the same messages as a scenario's: with a line, or the path, clipped
-    toml::from_str(text).map_err(scenario::input::parse_error)
+    // the same messages as a scenario's: every problem at once, each at its line
+    scenario::file_problems::from_str(text)
 }
 
 /// Whether setting `outer` overwrites everything `inner` sets (same path, or `outer` is a

@@ -1,0 +1,173 @@
+//! `amca identify LOG...`: the arm's base parameters from its logs (crate `identify`).
+
+use crate::Failure;
+use identify::{Columns, Form, Identified, Log, Options, Validation};
+use std::path::{Path, PathBuf};
+
+/// Arguments of `amca identify`.
+#[derive(clap::Args)]
+pub struct IdentifyArgs {
+    /// Logs (CSV with a header): run.csv as `amca run` and `amca drive` write it, or any
+    /// CSV with t, q1, q2, u1, u2 columns (see --columns); stacked into one estimate. Every
+    /// sample is needed (record.decimation = 1) and u is the volts applied from a row's t to
+    /// the next's.
+    #[arg(required = true, value_name = "LOG")]
+    logs: Vec<PathBuf>,
+    /// The scenario whose believed amplifier gains K̂_a turn volts into torques (torque
+    /// form). Default: the reference scenario's.
+    #[arg(long, value_name = "SCENARIO")]
+    scenario: Option<PathBuf>,
+    /// torque: θ (8 base parameters) with τ = K̂_a V; voltage: θ_v (11, each row θ/k_ai),
+    /// no gain needed.
+    #[arg(long, value_enum, default_value = "torque")]
+    form: FormArg,
+    /// The zero-phase low-pass filter's cutoff for q, q̇, q̈ and the command, Hz.
+    #[arg(long, value_name = "HZ", default_value_t = identify::DEFAULT_CUTOFF_HZ)]
+    cutoff: f64,
+    /// Column names when they are not run.csv's: --columns t=time,q1=pos1,q2=pos2,u1=v1,u2=v2.
+    #[arg(long, value_name = "NAME=COLUMN,...")]
+    columns: Vec<String>,
+    /// A held-out log: how well the identified model predicts its torques (or volts).
+    #[arg(long, value_name = "LOG")]
+    validate: Vec<PathBuf>,
+    /// Print the result as JSON (form, parameters, theta, theta_std, condition_number,
+    /// residual_rms, ...).
+    #[arg(long)]
+    json: bool,
+}
+
+/// `--form`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FormArg {
+    /// τ = K̂_a V = Y θ.
+    Torque,
+    /// V = Y_v θ_v.
+    Voltage,
+}
+
+/// A log file (its size bounded first: `Log::read`).
+fn read_log(path: &Path, columns: &Columns) -> Result<Log, Failure> {
+    Log::read(path, columns).map_err(Failure::input)
+}
+
+/// Runs `amca identify`.
+pub fn identify(args: &IdentifyArgs) -> Result<(), Failure> {
+    let columns = Columns::with(&args.columns).map_err(Failure::input)?;
+    let k_a = match &args.scenario {
+        Some(path) => crate::load(path, &[])?.1.controller_config().k_a_hat,
+        None => {
+            scenario::Scenario::from_toml("")
+                .map_err(Failure::input)?
+                .controller_config()
+                .k_a_hat
+        }
+    };
+    let opts = Options {
+        form: match args.form {
+            FormArg::Torque => Form::Torque,
+            FormArg::Voltage => Form::Voltage,
+        },
+        cutoff_hz: args.cutoff,
+        k_a,
+    };
+    let logs = args
+        .logs
+        .iter()
+        .map(|p| read_log(p, &columns))
+        .collect::<Result<Vec<_>, _>>()?;
+    let got = identify::identify(&logs, &opts).map_err(Failure::input)?;
+    let validations = args
+        .validate
+        .iter()
+        .map(|p| read_log(p, &columns).map(|l| identify::validate(&l, &opts, &got.theta)))
+        .collect::<Result<Vec<_>, _>>()?;
+    let theta_hat_end = logs.iter().rev().find_map(|l| l.theta_end.clone());
+    if args.json {
+        let j = identify::to_json(&got, &opts, &validations, theta_hat_end.as_deref());
+        return crate::out(&format!("{j:#}\n"));
+    }
+    crate::out(&table(&got, &opts, &validations, theta_hat_end.as_deref()))?;
+    for w in &got.inconsistencies {
+        eprintln!("warning: not a physical arm: {w}");
+    }
+    Ok(())
+}
+
+fn table(
+    got: &Identified,
+    opts: &Options,
+    validations: &[Validation],
+    theta_hat_end: Option<&[f64]>,
+) -> String {
+    let unit = if got.form == Form::Torque {
+        "N·m"
+    } else {
+        "V"
+    };
+    let mut t = format!(
+        "{} form from {} samples at {:.1} Hz (zero-phase low-pass at {} Hz){}\n\n",
+        got.form.as_str(),
+        got.samples,
+        got.rate_hz,
+        got.cutoff_hz,
+        if got.form == Form::Torque {
+            format!(", τ = K̂_a V with K̂_a = {:?} N·m/V", opts.k_a)
+        } else {
+            String::new()
+        }
+    );
+    let end = theta_hat_end.filter(|e| e.len() == got.theta.len());
+    t += &format!(
+        "{:<6} {:>12} {:>11} {:>8}  {:<10}{}  what\n",
+        "",
+        "value",
+        "std",
+        "std %",
+        "unit",
+        if end.is_some() {
+            "  θ̂ at end of log"
+        } else {
+            ""
+        }
+    );
+    for (j, p) in opts.form.parameters().iter().enumerate() {
+        let v = got.theta[j];
+        let s = got.theta_std[j];
+        let rel = if v != 0.0 {
+            100.0 * s / v.abs()
+        } else {
+            f64::NAN
+        };
+        let hat = end.map_or(String::new(), |e| format!("  {:>16.6}", e[j]));
+        t += &format!(
+            "{:<6} {:>12.6} {:>11.3e} {:>8.3}  {:<10}{hat}  {}\n",
+            p.name, v, s, rel, p.unit, p.what
+        );
+    }
+    t += &format!(
+        "\ncondition number {:.2} (column-scaled stacked regressor)\nresidual RMS     {:.4} and {:.4} {unit} (joints 1, 2)\n",
+        got.condition_number, got.residual_rms[0], got.residual_rms[1]
+    );
+    if let Some(r) = got.gain_ratio {
+        t += &format!(
+            "k_a2 / k_a1      {:.4}, {:.4}, {:.4} (from θ2, θ3, θ6 of each row; the voltage form fixes θ and K_a only up to one common scale: one known gain or mass separates them)\n",
+            r[0], r[1], r[2]
+        );
+    }
+    for v in validations {
+        t += &format!(
+            "validation       {}: residual RMS {:.4} and {:.4} {unit} of {:.4} and {:.4}, R² {:.4} and {:.4}\n",
+            v.name,
+            v.residual_rms[0],
+            v.residual_rms[1],
+            v.signal_rms[0],
+            v.signal_rms[1],
+            v.r2[0],
+            v.r2[1]
+        );
+    }
+    if end.is_some() {
+        t += "(θ̂ need not equal θ: the adaptive law needs θ̂ only to make the tracking work)\n";
+    }
+    t
+}

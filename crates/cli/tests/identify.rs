@@ -1,0 +1,173 @@
+//! `amca identify` end to end: θ from the run.csv `amca run` writes, against the scenario's
+//! true θ; the voltage form; other column names; a held-out log; bad logs (exit 2).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::OnceLock;
+
+fn amca(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_amca"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn scenario(name: &str) -> String {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios")
+        .join(name)
+        .display()
+        .to_string()
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("amca-identify-{name}"));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// A scenario's run.csv, run once for every test here.
+fn run_log(name: &str, cell: &'static OnceLock<PathBuf>) -> &'static Path {
+    cell.get_or_init(|| {
+        let d = tmp(name);
+        let out = d.join("run");
+        let o = amca(&["run", &scenario(name), "--out", out.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        out.join("run.csv")
+    })
+}
+
+fn paper_log() -> &'static Path {
+    static LOG: OnceLock<PathBuf> = OnceLock::new();
+    run_log("paper.toml", &LOG)
+}
+
+fn ideal_log() -> &'static Path {
+    static LOG: OnceLock<PathBuf> = OnceLock::new();
+    run_log("ideal-camera.toml", &LOG)
+}
+
+/// `src` with only t, q, u, renamed as another tool would write them.
+fn renamed(src: &Path, dst: &Path) {
+    let text = std::fs::read_to_string(src).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let at = |n: &str| header.iter().position(|h| *h == n).unwrap();
+    let keep = [at("t"), at("q1"), at("q2"), at("u1"), at("u2")];
+    let mut out = String::from("time,a1,a2,volts1,volts2\n");
+    for l in lines {
+        let f: Vec<&str> = l.split(',').collect();
+        out += &keep.map(|i| f[i]).join(",");
+        out.push('\n');
+    }
+    std::fs::write(dst, out).unwrap();
+}
+
+fn json(o: &Output) -> serde_json::Value {
+    assert!(o.status.success(), "{}", stderr(o));
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
+#[test]
+fn the_paper_run_gives_its_arm_back_in_both_forms() {
+    let truth = scenario::Scenario::load(Path::new(&scenario("paper.toml")), &[]).unwrap();
+    let theta = truth.theta();
+    let log = paper_log().to_str().unwrap();
+    let j = json(&amca(&["identify", log, "--json"]));
+    assert_eq!(j["form"], "torque");
+    assert_eq!(j["parameters"][4]["name"], "θ5");
+    for k in 0..8 {
+        let got = j["theta"][k].as_f64().unwrap();
+        let rel = (got - theta[k]).abs() / theta[k].abs();
+        assert!(rel < 0.01, "θ{} = {got} against {}", k + 1, theta[k]);
+    }
+    assert!(j["condition_number"].as_f64().unwrap() < 1e3);
+    assert!(j["inconsistencies"].as_array().unwrap().is_empty());
+    // The adaptive estimate at the end of the run is reported beside it.
+    assert_eq!(j["theta_hat_end"].as_array().unwrap().len(), 8);
+    // Voltage form: θ/k_ai, and k_a2/k_a1 from the shared parameters. One quintic move
+    // separates row 2's θ3 and θ4 (columns a1 + a2 and a2) less well: 2.4 % on θ3/k_a2
+    // here (a minute of multisine: within 1 %, crates/identify/tests/recovers.rs).
+    let v = json(&amca(&["identify", log, "--form", "voltage", "--json"]));
+    let k_a = truth.k_a();
+    for r in v["gain_ratio_k_a2_over_k_a1"].as_array().unwrap() {
+        let r = r.as_f64().unwrap();
+        assert!((r - k_a[1] / k_a[0]).abs() < 0.05 * k_a[1] / k_a[0], "{r}");
+    }
+    assert!((v["theta"][0].as_f64().unwrap() - theta[0] / k_a[0]).abs() < 0.01 * theta[0] / k_a[0]);
+    // The text table names each parameter with its standard deviation.
+    let o = amca(&["identify", log]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let t = String::from_utf8_lossy(&o.stdout);
+    assert!(t.contains("θ8") && t.contains("condition number"), "{t}");
+}
+
+#[test]
+fn other_column_names_and_a_held_out_log() {
+    let d = tmp("columns");
+    let other = d.join("other.csv");
+    let held_out = d.join("held-out.csv");
+    renamed(paper_log(), &other);
+    renamed(ideal_log(), &held_out);
+    let o = amca(&["identify", other.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("no column `t`, `q1`, `q2`, `u1`, `u2`"),
+        "{}",
+        stderr(&o)
+    );
+    let j = json(&amca(&[
+        "identify",
+        other.to_str().unwrap(),
+        "--columns",
+        "t=time,q1=a1,q2=a2,u1=volts1,u2=volts2",
+        "--validate",
+        held_out.to_str().unwrap(),
+        "--json",
+    ]));
+    assert!(j["theta_hat_end"].is_null());
+    let r2 = &j["validation"][0]["r2"];
+    assert!(
+        r2[0].as_f64().unwrap() > 0.99 && r2[1].as_f64().unwrap() > 0.99,
+        "{j}"
+    );
+}
+
+#[test]
+fn bad_logs_exit_2_naming_the_row_or_column() {
+    let d = tmp("bad");
+    let f = d.join("log.csv");
+    let mut text = String::from("t,q1,q2,u1,u2\n");
+    for k in 0..300 {
+        let t = if k == 100 { 0.05 } else { k as f64 * 1e-3 };
+        text += &format!("{t},0.1,0.2,0,0\n");
+    }
+    std::fs::write(&f, &text).unwrap();
+    let o = amca(&["identify", f.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("row 102, column `t`: t = 0.05 goes back"),
+        "{}",
+        stderr(&o)
+    );
+    // A log where nothing moves determines nothing, and says which parameters.
+    let still: String = std::iter::once("t,q1,q2,u1,u2\n".to_string())
+        .chain((0..3000).map(|k| format!("{},0.5,1.3,1,1\n", k as f64 * 1e-3)))
+        .collect();
+    std::fs::write(&f, still).unwrap();
+    let o = amca(&["identify", f.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("the logs do not determine θ1"),
+        "{}",
+        stderr(&o)
+    );
+    let o = amca(&["identify", d.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("is a directory"), "{}", stderr(&o));
+}

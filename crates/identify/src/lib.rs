@@ -1,0 +1,556 @@
+//! # identify: the arm's base parameters from its own logs (spec 8)
+//!
+//! A user of adaptive control does not know the arm's masses, inertias and friction; this
+//! crate finds the base parameters θ from logs of the arm moving, so that `amca check` and
+//! `amca tune` can judge gains for it.
+//!
+//! **The model.** Torque form: τ = K̂_a V (the amplifier gains the scenario believes) and
+//! τ_k = Y(q, q̇, q̇, q̈)_k θ, stacked over the samples (θ ∈ R⁸, [`THETA_PARAMETERS`]).
+//! Voltage form: V_i = Y_v,i θ_v, each row on its own parameters (θ_v ∈ R¹¹,
+//! [`VOLTAGE_PARAMETERS`]): θ/k_ai, which fixes θ and K_a only up to one common scale.
+//!
+//! **The signals.** q is low-passed with zero phase ([`filter::filtfilt`], a Butterworth
+//! of order 2 run both ways, default cutoff [`DEFAULT_CUTOFF_HZ`]), q̇ and q̈ are its
+//! central differences, and the command gets the same filter. A command of row k is held
+//! from t_k to t_{k+1} (run.csv's order), so the acceleration centred on t_k is driven by
+//! the mean of u_{k−1} and u_k; that mean is the command of row k in the regression. The
+//! filter's edges ([`filter::edge`] samples at each end) are dropped.
+//!
+//! **The estimate.** Least squares on the column-scaled stacked regressor (QR), then
+//! weighted by each joint's residual RMS (two steps). Standard deviations are the
+//! weighted estimate's, scaled by √(f_s / 2 f_c) because filtered residuals are correlated
+//! over about f_s / 2 f_c samples. The condition number is that of the column-scaled
+//! regressor; above [`MAX_CONDITION`] the log does not determine θ, and the parameters of
+//! the weakest direction are named. θ is then checked for a physical arm
+//! ([`consistency`]).
+//!
+//! ```
+//! # use identify::{Form, Options};
+//! let o = Options::default();
+//! assert_eq!(o.form, Form::Torque);
+//! assert_eq!(o.cutoff_hz, identify::DEFAULT_CUTOFF_HZ);
+//! ```
+
+pub mod filter;
+pub mod log;
+
+pub use log::{Columns, Log, LogError};
+use nalgebra::{DMatrix, DVector, Vector2};
+use robot_model::{Parameter, THETA_PARAMETERS, VOLTAGE_PARAMETERS};
+
+/// The zero-phase filter's default cutoff, Hz (well above a servo task's motion, well
+/// below a 1 kHz log's Nyquist rate).
+pub const DEFAULT_CUTOFF_HZ: f64 = 20.0;
+/// Above this condition number of the column-scaled regressor the log does not determine
+/// θ (its weakest direction is named).
+pub const MAX_CONDITION: f64 = 1e6;
+
+/// Which model is identified.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Form {
+    /// τ = K̂_a V = Y θ: θ ∈ R⁸ with the amplifier gains known.
+    Torque,
+    /// V = Y_v θ_v: θ_v ∈ R¹¹ (each row θ/k_ai), no gain needed.
+    Voltage,
+}
+
+impl Form {
+    /// `torque` | `voltage`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Form::Torque => "torque",
+            Form::Voltage => "voltage",
+        }
+    }
+
+    /// Its parameters, named.
+    pub fn parameters(self) -> &'static [Parameter] {
+        match self {
+            Form::Torque => &THETA_PARAMETERS,
+            Form::Voltage => &VOLTAGE_PARAMETERS,
+        }
+    }
+}
+
+/// How to identify.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Options {
+    /// Torque or voltage form.
+    pub form: Form,
+    /// The zero-phase filter's cutoff, Hz.
+    pub cutoff_hz: f64,
+    /// K̂_a, N·m/V (torque form).
+    pub k_a: [f64; 2],
+}
+
+impl Default for Options {
+    /// Torque form at [`DEFAULT_CUTOFF_HZ`] with the spec's amplifier gains.
+    fn default() -> Self {
+        Self {
+            form: Form::Torque,
+            cutoff_hz: DEFAULT_CUTOFF_HZ,
+            k_a: [1.0, 1.0],
+        }
+    }
+}
+
+/// Why the logs identify nothing.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Error {
+    /// A log that cannot be read or used.
+    #[error(transparent)]
+    Log(#[from] LogError),
+    /// An option out of range.
+    #[error("{0}")]
+    Options(String),
+    /// Too few samples left once the filter's edges are dropped.
+    #[error(
+        "{rows} samples are left once the filter's edges are dropped; {needed} are needed: a longer log"
+    )]
+    TooShort {
+        /// Samples left.
+        rows: usize,
+        /// Samples needed.
+        needed: usize,
+    },
+    /// The logs do not determine these parameters.
+    #[error(
+        "the logs do not determine {}: {why}. Excite the arm more (`amca excite`-style periodic motion of both joints, gravity and friction both visible) or fix those parameters",
+        .parameters.join(", ")
+    )]
+    NotIdentifiable {
+        /// The parameters of the weakest direction.
+        parameters: Vec<String>,
+        /// Why.
+        why: String,
+    },
+}
+
+/// The identified parameters and how well the logs determine them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Identified {
+    /// The form.
+    pub form: Form,
+    /// θ (or θ_v), in the order of [`Form::parameters`].
+    pub theta: Vec<f64>,
+    /// One standard deviation of each.
+    pub theta_std: Vec<f64>,
+    /// Condition number of the column-scaled stacked regressor.
+    pub condition_number: f64,
+    /// Residual RMS per joint, N·m (torque form) or V (voltage form).
+    pub residual_rms: [f64; 2],
+    /// Samples in the regression (per joint), over all logs.
+    pub samples: usize,
+    /// The logs' sample rate, Hz.
+    pub rate_hz: f64,
+    /// The filter's cutoff, Hz.
+    pub cutoff_hz: f64,
+    /// What a physical arm could not have (empty when θ is consistent; torque form).
+    pub inconsistencies: Vec<String>,
+    /// The voltage form's estimates of k_a2 / k_a1, from each parameter the two rows share
+    /// (θ2, θ3, θ6): they agree when the model fits.
+    pub gain_ratio: Option<[f64; 3]>,
+}
+
+/// The regression's rows of one log: the regressor (2 rows per sample) and the
+/// measured side, both filtered alike.
+fn rows(log: &Log, opts: &Options) -> (Vec<[f64; 11]>, Vec<f64>, usize) {
+    let rate = 1.0 / log.step;
+    let h = log.step;
+    let n = log.len();
+    let filtered: [Vec<f64>; 2] = [0, 1].map(|i| filter::filtfilt(&log.q[i], opts.cutoff_hz, rate));
+    let d: [(Vec<f64>, Vec<f64>); 2] = [0, 1].map(|i| filter::derivatives(&filtered[i], h));
+    // The command driving the acceleration centred on t_k: the mean of u_{k−1} and u_k.
+    let held: [Vec<f64>; 2] = [0, 1].map(|i| {
+        let u = &log.u[i];
+        (0..n)
+            .map(|k| {
+                if k == 0 {
+                    u[0]
+                } else {
+                    0.5 * (u[k - 1] + u[k])
+                }
+            })
+            .collect::<Vec<f64>>()
+    });
+    let side: [Vec<f64>; 2] = [0, 1].map(|i| filter::filtfilt(&held[i], opts.cutoff_hz, rate));
+    let edge = filter::edge(opts.cutoff_hz, rate, n).max(1);
+    let mut a = Vec::new();
+    let mut b = Vec::new();
+    for k in edge..n.saturating_sub(edge) {
+        let q = Vector2::new(filtered[0][k], filtered[1][k]);
+        let qd = Vector2::new(d[0].0[k], d[1].0[k]);
+        let qdd = Vector2::new(d[0].1[k], d[1].1[k]);
+        let y = robot_model::regressor(&q, &qd, &qd, &qdd);
+        for i in 0..2 {
+            let mut row = [0.0; 11];
+            match opts.form {
+                Form::Torque => {
+                    for j in 0..8 {
+                        row[j] = y[(i, j)];
+                    }
+                    b.push(opts.k_a[i] * side[i][k]);
+                }
+                Form::Voltage => {
+                    let yv = robot_model::voltage_regressor(&y);
+                    for j in 0..11 {
+                        row[j] = yv[(i, j)];
+                    }
+                    b.push(side[i][k]);
+                }
+            }
+            a.push(row);
+        }
+    }
+    let samples = a.len() / 2;
+    (a, b, samples)
+}
+
+/// θ from `logs` (stacked), as [`Options`] say.
+pub fn identify(logs: &[Log], opts: &Options) -> Result<Identified, Error> {
+    let p = opts.form.parameters().len();
+    if !(opts.cutoff_hz.is_finite() && opts.cutoff_hz > 0.0) {
+        return Err(Error::Options(format!(
+            "--cutoff {}: must be a positive number of Hz",
+            opts.cutoff_hz
+        )));
+    }
+    let Some(first) = logs.first() else {
+        return Err(Error::Options("no log given".into()));
+    };
+    let rate = 1.0 / first.step;
+    for l in logs {
+        if ((1.0 / l.step) - rate).abs() > 1e-6 * rate {
+            return Err(Error::Options(format!(
+                "{} is sampled at {:.6} Hz, {} at {:.6} Hz: give logs of one rate",
+                l.name,
+                1.0 / l.step,
+                first.name,
+                rate
+            )));
+        }
+        if opts.cutoff_hz >= 0.45 * (1.0 / l.step) {
+            return Err(Error::Options(format!(
+                "--cutoff {} Hz is not below the Nyquist rate of {} ({:.1} Hz): lower it",
+                opts.cutoff_hz,
+                l.name,
+                0.5 / l.step
+            )));
+        }
+    }
+    if opts.form == Form::Torque && !opts.k_a.iter().all(|k| k.is_finite() && *k > 0.0) {
+        return Err(Error::Options(format!(
+            "the amplifier gains K̂_a = {:?} must be positive",
+            opts.k_a
+        )));
+    }
+    let mut a_rows = Vec::new();
+    let mut b = Vec::new();
+    let mut samples = 0;
+    for l in logs {
+        let (a, bl, s) = rows(l, opts);
+        a_rows.extend(a);
+        b.extend(bl);
+        samples += s;
+    }
+    let needed = 10 * p;
+    if samples < needed {
+        return Err(Error::TooShort {
+            rows: samples,
+            needed,
+        });
+    }
+    let m = a_rows.len();
+    let a = DMatrix::from_fn(m, p, |r, c| a_rows[r][c]);
+    let b = DVector::from_vec(b);
+    let names: Vec<String> = opts
+        .form
+        .parameters()
+        .iter()
+        .map(|q| format!("{} ({})", q.name, q.what))
+        .collect();
+    // Unexcited columns first: they name themselves.
+    let scale: Vec<f64> = (0..p).map(|j| a.column(j).norm()).collect();
+    let max_scale = scale.iter().cloned().fold(0.0, f64::max);
+    let dead: Vec<String> = (0..p)
+        // 10⁻⁸ of the largest column: a joint held still leaves rounding-level columns.
+        .filter(|&j| scale[j] <= 1e-8 * max_scale.max(1e-300))
+        .map(|j| names[j].clone())
+        .collect();
+    if !dead.is_empty() {
+        return Err(Error::NotIdentifiable {
+            parameters: dead,
+            why: "their regressor columns are zero over the logs (those terms never act)".into(),
+        });
+    }
+    // Step 1: ordinary least squares; step 2: rows weighted by each joint's residual RMS.
+    let (theta1, _, _) = solve(&a, &b, &scale, &[1.0, 1.0], &names)?;
+    let r1 = &b - &a * &theta1;
+    let rms1 = joint_rms(&r1);
+    let weights = rms1.map(|r| if r > 0.0 { 1.0 / r } else { 1.0 });
+    let (theta, cov_unit, cond) = solve(&a, &b, &scale, &weights, &names)?;
+    let r = &b - &a * &theta;
+    let rms = joint_rms(&r);
+    // The weighted residual's variance (1 when the weights are right) and the filter's
+    // correlation of neighbouring samples.
+    let wr2: f64 = r
+        .iter()
+        .enumerate()
+        .map(|(k, v)| (v * weights[k % 2]).powi(2))
+        .sum::<f64>()
+        / (m.saturating_sub(p).max(1)) as f64;
+    let correlation = (rate / (2.0 * opts.cutoff_hz)).max(1.0);
+    let theta_std: Vec<f64> = (0..p)
+        .map(|j| (cov_unit[(j, j)] * wr2 * correlation).sqrt())
+        .collect();
+    let theta: Vec<f64> = theta.iter().copied().collect();
+    let (inconsistencies, gain_ratio) = match opts.form {
+        Form::Torque => (consistency(&theta), None),
+        Form::Voltage => (
+            Vec::new(),
+            Some([
+                theta[1] / theta[6],
+                theta[2] / theta[7],
+                theta[4] / theta[9],
+            ]),
+        ),
+    };
+    Ok(Identified {
+        form: opts.form,
+        theta,
+        theta_std,
+        condition_number: cond,
+        residual_rms: rms,
+        samples,
+        rate_hz: rate,
+        cutoff_hz: opts.cutoff_hz,
+        inconsistencies,
+        gain_ratio,
+    })
+}
+
+/// The identified model on a held-out log: how well Y θ predicts the measured side
+/// (the filtered torque K̂_a V, or V in the voltage form) there.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Validation {
+    /// The log.
+    pub name: String,
+    /// RMS of the prediction's error per joint, N·m (or V).
+    pub residual_rms: [f64; 2],
+    /// RMS of the measured side per joint, N·m (or V).
+    pub signal_rms: [f64; 2],
+    /// 1 − SSE / SST per joint: the share of the measured side's variance the model explains.
+    pub r2: [f64; 2],
+}
+
+/// θ (of `opts.form`) on `log`, which took no part in the estimate.
+pub fn validate(log: &Log, opts: &Options, theta: &[f64]) -> Validation {
+    let (a, b, _) = rows(log, opts);
+    let mut sse = [0.0; 2];
+    let mut sum = [0.0; 2];
+    let mut sum2 = [0.0; 2];
+    let mut n = [0usize; 2];
+    for (k, (row, bk)) in a.iter().zip(&b).enumerate() {
+        let i = k % 2;
+        let pred: f64 = row.iter().zip(theta).map(|(x, t)| x * t).sum();
+        sse[i] += (bk - pred).powi(2);
+        sum[i] += bk;
+        sum2[i] += bk * bk;
+        n[i] += 1;
+    }
+    let per = |v: [f64; 2]| [0, 1].map(|i| v[i] / n[i].max(1) as f64);
+    let (mse, mean, ms) = (per(sse), per(sum), per(sum2));
+    Validation {
+        name: log.name.clone(),
+        residual_rms: mse.map(f64::sqrt),
+        signal_rms: ms.map(f64::sqrt),
+        r2: [0, 1].map(|i| {
+            let var = ms[i] - mean[i] * mean[i];
+            if var > 0.0 {
+                1.0 - mse[i] / var
+            } else {
+                f64::NAN
+            }
+        }),
+    }
+}
+
+/// The result as `amca identify --json` prints it and Python's `amca.identify` returns
+/// it: `form`, `parameters` (name, unit, what, value, std), `theta`, `theta_std`,
+/// `condition_number`, `residual_rms`, `samples`, `rate_hz`, `cutoff_hz`, `k_a_hat`,
+/// `inconsistencies`, `gain_ratio_k_a2_over_k_a1`, `theta_hat_end`, `validation`.
+pub fn to_json(
+    got: &Identified,
+    opts: &Options,
+    validations: &[Validation],
+    theta_hat_end: Option<&[f64]>,
+) -> serde_json::Value {
+    let parameters: Vec<serde_json::Value> = opts
+        .form
+        .parameters()
+        .iter()
+        .enumerate()
+        .map(|(j, p)| {
+            serde_json::json!({
+                "name": p.name,
+                "unit": p.unit,
+                "what": p.what,
+                "value": got.theta[j],
+                "std": got.theta_std[j],
+            })
+        })
+        .collect();
+    serde_json::json!({
+        "form": got.form.as_str(),
+        "parameters": parameters,
+        "theta": got.theta,
+        "theta_std": got.theta_std,
+        "condition_number": got.condition_number,
+        "residual_rms": got.residual_rms,
+        "samples": got.samples,
+        "rate_hz": got.rate_hz,
+        "cutoff_hz": got.cutoff_hz,
+        "k_a_hat": if got.form == Form::Torque { serde_json::json!(opts.k_a) } else { serde_json::Value::Null },
+        "inconsistencies": got.inconsistencies,
+        "gain_ratio_k_a2_over_k_a1": got.gain_ratio,
+        "theta_hat_end": theta_hat_end,
+        "validation": validations.iter().map(|v| serde_json::json!({
+            "log": v.name,
+            "residual_rms": v.residual_rms,
+            "signal_rms": v.signal_rms,
+            "r2": v.r2,
+        })).collect::<Vec<_>>(),
+    })
+}
+
+/// Per-joint RMS of a stacked residual (rows alternate joint 1, joint 2).
+fn joint_rms(r: &DVector<f64>) -> [f64; 2] {
+    let mut s = [0.0; 2];
+    let mut n = [0usize; 2];
+    for (k, v) in r.iter().enumerate() {
+        s[k % 2] += v * v;
+        n[k % 2] += 1;
+    }
+    [0, 1].map(|i| (s[i] / n[i].max(1) as f64).sqrt())
+}
+
+/// Weighted least squares on the column-scaled regressor by QR: θ, (AᵀWA)⁻¹ (unit
+/// weights' covariance) and the condition number; the weakest direction named when the
+/// condition number exceeds [`MAX_CONDITION`].
+fn solve(
+    a: &DMatrix<f64>,
+    b: &DVector<f64>,
+    scale: &[f64],
+    weights: &[f64; 2],
+    names: &[String],
+) -> Result<(DVector<f64>, DMatrix<f64>, f64), Error> {
+    let (m, p) = a.shape();
+    let aw = DMatrix::from_fn(m, p, |r, c| a[(r, c)] * weights[r % 2] / scale[c]);
+    let bw = DVector::from_fn(m, |r, _| b[r] * weights[r % 2]);
+    let qr = aw.clone().qr();
+    let rm = qr.r();
+    let svd = rm.clone().svd(false, true);
+    let sv = &svd.singular_values;
+    let (smax, smin) = (sv.max(), sv.min());
+    let cond = if smin > 0.0 {
+        smax / smin
+    } else {
+        f64::INFINITY
+    };
+    if cond.is_nan() || cond > MAX_CONDITION {
+        let k = sv.imin();
+        let v = svd.v_t.as_ref().map(|vt| vt.row(k).transpose());
+        let parameters: Vec<String> = match v {
+            Some(v) => {
+                let vmax = v.amax();
+                (0..p)
+                    .filter(|&j| v[j].abs() >= 0.3 * vmax)
+                    .map(|j| names[j].clone())
+                    .collect()
+            }
+            None => names.to_vec(),
+        };
+        return Err(Error::NotIdentifiable {
+            parameters,
+            why: format!(
+                "the stacked regressor's condition number is {cond:.3e} (at most {MAX_CONDITION:.0e}): in these logs their effects look alike"
+            ),
+        });
+    }
+    let qtb = qr.q().transpose() * &bw;
+    let x = rm
+        .solve_upper_triangular(&qtb)
+        .ok_or_else(|| Error::NotIdentifiable {
+            parameters: names.to_vec(),
+            why: "the regressor is singular".into(),
+        })?;
+    let rinv = rm
+        .clone()
+        .try_inverse()
+        .unwrap_or_else(|| DMatrix::zeros(p, p));
+    let cov_scaled = &rinv * rinv.transpose();
+    let theta = DVector::from_fn(p, |j, _| x[j] / scale[j]);
+    let cov = DMatrix::from_fn(p, p, |i, j| cov_scaled[(i, j)] / (scale[i] * scale[j]));
+    Ok((theta, cov, cond))
+}
+
+/// What no physical two-link arm has (torque form θ, spec 1.1): H(q) not positive
+/// definite for some q2 (H is affine in cos q2 and its determinant concave in it, so the
+/// ends cos q2 = ±1 decide), θ2² > (θ1 − θ3) θ3 (m2 l1 lc2 against m2 l1² and m2 lc2²),
+/// and negative rotor inertia Jm2 or friction d1, d2. Empty when consistent.
+pub fn consistency(theta: &[f64]) -> Vec<String> {
+    let mut out = Vec::new();
+    if theta.len() != 8 {
+        return out;
+    }
+    let t = |k: usize| theta[k - 1];
+    for c in [-1.0f64, 1.0] {
+        let h11 = t(1) + 2.0 * t(2) * c;
+        let h12 = t(3) + t(2) * c;
+        let h22 = t(3) + t(4);
+        let det = h11 * h22 - h12 * h12;
+        if !(h11 > 0.0 && h22 > 0.0 && det > 0.0) {
+            out.push(format!(
+                "H is not positive definite at cos q2 = {c}: H11 = {h11:.4}, H22 = {h22:.4}, det = {det:.4e}"
+            ));
+        }
+    }
+    if t(2) * t(2) > (t(1) - t(3)) * t(3) {
+        out.push(format!(
+            "θ2² = {:.4e} exceeds (θ1 − θ3) θ3 = {:.4e}: no masses and lengths give it",
+            t(2) * t(2),
+            (t(1) - t(3)) * t(3)
+        ));
+    }
+    for (k, what) in [
+        (4, "rotor inertia Jm2"),
+        (7, "friction d1"),
+        (8, "friction d2"),
+    ] {
+        if t(k) < 0.0 {
+            out.push(format!("θ{k} = {:.4e} < 0: a negative {what}", t(k)));
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_reference_arm_is_consistent_and_broken_arms_are_named() {
+        let theta = robot_model::PhysicalParams::default().base_parameters();
+        assert!(consistency(theta.as_slice()).is_empty());
+        let mut bad: Vec<f64> = theta.iter().copied().collect();
+        bad[6] = -0.1;
+        bad[1] = 10.0 * bad[0];
+        let why = consistency(&bad);
+        assert!(why.iter().any(|w| w.contains("friction d1")), "{why:?}");
+        assert!(
+            why.iter().any(|w| w.contains("not positive definite")),
+            "{why:?}"
+        );
+        assert!(why.iter().any(|w| w.contains("θ2²")), "{why:?}");
+    }
+}

@@ -1,0 +1,80 @@
+"""amca.check's margins and amca.tune: the CLI's `amca check` / `amca tune` (issue #24)."""
+
+import json
+import subprocess
+
+import pytest
+
+import amca
+
+
+def test_check_carries_the_margins_amca_check_prints(cli, tmp_path):
+    resolved = amca.check(None)
+    assert isinstance(resolved, amca.Checked) and isinstance(resolved, dict)
+    assert resolved == dict(resolved), "still the plain resolved dict"
+    m = resolved.margins
+    for name in ("rho_h", "rho_y", "rho_a", "rho_sigma", "rho_v"):
+        assert set(m[name]) == {"value", "at_tau", "at_q0", "safe", "limit", "is_safe"}
+    # The reference task's own gains leave ρ_h above its safe 1.5 (docs/tuning.md).
+    assert m["feasibility"]["is_feasible"] and resolved.warnings == m["warnings"]
+    assert not m["rho_h"]["is_safe"] and m["rho_v"]["is_safe"]
+    # A 20 Hz camera: the frame kick saturates (ρ_v); the same warnings as the CLI's, and
+    # the worst ρ_v it prints.
+    slow = amca.check(None, {"camera.frame_rate": 20})
+    assert any("ρ_v" in w for w in slow.warnings), slow.warnings
+    assert not slow.margins["rho_v"]["is_safe"] and resolved.margins["rho_v"]["is_safe"]
+    proc = subprocess.run(
+        [str(cli), "check", "--set", "camera.frame_rate=20", "/dev/null"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert proc.returncode == 0, proc.stderr
+    for w in slow.warnings:
+        assert f"warning: {w}" in proc.stderr, (w, proc.stderr)
+    row = next(line for line in proc.stdout.splitlines() if "ρ_v  voltage + frame kick" in line)
+    worst = float(row.split("kick")[1].split()[0])
+    assert worst == pytest.approx(slow.margins["rho_v"]["value"], abs=1e-4)
+    # Another law has none, and says why.
+    other = amca.check({"controller": {"kind": "pd-gravity"}})
+    assert other.margins is None and "AMCA" in other.warnings[0]
+
+
+def test_tune_meets_every_margin_or_raises_naming_the_unmet_ones():
+    t = amca.tune(None, {"camera.frame_rate": 20})
+    assert isinstance(t, amca.Tuned)
+    assert t.after["warnings"] == [] and t.before["warnings"]
+    assert all(t.after[n]["is_safe"] for n in ("rho_h", "rho_y", "rho_a", "rho_sigma", "rho_v"))
+    assert t.gains != amca.check(None, {"camera.frame_rate": 20})["gains"]
+    # The tuned scenario runs as it is and its margins are check's.
+    assert amca.check(t).margins == t.after
+    assert amca.run(t, {"task.duration": 0.05}).ok
+    with pytest.raises(amca.ScenarioError, match="no gains meet every safe margin"):
+        amca.tune(None, {"amplifier.v_max": 0.5})
+
+
+def test_identify_gives_the_arm_of_a_run_back_as_the_cli_does(cli, root, tmp_path):
+    """Issue #22: amca.identify is `amca identify --json`."""
+    out = tmp_path / "paper"
+    paper = str(root / "scenarios" / "paper.toml")
+    proc = subprocess.run(
+        [str(cli), "run", paper, "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr
+    got = amca.identify(out / "run.csv")
+    cli_json = subprocess.run(
+        [str(cli), "identify", str(out / "run.csv"), "--json"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert got == json.loads(cli_json.stdout)
+    truth = amca.model(q=[0.5, 1.3], qd=[0.0, 0.0], scenario=paper)["theta"]
+    for g, t in zip(got["theta"], truth):
+        assert abs(g - t) < 0.01 * abs(t)
+    assert got["parameters"][0]["name"] == "θ1"
+    with pytest.raises(ValueError, match="no column `time`"):
+        amca.identify(out / "run.csv", columns={"t": "time"})
