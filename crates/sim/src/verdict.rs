@@ -20,9 +20,9 @@
 //! Each criterion judged is a [`Check`]: the [`Criterion`], the value measured, the
 //! threshold and whether it holds; [`Verdict::failed`] lists the failed ones. The
 //! thresholds are the scenario's `[verdict]` section ([`VerdictCriteria`]). A criterion is
-//! added here alone: a [`Criterion`] variant (name, unit, message), its threshold in
-//! [`VerdictCriteria`] (with its default and validation), what it accumulates in
-//! [`VerdictAccumulator`] and its [`Check`] in [`VerdictAccumulator::finish`]; summary.json,
+//! added here alone: a [`Criterion`] variant (name, unit, direction, message), its
+//! threshold in [`VerdictCriteria`] (with its default and validation), what it accumulates
+//! in [`VerdictAccumulator`] and its [`Check`] in [`VerdictAccumulator::finish`]; summary.json,
 //! `amca run`'s warnings and `--strict`, `amca compare`, runs.csv, summary.md, `amca drive`,
 //! the viewer and Python read the checks.
 //!
@@ -139,7 +139,21 @@ impl Criterion {
         }
     }
 
-    /// What is measured, for tables (`amca compare`).
+    /// Whether the threshold is a lower bound on the measured value (`settled`, `timing`,
+    /// `finished`: at least), else an upper bound (at most); see [`Check::threshold`]. (A
+    /// run that stopped early fails `finished`, and `timing` is then not held against it.)
+    pub fn at_least(self) -> bool {
+        match self {
+            Criterion::Settled | Criterion::Timing | Criterion::Finished => true,
+            Criterion::Reached
+            | Criterion::Overshoot
+            | Criterion::Saturation
+            | Criterion::Chatter
+            | Criterion::Drift => false,
+        }
+    }
+
+    /// What is measured, for tables (`amca compare`, the viewer).
     pub fn measures(self) -> &'static str {
         match self {
             Criterion::Reached => "final distance to y_f",
@@ -634,6 +648,74 @@ mod tests {
         // θ̂ growing to 6 ‖θ‖.
         let v = judge(|k| step(k, [100.0, 200.0], [0.0; 2], 0.03 * k as f64), 200);
         assert_eq!(v.failed, ["drift"]);
+    }
+
+    #[test]
+    fn the_direction_of_each_threshold_is_the_one_judged() {
+        // In a run that reached its duration, a check holds when its measured value is on
+        // the side of the threshold at_least names (the runs above: clean, and each
+        // criterion failing on its own; a run shorter than its path, scheduled so).
+        let short = {
+            let mut acc = VerdictAccumulator::new(
+                VerdictCriteria::default(),
+                VerdictContext {
+                    duration: 0.5,
+                    ..ctx()
+                },
+            );
+            for k in 0..50 {
+                acc.add(&step(k, [100.0, 200.0], [0.0; 2], 0.5));
+            }
+            acc.finish(true)
+        };
+        let runs = [
+            judge(|k| step(k, [105.0, 200.0], [0.0; 2], 0.5), 200),
+            judge(|k| step(k, [100.0, 200.0], [0.0; 2], 0.5), 200),
+            judge(|k| step(k, [100.0, 200.0], [0.0; 2], 0.03 * k as f64), 200),
+            judge(
+                |k| {
+                    step(
+                        k,
+                        [if k < 199 { 103.0 } else { 100.0 }, 200.0],
+                        [0.0, if k % 2 == 0 { 1.0 } else { -1.0 }],
+                        0.5,
+                    )
+                },
+                200,
+            ),
+            short,
+        ];
+        let mut seen = std::collections::HashSet::new();
+        for v in &runs {
+            for c in &v.checks {
+                let (m, t) = (c.measured, c.threshold);
+                let side = if c.criterion.at_least() {
+                    m >= t - 1e-9
+                } else {
+                    m <= t
+                };
+                assert_eq!(side, c.holds, "{c:?}");
+                seen.insert((c.criterion, c.holds));
+            }
+        }
+        // Both outcomes of the criteria failed above were seen.
+        for c in [
+            Criterion::Reached,
+            Criterion::Settled,
+            Criterion::Chatter,
+            Criterion::Drift,
+            Criterion::Timing,
+        ] {
+            assert!(
+                seen.contains(&(c, true)) && seen.contains(&(c, false)),
+                "{c}"
+            );
+        }
+        // A run that stopped early: `finished` fails below its threshold.
+        let mut acc = VerdictAccumulator::new(VerdictCriteria::default(), ctx());
+        acc.add(&step(0, [100.0, 200.0], [0.0; 2], 0.5));
+        let f = *acc.finish(false).check(Criterion::Finished).unwrap();
+        assert!(!f.holds && f.measured < f.threshold, "{f:?}");
     }
 
     #[test]
