@@ -148,27 +148,8 @@ fn run_json(out: &mut String, r: &RunDir, k: usize, max: usize) -> Result<(), Fa
     string(out, &r.text("status"));
     out.push_str(",\"failure\":");
     string(out, &r.text("failure"));
-    // The task verdict: pass, the failed criteria and their sentences.
-    match r.verdict() {
-        Some(v) => {
-            let _ = write!(out, ",\"verdict\":{{\"pass\":{},\"failed\":[", v.pass);
-            for (i, c) in v.failed.iter().enumerate() {
-                if i > 0 {
-                    out.push(',');
-                }
-                string(out, c.as_str());
-            }
-            out.push_str("],\"warnings\":[");
-            for (i, w) in v.warnings.iter().enumerate() {
-                if i > 0 {
-                    out.push(',');
-                }
-                string(out, w);
-            }
-            out.push_str("]}");
-        }
-        None => out.push_str(",\"verdict\":null"),
-    }
+    verdict_json(out, r.verdict().as_ref());
+    parameters_json(out, &r.summary);
     // The series, decimated.
     let y1 = col("y1")?;
     let y2 = col("y2")?;
@@ -216,6 +197,79 @@ fn run_json(out: &mut String, r: &RunDir, k: usize, max: usize) -> Result<(), Fa
     let _ = write!(out, ",\"thinned\":{thinned}}}");
     out.push('}');
     Ok(())
+}
+
+/// `"verdict"`: summary.json's task verdict as `sim::Verdict` reads it — pass, the failed
+/// criteria, their sentences, the settling time and every check with what it measures, its
+/// unit and the direction of its threshold (all from `sim::Criterion`); `null` without one.
+fn verdict_json(out: &mut String, v: Option<&sim::Verdict>) {
+    let Some(v) = v else {
+        out.push_str(",\"verdict\":null");
+        return;
+    };
+    let _ = write!(out, ",\"verdict\":{{\"pass\":{},\"failed\":[", v.pass);
+    for (i, c) in v.failed.iter().enumerate() {
+        if i > 0 {
+            out.push(',');
+        }
+        string(out, c.as_str());
+    }
+    out.push_str("],\"warnings\":[");
+    for (i, w) in v.warnings.iter().enumerate() {
+        if i > 0 {
+            out.push(',');
+        }
+        string(out, w);
+    }
+    out.push_str("],\"settling_time\":");
+    num(out, v.settling_time.unwrap_or(f64::NAN));
+    out.push_str(",\"checks\":[");
+    for (i, c) in v.checks.iter().enumerate() {
+        if i > 0 {
+            out.push(',');
+        }
+        let k = c.criterion;
+        out.push_str("{\"criterion\":");
+        string(out, k.as_str());
+        out.push_str(",\"measures\":");
+        string(out, k.measures());
+        out.push_str(",\"unit\":");
+        string(out, k.unit());
+        let _ = write!(out, ",\"at_least\":{},\"holds\":{}", k.at_least(), c.holds);
+        out.push_str(",\"measured\":");
+        num(out, c.measured);
+        out.push_str(",\"threshold\":");
+        num(out, c.threshold);
+        out.push('}');
+    }
+    out.push_str("]}");
+}
+
+/// `"parameters"`: what each θ̂ column is, from summary.json's `parameters` (column, name,
+/// unit, what; every writer of summary.json adds it); `[]` when absent, a field that is
+/// not text as `""`.
+fn parameters_json(out: &mut String, summary: &serde_json::Value) {
+    out.push_str(",\"parameters\":[");
+    let list = summary
+        .get("parameters")
+        .and_then(serde_json::Value::as_array)
+        .map(Vec::as_slice)
+        .unwrap_or_default();
+    for (i, p) in list.iter().enumerate() {
+        if i > 0 {
+            out.push(',');
+        }
+        for (j, key) in ["column", "name", "unit", "what"].into_iter().enumerate() {
+            out.push(if j == 0 { '{' } else { ',' });
+            let _ = write!(out, "\"{key}\":");
+            string(
+                out,
+                p.get(key).and_then(serde_json::Value::as_str).unwrap_or(""),
+            );
+        }
+        out.push('}');
+    }
+    out.push(']');
 }
 
 /// The page's data for run folders.
@@ -473,6 +527,117 @@ mod tests {
         let v: serde_json::Value = serde_json::from_str(&html[start..end]).unwrap();
         assert_eq!(v["label"], "<!--<script>");
         assert_eq!(v["x"], "{{TITLE}}");
+    }
+
+    /// A two-row run folder, loaded, with `summary` as its summary.json.
+    fn run_with(summary: serde_json::Value) -> RunDir {
+        let csv = "t,q1,q2,y1,y2,yd1,yd2,e1,e2,u1,u2,theta1,theta2\n\
+                   0,0.1,1.2,500,400,500,400,0,0,0,0,0,0\n\
+                   0.001,0.1,1.2,500,400,500,400,0,0,1,-1,0.01,0.02\n";
+        RunDir {
+            dir: PathBuf::from("some/run"),
+            label: "run".into(),
+            table: Table::parse(csv).unwrap(),
+            summary,
+            meta: crate::rundir::Meta {
+                from_file: true,
+                v_max: 10.0,
+                lengths: [0.305, 0.33],
+                alpha_lambda: 574.3,
+                phi: 0.0,
+                optical_center: [0.15, 0.2],
+                principal_point: [512.0, 512.0],
+                resolution: [1024, 1024],
+                frame_rate: 33.0,
+                target: [460.0, 480.0],
+                t_f: 3.0,
+                duration: 0.001,
+                target_radius: 0.01,
+            },
+        }
+    }
+
+    fn data_of(r: &RunDir) -> serde_json::Value {
+        let Ok(data) = runs_data(std::slice::from_ref(r), 100) else {
+            panic!("runs_data failed");
+        };
+        serde_json::from_str(&data).unwrap()
+    }
+
+    #[test]
+    fn the_page_gets_the_parameters_and_the_verdict_of_summary_json() {
+        // A verdict as `amca run` writes it (the reached criterion failed), and what each
+        // θ̂ column is.
+        let verdict = sim::Verdict {
+            pass: false,
+            failed: vec![sim::Criterion::Reached],
+            warnings: vec![
+                "target not reached: the final distance to y_f is 5.000 px (tolerance 1 px)".into(),
+            ],
+            checks: vec![
+                sim::Check {
+                    criterion: sim::Criterion::Reached,
+                    measured: 5.0,
+                    threshold: 1.0,
+                    holds: false,
+                },
+                sim::Check {
+                    criterion: sim::Criterion::Finished,
+                    measured: 0.001,
+                    threshold: 0.001,
+                    holds: true,
+                },
+            ],
+            settling_time: None,
+            criteria: sim::VerdictCriteria::default(),
+        };
+        let summary = serde_json::json!({
+            "status": "ok",
+            "verdict": verdict,
+            "parameters": [
+                {"column": "theta1", "name": "θ1", "unit": "kg·m²", "what": "m1 lc1² + …"},
+                {"column": "theta2", "name": "<b>θ2</b>", "unit": 7, "what": "m2 l1 lc2"},
+            ],
+        });
+        let v = data_of(&run_with(summary));
+        let run = &v["runs"][0];
+        let p = &run["parameters"];
+        assert_eq!(p.as_array().unwrap().len(), 2);
+        assert_eq!(p[0]["column"], "theta1");
+        assert_eq!(p[0]["name"], "θ1");
+        assert_eq!(p[0]["unit"], "kg·m²");
+        assert_eq!(p[1]["name"], "<b>θ2</b>");
+        assert_eq!(p[1]["unit"], "", "a unit that is not text");
+        let vd = &run["verdict"];
+        assert_eq!(vd["pass"], false);
+        assert_eq!(vd["failed"], serde_json::json!(["reached"]));
+        assert_eq!(vd["warnings"][0], verdict.warnings[0].as_str());
+        assert!(vd["settling_time"].is_null());
+        let c = &vd["checks"];
+        assert_eq!(c.as_array().unwrap().len(), 2);
+        // What each check measures, its unit and its direction come from sim::Criterion.
+        assert_eq!(c[0]["criterion"], "reached");
+        assert_eq!(c[0]["measures"], sim::Criterion::Reached.measures());
+        assert_eq!(c[0]["unit"], "px");
+        assert_eq!(c[0]["at_least"], false);
+        assert_eq!(c[0]["holds"], false);
+        assert_eq!(c[0]["measured"], 5.0);
+        assert_eq!(c[0]["threshold"], 1.0);
+        assert_eq!(c[1]["criterion"], "finished");
+        assert_eq!(c[1]["at_least"], true);
+        assert_eq!(c[1]["holds"], true);
+        // θ̂ columns as run.csv has them.
+        assert_eq!(run["th"].as_array().unwrap().len(), 2);
+    }
+
+    #[test]
+    fn a_summary_without_verdict_or_parameters_gives_null_and_none() {
+        let v = data_of(&run_with(serde_json::json!({"status": "ok"})));
+        assert!(v["runs"][0]["verdict"].is_null());
+        assert_eq!(v["runs"][0]["parameters"], serde_json::json!([]));
+        // A verdict of another layout is not a verdict.
+        let v = data_of(&run_with(serde_json::json!({"verdict": "pass"})));
+        assert!(v["runs"][0]["verdict"].is_null());
     }
 
     #[test]

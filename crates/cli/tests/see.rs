@@ -164,6 +164,20 @@ fn view_writes_one_offline_page_whose_data_matches_run_csv() {
     let runs = data["runs"].as_array().unwrap();
     assert_eq!(runs.len(), 2);
     assert_eq!(runs[0]["label"], "nominal");
+    // What each θ̂ column is and the verdict, as the run's summary.json has them.
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(a.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(runs[0]["parameters"], summary["parameters"]);
+    assert_eq!(runs[0]["parameters"][0]["name"], "θ1");
+    let (shown, written) = (&runs[0]["verdict"], &summary["verdict"]);
+    assert_eq!(shown["pass"], written["pass"]);
+    assert_eq!(shown["warnings"], written["warnings"]);
+    let checks = written["checks"].as_array().unwrap();
+    assert_eq!(shown["checks"].as_array().unwrap().len(), checks.len());
+    for (c, w) in shown["checks"].as_array().unwrap().iter().zip(checks) {
+        assert_eq!(c["criterion"], w["criterion"]);
+        assert_eq!(c["holds"], w["holds"]);
+    }
     // Every kept sample is a row of run.csv, to 7 significant digits.
     let csv = std::fs::read_to_string(a.join("run.csv")).unwrap();
     let mut lines = csv.lines();
