@@ -27,6 +27,7 @@ const SWEEP_PAGE = env("AMCA_SWEEP_PAGE");
 const SWEEP_CSV = env("AMCA_SWEEP_CSV");
 const SHOTS = env("AMCA_SHOTS");
 const HOSTILE_PAGE = env("AMCA_HOSTILE_PAGE");
+const PAPER_DIR = path.dirname(RUN_CSV);
 const STEP = 30_000; // ms, the limit of every single browser step
 
 // Tolerances of the 5 s check. The page keeps every 4th..5th step of the run (2 500 of
@@ -81,7 +82,7 @@ after(async () => {
 
 // Opens a page, recording console errors, page errors and any request that is not
 // file:// (the page must work offline).
-async function open(file) {
+async function open(file, hash = "") {
   const page = await context.newPage();
   const errors = [];
   const network = [];
@@ -96,7 +97,7 @@ async function open(file) {
     return route.abort();
   });
   const t0 = Date.now();
-  await page.goto(pathToFileURL(file).href, { waitUntil: "load", timeout: STEP });
+  await page.goto(pathToFileURL(file).href + hash, { waitUntil: "load", timeout: STEP });
   await page.waitForSelector("body[data-ready=true]", { timeout: STEP });
   const loadMs = Date.now() - t0;
   return { page, errors, network, loadMs };
@@ -305,3 +306,224 @@ test("run names that hold markup, a placeholder or a comment opener stay text: n
   await page.screenshot({ path: path.join(SHOTS, "hostile-names.png") });
   await page.close();
 });
+
+// ---------------------------------------------------------------- issue #24's findings
+
+const summaryOf = (dir) => JSON.parse(fs.readFileSync(path.join(dir, "summary.json"), "utf8"));
+// A parameter's name with a hat (its estimate), as the θ̂ panel labels it.
+const hat = (name) => name.charAt(0) + "\u0302" + name.slice(1);
+const overlaps = (a, b) => a.x0 < b.x1 && b.x0 < a.x1 && a.y0 < b.y1 && b.y0 < a.y1;
+const CANVASES = ["arm", "image", "plot-error", "plot-voltage", "plot-theta"];
+
+// Every pair of boxes apart, every box inside the canvas; returns a description of the
+// first problem, or "".
+function layoutProblem(id, L) {
+  const { labels } = L;
+  for (const b of labels) {
+    if (b.x0 < -0.01 || b.y0 < -0.01 || b.x1 > L.w + 0.01 || b.y1 > L.h + 0.01) {
+      return `${id}: "${b.text}" leaves the ${L.w}×${L.h} canvas: ${JSON.stringify(b)}`;
+    }
+  }
+  for (let i = 0; i < labels.length; i++) {
+    for (let j = i + 1; j < labels.length; j++) {
+      if (overlaps(labels[i], labels[j])) {
+        return `${id}: "${labels[i].text}" overlaps "${labels[j].text}": ${JSON.stringify([labels[i], labels[j]])}`;
+      }
+    }
+  }
+  if (L.plot) {
+    for (const b of labels) {
+      if (overlaps(b, L.plot)) return `${id}: "${b.text}" is over the plot area ${JSON.stringify(L.plot)}`;
+    }
+  }
+  return "";
+}
+
+async function resize(page, width) {
+  const before = await page.evaluate(() => window.viewer.layout("plot-error").w);
+  await page.setViewportSize({ width, height: 1300 });
+  await page.waitForFunction((w) => window.viewer.layout("plot-error").w !== w, before, { timeout: STEP });
+}
+
+test("the cursor readout names the run each value belongs to when several runs are shown", async () => {
+  const { page, errors } = await open(TWO_PAGE);
+  await page.evaluate(() => window.viewer.seek(5));
+  const st = await page.evaluate(() => window.viewer.state());
+  const labels = st.runs.map((r) => r.label);
+  assert.deepEqual(labels, ["paper", "ideal"]);
+  // In the plot, next to the cursor: one line per run, named, inside the plot area.
+  for (const [id, a, b] of [["plot-error", "e1", "e2"], ["plot-voltage", "u1", "u2"]]) {
+    const L = await page.evaluate((id) => window.viewer.layout(id), id);
+    assert.equal(L.cursor.length, 2, `${id}: ${JSON.stringify(L.cursor)}`);
+    L.cursor.forEach((c, k) => {
+      const r = st.runs[k];
+      assert.equal(c.text, `${r.label}: ${r[a].toFixed(3)} / ${r[b].toFixed(3)}`);
+      assert.ok(c.x0 >= L.plot.x0 && c.x1 <= L.plot.x1 && c.y0 >= L.plot.y0 && c.y1 <= L.plot.y1, `${id} readout outside the plot`);
+    });
+    // Under the plot: each run's name, the series' names and units.
+    const text = await page.textContent(`#${id}-readout`);
+    for (const r of st.runs) {
+      const want = id === "plot-error"
+        ? `${r.label}: Δy1 = ${r.e1.toFixed(3)} px, Δy2 = ${r.e2.toFixed(3)} px`
+        : `${r.label}: V(q1) = ${r.u1.toFixed(3)} V, V(q2) = ${r.u2.toFixed(3)} V`;
+      assert.ok(text.includes(want), `${id} readout "${text}" lacks "${want}"`);
+    }
+  }
+  // Hiding a run takes its line out of the readout.
+  await (await page.$$("#legend input[type=checkbox]"))[1].uncheck();
+  const L = await page.evaluate(() => window.viewer.layout("plot-error"));
+  assert.equal(L.cursor.length, 1);
+  assert.ok(L.cursor[0].text.startsWith("paper: "));
+  assert.ok(!(await page.textContent("#plot-error-readout")).includes("ideal"));
+  assert.deepEqual(errors, []);
+  await page.close();
+});
+
+test("the θ̂ panel names each parameter as summary.json does and its style key is the one drawn", async () => {
+  const params = summaryOf(PAPER_DIR).parameters;
+  assert.equal(params.length, 8);
+  const { page, errors } = await open(TWO_PAGE);
+  const L = await page.evaluate(() => window.viewer.layout("plot-theta"));
+  const keys = L.labels.filter((b) => b.kind === "key");
+  // One colour per parameter, named θ̂1 … θ̂8 from summary.json's parameters.
+  const names = keys.filter((b) => b.param !== null).map((b) => b.text);
+  assert.deepEqual(names, params.map((p) => hat(p.name)));
+  assert.deepEqual(names.slice(0, 2), ["θ\u03021", "θ\u03022"]);
+  // The style of each run: the first solid, the second dashed, the true θ dotted; and
+  // every line drawn for a run has its key's style.
+  const runKeys = keys.filter((b) => b.run !== null);
+  assert.deepEqual(runKeys.map((b) => b.text), ["θ̂ paper", "θ̂ ideal"]);
+  assert.deepEqual(runKeys[0].dash, []);
+  assert.ok(runKeys[1].dash.length > 0, "the second run's key is not dashed");
+  const truth = keys.find((b) => b.text === "true θ");
+  assert.ok(truth && truth.dash.length > 0);
+  for (const line of L.lines) {
+    const want = line.what === "truth" ? truth.dash : runKeys.find((b) => b.run === line.run).dash;
+    assert.deepEqual(line.dash, want, `line ${JSON.stringify(line)}`);
+  }
+  assert.equal(L.lines.filter((l) => l.what === "estimate").length, 16);
+  const dashes = [runKeys[0].dash, runKeys[1].dash, truth.dash].map(String);
+  assert.equal(new Set(dashes).size, 3, `styles not distinct: ${dashes.join(" | ")}`);
+  // The panel's title claims no style the key contradicts.
+  const title = await page.textContent("#plot-theta-readout >> xpath=.. >> h2");
+  assert.ok(!/θ̂ \(solid\)/.test(title), title);
+  // The table under it: name, unit and meaning from summary.json, θ̂ at the cursor.
+  await page.evaluate(() => window.viewer.seek(5));
+  const rows = await page.$$eval("#plot-theta-readout tbody tr", (trs) => trs.map((tr) => Array.from(tr.cells, (c) => c.textContent)));
+  assert.equal(rows.length, 8);
+  rows.forEach((cells, j) => {
+    assert.equal(cells[1], params[j].name);
+    assert.equal(cells[2], params[j].unit);
+    assert.equal(cells[3], params[j].what);
+    assert.ok(cells[4] !== "" && cells[4] !== "—", `θ̂${j + 1} at the cursor: ${cells[4]}`);
+  });
+  await page.locator("#plot-theta").screenshot({ path: path.join(SHOTS, "theta-key.png") });
+  assert.deepEqual(errors, []);
+  await page.close();
+});
+
+test("no label on a canvas overlaps another, at a wide and a narrow window: t (s) clears the last tick", async () => {
+  for (const file of [PAGE, TWO_PAGE]) {
+    const { page, errors } = await open(file);
+    for (const width of [1400, 700]) {
+      if (width !== 1400) await resize(page, width);
+      for (const t of [0, 1.5, 10]) {
+        await page.evaluate((t) => window.viewer.seek(t), t);
+        for (const id of CANVASES) {
+          const L = await page.evaluate((id) => window.viewer.layout(id), id);
+          assert.equal(layoutProblem(id, L), "", `${path.basename(file)} at ${width} px, t = ${t}`);
+        }
+      }
+      for (const id of ["plot-error", "plot-voltage", "plot-theta"]) {
+        const L = await page.evaluate((id) => window.viewer.layout(id), id);
+        const xs = L.labels.filter((b) => b.kind === "x");
+        const title = L.labels.find((b) => b.kind === "title");
+        assert.ok(title, `${id}: no axis title`);
+        assert.equal(xs[xs.length - 1].text, "10", `${id}: the last tick is ${xs[xs.length - 1].text}`);
+        assert.ok(title.x0 >= xs[xs.length - 1].x1 + 4, `${id}: "t (s)" at ${title.x0}, the "10" ends at ${xs[xs.length - 1].x1}`);
+        assert.ok(xs.length >= 5, `${id}: ${xs.length} x labels at ${width} px`);
+        // The key, above the plot area.
+        for (const k of L.labels.filter((b) => b.kind === "key")) assert.ok(k.y1 <= L.plot.y0, `${id}: key "${k.text}" in the plot`);
+      }
+      await page.locator("#plot-error").screenshot({ path: path.join(SHOTS, `${path.basename(file, ".html")}-error-${width}.png`) });
+    }
+    // The layout arithmetic itself, at sizes the window does not give.
+    for (const [w, h] of [[260, 120], [380, 170], [640, 220], [1800, 170]]) {
+      for (const key of [false, true]) {
+        const L = await page.evaluate(([w, h, key]) => ({ ...window.viewer.layoutTimePlot(w, h, 10, [-1.5, 17.5], key), w, h }), [w, h, key]);
+        assert.equal(layoutProblem(`layoutTimePlot(${w}, ${h}${key ? ", key" : ""})`, L), "");
+        assert.ok(L.labels.filter((b) => b.kind === "x").length >= 2, `${w}×${h}: fewer than 2 x labels`);
+        if (key) assert.equal(L.labels.filter((b) => b.kind === "key").length, (file === PAGE ? 10 : 11), `${w}×${h}: a key entry was dropped`);
+      }
+    }
+    assert.deepEqual(errors, []);
+    await page.close();
+  }
+});
+
+test("the image panel's ticks span its whole axes and no marker sits on a tick label", async () => {
+  const { page, errors } = await open(TWO_PAGE);
+  for (const zoom of ["path", "sensor"]) {
+    if (zoom === "sensor") await page.click("#zoom");
+    for (const t of [0, 0.5, 1.5, 3, 10]) {
+      await page.evaluate((t) => window.viewer.seek(t), t);
+      const L = await page.evaluate(() => window.viewer.layout("image"));
+      assert.equal(layoutProblem("image", L), "", `${zoom}, t = ${t}`);
+      for (const [ticks, range, kind] of [[L.uTicks, L.uRange, "u"], [L.vTicks, L.vRange, "v"]]) {
+        const step = ticks[1] - ticks[0];
+        assert.ok(ticks.length >= 3, `${kind}: ${ticks.length} ticks`);
+        assert.ok(ticks[0] >= range[0] - 1e-9 && ticks[0] - range[0] < step + 1e-9, `${kind} ticks start at ${ticks[0]}, the axis at ${range[0]}`);
+        const last = ticks[ticks.length - 1];
+        assert.ok(last <= range[1] + 1e-9 && range[1] - last < step + 1e-9, `${kind} ticks end at ${last}, the axis at ${range[1]}`);
+        // Labelled along the whole axis: the first and last labels within two steps of
+        // the ends (a label too close to a corner may give way).
+        const lab = L.labels.filter((b) => b.kind === kind).map((b) => Number(b.text));
+        assert.ok(lab.length >= 3, `${kind}: ${lab.length} labels`);
+        assert.ok(Math.min(...lab) - range[0] < 2 * step && range[1] - Math.max(...lab) < 2 * step, `${kind} labels ${lab} on ${range}`);
+      }
+      // Nothing of the image is painted over a label: inside every label's box, only the
+      // panel's grey background and the label's own grey ink (no white y_d cross or path,
+      // no run colour, no yellow frame ring). The probe does see markers: around the
+      // first run's target disc it finds its colour.
+      const img = await page.$eval("#image", (c) => ({ ...c.dataset }));
+      const [mx, my] = [Number(img.markerX), Number(img.markerY)];
+      const probe = (b) => page.evaluate((b) => {
+        const c = document.getElementById("image");
+        const k = c.width / c.getBoundingClientRect().width;
+        const x0 = Math.floor(b.x0 * k), y0 = Math.floor(b.y0 * k);
+        const w = Math.max(1, Math.ceil((b.x1 - b.x0) * k)), h = Math.max(1, Math.ceil((b.y1 - b.y0) * k));
+        const d = c.getContext("2d").getImageData(x0, y0, w, h).data;
+        for (let i = 0; i < d.length; i += 4) {
+          const [r, g, bl] = [d[i], d[i + 1], d[i + 2]];
+          if (Math.max(r, g, bl) > 0xd8 + 6 || Math.max(r, g, bl) - Math.min(r, g, bl) > 14) return [r, g, bl];
+        }
+        return null;
+      }, b);
+      assert.notEqual(await probe({ x0: mx - 3, y0: my - 3, x1: mx + 3, y1: my + 3 }), null, "the probe misses the marker");
+      for (const b of L.labels) {
+        const bad = await probe(b);
+        assert.equal(bad, null, `${zoom}, t = ${t}: pixel ${bad} in the label "${b.text}"`);
+      }
+    }
+    await page.locator("#image").screenshot({ path: path.join(SHOTS, `image-${zoom}.png`) });
+  }
+  assert.deepEqual(errors, []);
+  await page.close();
+});
+
+test("joints are named generically (q1, q2), not as the paper's arm (joint 2, joint 3)", async () => {
+  for (const file of [PAGE, TWO_PAGE]) {
+    const { page, errors } = await open(file);
+    const text = await page.evaluate(() => document.body.innerText);
+    assert.ok(!/joint [23]\b|joints 2/i.test(text), `${path.basename(file)}: ${text.match(/.{0,40}joint.{0,40}/i)}`);
+    const title = await page.textContent("#plot-voltage-readout >> xpath=.. >> h2");
+    assert.ok(title.includes("q1") && title.includes("q2"), title);
+    assert.ok((await page.textContent("#plot-voltage-readout")).includes("V(q1) = "));
+    assert.ok((await page.textContent("#arm-readout")).includes("q1 = "));
+    assert.deepEqual(errors, []);
+    await page.close();
+  }
+});
+
+
+

@@ -1,6 +1,7 @@
 // The amca viewer: one page, no network. Data comes from <script id="amca-data">.
 // State for tests: document.body.dataset.{ready,t,q1,q2,y1,y2,yt1,yt2} (the first run),
-// data attributes on each canvas, and window.viewer.{seek,play,pause,state}.
+// data attributes on each canvas, and window.viewer.{seek,play,pause,state,layout,
+// layoutTimePlot}.
 (function () {
   "use strict";
   var T0 = performance.now();
@@ -79,7 +80,118 @@
     return c[i] + f * (c[i + 1] - c[i]);
   }
 
-  if (data.kind === "sweep") sweepPage(data); else runsPage(data);
+  // ------------------------------------------------------------------ layout
+  // Text on the canvases goes through boxes: each label's box (its font's ascent and
+  // descent, so one row has one height) is computed before it is drawn, labels that would
+  // overlap one already placed are dropped, and what was drawn is kept per canvas for
+  // window.viewer.layout(id) (the browser suite checks that no two boxes overlap).
+  var FAMILY = '"DejaVu Sans", "Helvetica Neue", Arial, sans-serif';
+  var FONT = "11px " + FAMILY;
+  var KEY_FONT = "bold 12px " + FAMILY;
+  var LAYOUT = {};
+  var scratch = null;
+  function measure(font, s) {
+    if (!scratch) scratch = document.createElement("canvas").getContext("2d");
+    scratch.font = font;
+    var m = scratch.measureText(s), px = Number((/(\d+(?:\.\d+)?)px/.exec(font) || [0, 11])[1]);
+    return {
+      w: m.width,
+      asc: isFinite(m.fontBoundingBoxAscent) ? m.fontBoundingBoxAscent : 0.8 * px,
+      desc: isFinite(m.fontBoundingBoxDescent) ? m.fontBoundingBoxDescent : 0.25 * px
+    };
+  }
+  function width(font, s) { return measure(font, s).w; }
+  // The box of `s` drawn with its baseline at y, starting at, centred on or ending at x.
+  function textBox(font, s, x, y, align, kind) {
+    var m = measure(font, s);
+    var x0 = align === "center" ? x - m.w / 2 : align === "right" ? x - m.w : x;
+    return { kind: kind || "", text: s, font: font, bx: x0, by: y, x0: x0, y0: y - m.asc, x1: x0 + m.w, y1: y + m.desc };
+  }
+  function overlap(a, b, gap) {
+    gap = gap || 0;
+    return a.x0 < b.x1 + gap && b.x0 < a.x1 + gap && a.y0 < b.y1 + gap && b.y0 < a.y1 + gap;
+  }
+  function within(a, r) { return a.x0 >= r.x0 - 0.01 && a.x1 <= r.x1 + 0.01 && a.y0 >= r.y0 - 0.01 && a.y1 <= r.y1 + 0.01; }
+  // Labels in order of priority: one that leaves `bounds` or comes within `gap` px of one
+  // kept is dropped.
+  function keepApart(labels, bounds, gap) {
+    var kept = [];
+    labels.forEach(function (b) {
+      if (bounds && !within(b, bounds)) return;
+      for (var i = 0; i < kept.length; i++) if (overlap(kept[i], b, gap)) return;
+      kept.push(b);
+    });
+    return kept;
+  }
+  function drawText(ctx, b, color) {
+    ctx.font = b.font; ctx.fillStyle = b.color || color; ctx.textAlign = "left"; ctx.textBaseline = "alphabetic";
+    ctx.fillText(b.text, b.bx, b.by);
+  }
+  // Nice ticks over [lo, hi], at most n, spaced so that labels `size(label)` px long along
+  // an axis `room` px long keep `gap` px apart.
+  function fittedTicks(lo, hi, n, room, size, gap) {
+    var t = [lo];
+    for (var k = n; k >= 1; k--) {
+      t = ticks(lo, hi, k);
+      if (t.length < 2) return t;
+      var step = (t[1] - t[0]) / (hi - lo) * room, need = 0;
+      t.forEach(function (v) { need = Math.max(need, size(tickLabel(v))); });
+      if (step >= need + gap) return t;
+    }
+    return t;
+  }
+  // Wraps key items ({text, font, sample: px of line sample before the text}) in rows
+  // from x = 8 within width w; the first baseline at y0, rows `rowH` apart. Returns the
+  // items' boxes (sample and text together) and the y below the last row.
+  function wrapKey(items, w, y0, rowH, gap) {
+    var x = 8, row = 0, out = [];
+    items.forEach(function (it) {
+      var lead = it.sample ? it.sample + 5 : 0;
+      var iw = lead + width(it.font, it.text);
+      if (x > 8 && x + iw > w - 8) { row++; x = 8; }
+      var b = textBox(it.font, it.text, x + lead, y0 + row * rowH, "left", "key");
+      b.x0 = x; b.color = it.color; b.item = it;
+      if (it.sample) b.sample = { x0: x, x1: x + it.sample, y: b.by - 4 };
+      out.push(b);
+      x += iw + gap;
+    });
+    var last = out.length ? out[out.length - 1] : null;
+    return { boxes: out, bottom: last ? last.y1 : y0 };
+  }
+
+  // The layout of a time plot w × h px over t in [0, T] and values in yr: the key rows
+  // (the θ̂ panel's), the plot area, the ticks and every label's box. The axis title
+  // "t (s)" sits right of the axis, after the room the last tick label needs.
+  function layoutTimePlot(w, h, T, yr, key) {
+    var top = 8, keyBoxes = [];
+    if (key && key.length) {
+      var k = wrapKey(key, w, 14, 17, 14);
+      keyBoxes = k.boxes;
+      top = Math.ceil(k.bottom) + 10;
+    }
+    var bottom = 24, lineH = measure(FONT, "0").asc + measure(FONT, "0").desc;
+    var plotH = Math.max(10, h - top - bottom);
+    var yt = fittedTicks(yr[0], yr[1], 5, plotH, function () { return lineH; }, 4);
+    var yw = 0;
+    yt.forEach(function (v) { yw = Math.max(yw, width(FONT, tickLabel(v))); });
+    var l = Math.max(36, Math.ceil(yw) + 12);
+    var title = "t (s)", tw = width(FONT, title), xw = 0;
+    ticks(0, T, 10).forEach(function (v) { xw = Math.max(xw, width(FONT, tickLabel(v))); });
+    var r = Math.ceil(xw / 2 + 10 + tw + 4);
+    var P = { x0: l, y0: top, x1: Math.max(l + 10, w - r), y1: top + plotH };
+    var X = function (t) { return P.x0 + (T > 0 ? t / T : 0) * (P.x1 - P.x0); };
+    var Y = function (v) { return P.y0 + (1 - (v - yr[0]) / (yr[1] - yr[0])) * (P.y1 - P.y0); };
+    var xt = fittedTicks(0, T, 10, P.x1 - P.x0, function (s) { return width(FONT, s); }, 10);
+    var base = P.y1 + 16;
+    var labels = keyBoxes.slice();
+    labels.push(textBox(FONT, title, w - 4, base, "right", "title"));
+    xt.forEach(function (v) { labels.push(textBox(FONT, tickLabel(v), X(v), base, "center", "x")); });
+    yt.forEach(function (v) { labels.push(textBox(FONT, tickLabel(v), P.x0 - 6, Y(v) + 4, "right", "y")); });
+    return {
+      w: w, h: h, plot: P, xTicks: xt, yTicks: yt, yRange: yr, T: T,
+      labels: keepApart(labels, { x0: 0, y0: 0, x1: w, y1: h }, 2)
+    };
+  }
 
   // ------------------------------------------------------------------ runs
   function runsPage(data) {
@@ -99,8 +211,15 @@
         r.elbow.push([ex, ey]);
         r.tip.push([ex + l2 * Math.cos(q1 + q2), ey + l2 * Math.sin(q1 + q2)]);
       }
+      r.parameters = r.parameters || [];
     });
     var state = { t: 0, playing: false, speed: 1, last: null, zoom: "path" };
+    var many = runs.length > 1;
+    // A run's name where room is short (canvas keys and readouts); the DOM shows it whole.
+    function short(s) { return s.length > 24 ? s.slice(0, 23) + "…" : s; }
+    // Run folders name no joints (summary.json and scenario.toml carry none, whatever the
+    // arm): the joints are run.csv's q1 and q2.
+    var JOINTS = ["q1", "q2"];
 
     // Legend with show/hide.
     var legend = document.getElementById("legend");
@@ -138,19 +257,69 @@
       el("div", { className: "card" }, [el("h2", {}, [el("span", { text: "camera image (px, v downwards): y, y_d, path so far, frames" }), zoomBtn]), img, imgRead])
     ]));
     var plotDefs = [
-      { id: "plot-error", title: "tracking error Δy (px): axis 1 solid, axis 2 dashed", series: function (r) { return [[r.s.e1, []], [r.s.e2, [6, 4]]]; }, hlines: function () { return []; } },
-      { id: "plot-voltage", title: "voltage V (V): joint 2 solid, joint 3 dashed; ±V_max grey", series: function (r) { return [[r.s.u1, []], [r.s.u2, [6, 4]]]; }, hlines: function () { var h = []; runs.forEach(function (r) { if (isFinite(r.meta.v_max)) { h.push(r.meta.v_max, -r.meta.v_max); } }); return h; } },
-      { id: "plot-theta", title: "parameter estimates θ̂ (solid) and true θ (dotted), one colour per parameter", theta: true }
+      { id: "plot-error", title: "tracking error Δy (px): Δy1 solid, Δy2 dashed; one colour per run", names: ["Δy1", "Δy2"], unit: "px", series: function (r) { return [[r.s.e1, []], [r.s.e2, [6, 4]]]; }, hlines: function () { return []; } },
+      { id: "plot-voltage", title: "voltage V (V) per joint: " + JOINTS[0] + " solid, " + JOINTS[1] + " dashed; one colour per run; ±V_max grey", names: ["V(" + JOINTS[0] + ")", "V(" + JOINTS[1] + ")"], unit: "V", series: function (r) { return [[r.s.u1, []], [r.s.u2, [6, 4]]]; }, hlines: function () { var h = []; runs.forEach(function (r) { if (isFinite(r.meta.v_max)) { h.push(r.meta.v_max, -r.meta.v_max); } }); return h; } },
+      { id: "plot-theta", title: "parameter estimates θ̂ and true θ: one colour per parameter, one line style per run (key above the plot)", theta: true }
     ];
     var plotsBox = el("div", { className: "plots" });
     plotDefs.forEach(function (p) {
-      p.canvas = el("canvas", { id: p.id, className: "plot" });
-      plotsBox.appendChild(el("div", { className: "card" }, [el("h2", {}, [el("span", { text: p.title })]), p.canvas]));
+      p.canvas = el("canvas", { id: p.id, className: "plot" + (p.theta ? " theta" : "") });
+      p.readout = el("div", { id: p.id + "-readout", className: "readout" });
+      plotsBox.appendChild(el("div", { className: "card" }, [el("h2", {}, [el("span", { text: p.title })]), p.canvas, p.readout]));
     });
     app.appendChild(plotsBox);
-    app.appendChild(el("p", { className: "note", text: "Series decimated for display (run.csv keeps every step). Keys: space play/pause, ←/→ step 0.1 s. Click or drag a plot to seek." }));
 
     var THETA_COLORS = ["#332288", "#cc6677", "#117733", "#88ccee", "#ddcc77", "#882255", "#44aa99", "#999933", "#aa4499", "#000000", "#e66101", "#5a5a5a"];
+    // θ̂ of run k is drawn with RUN_DASHES[k]; the true θ dotted.
+    var RUN_DASHES = [[], [8, 4], [12, 3, 3, 3], [4, 2]];
+    var TRUTH_DASH = [1, 3];
+    function runDash(k) { return RUN_DASHES[k % RUN_DASHES.length]; }
+    function hat(name) { return name ? name.charAt(0) + "\u0302" + name.slice(1) : name; }
+    var nTheta = 0;
+    runs.forEach(function (r) { nTheta = Math.max(nTheta, r.th.length); });
+    // Parameter j as the runs name it (summary.json's `parameters`; θ̂1… without it).
+    function paramInfo(j) {
+      var names = [], unit = "", what = "";
+      runs.forEach(function (r) {
+        if (j >= r.th.length) return;
+        var p = r.parameters[j] || {};
+        var n = p.name || "θ" + (j + 1);
+        if (names.indexOf(n) < 0) names.push(n);
+        if (!unit && p.unit) unit = p.unit;
+        if (!what && p.what) what = p.what;
+      });
+      return { names: names, key: names.map(hat).join(" / "), unit: unit, what: what };
+    }
+    var PARAMS = [];
+    for (var j = 0; j < nTheta; j++) PARAMS.push(paramInfo(j));
+
+    // θ̂ at the cursor: what each parameter is (summary.json) and each run's value.
+    var thetaRows = [];
+    (function thetaTable() {
+      var p = plotDefs[2];
+      var head = [el("th", { text: "" }), el("th", { text: "parameter" }), el("th", { text: "unit" }), el("th", { text: "what" })];
+      runs.forEach(function (r) {
+        head.push(el("th", { className: "num", text: (many ? short(r.label) + " " : "") + "θ̂(t)" }));
+        head.push(el("th", { className: "num", text: (many ? short(r.label) + " " : "") + "θ" }));
+      });
+      var body = PARAMS.map(function (info, j) {
+        var cells = [
+          el("td", {}, [el("span", { className: "swatch", style: "background:" + THETA_COLORS[j % THETA_COLORS.length] })]),
+          el("td", { text: info.names.join(" / ") }), el("td", { text: info.unit }), el("td", { text: info.what })
+        ];
+        var vals = runs.map(function (r) {
+          var est = el("td", { className: "num" }), tru = el("td", { className: "num", text: fmtSig(r.true_theta[j]) });
+          cells.push(est, tru);
+          return est;
+        });
+        thetaRows.push(vals);
+        return el("tr", {}, cells);
+      });
+      var table = el("table", { className: "theta-table" }, [el("thead", {}, [el("tr", {}, head)]), el("tbody", {}, body)]);
+      p.readout.appendChild(el("details", { open: "" }, [el("summary", { text: "θ̂ at the cursor and what each parameter is (summary.json's parameters)" }), table]));
+    })();
+
+    app.appendChild(el("p", { className: "note", text: "Series decimated for display (run.csv keeps every step). Keys: space play/pause, ←/→ step 0.1 s. Click or drag a plot to seek." }));
 
     // World bounds of the arm view: base, every arm pose, field of view, target.
     function fov(r) {
@@ -188,8 +357,8 @@
       ctx.strokeStyle = "#eeeeee"; ctx.lineWidth = 1;
       for (var gx = Math.ceil(WB[0] * 10) / 10; gx <= WB[2]; gx += 0.1) { ctx.beginPath(); ctx.moveTo(M.x(gx), 0); ctx.lineTo(M.x(gx), h); ctx.stroke(); }
       for (var gy = Math.ceil(WB[1] * 10) / 10; gy <= WB[3]; gy += 0.1) { ctx.beginPath(); ctx.moveTo(0, M.y(gy)); ctx.lineTo(w, M.y(gy)); ctx.stroke(); }
-      ctx.fillStyle = "#6b6b70"; ctx.font = "11px sans-serif";
-      ctx.fillText("grid 0.1 m · gravity ↓", 6, h - 6);
+      var note = textBox(FONT, "grid 0.1 m · gravity ↓", 6, h - 6, "left", "note");
+      LAYOUT.arm = { w: w, h: h, labels: [note] };
       var info = [];
       runs.forEach(function (r, k) {
         if (!r.visible) return;
@@ -236,8 +405,9 @@
           arm.dataset.tipX = P2[0].toFixed(2); arm.dataset.tipY = P2[1].toFixed(2);
           arm.dataset.q1 = q1.toFixed(6); arm.dataset.q2 = q2.toFixed(6);
         }
-        info.push(r.label + ": q1 = " + fmt(q1, 4) + " rad, q2 = " + fmt(q2, 4) + " rad");
+        info.push(r.label + ": " + JOINTS[0] + " = " + fmt(q1, 4) + " rad, " + JOINTS[1] + " = " + fmt(q2, 4) + " rad");
       });
+      drawText(ctx, note, "#6b6b70");
       armRead.textContent = info.join(" · ");
     }
 
@@ -261,29 +431,65 @@
     }
     var IB = imageBounds();
 
-    function imageMap(w, h) {
-      var s = Math.min(w / (IB[2] - IB[0]), h / (IB[3] - IB[1]));
-      var ox = (w - s * (IB[2] - IB[0])) / 2, oy = (h - s * (IB[3] - IB[1])) / 2;
-      return { s: s, x: function (u) { return ox + (u - IB[0]) * s; }, y: function (v) { return oy + (v - IB[1]) * s; } };
+    // The image bounds IB fitted into the area A (aspect kept), both ways.
+    function imageMap(A) {
+      var aw = A.x1 - A.x0, ah = A.y1 - A.y0;
+      var s = Math.min(aw / (IB[2] - IB[0]), ah / (IB[3] - IB[1]));
+      var ox = A.x0 + (aw - s * (IB[2] - IB[0])) / 2, oy = A.y0 + (ah - s * (IB[3] - IB[1])) / 2;
+      return {
+        s: s,
+        x: function (u) { return ox + (u - IB[0]) * s; }, y: function (v) { return oy + (v - IB[1]) * s; },
+        u: function (x) { return IB[0] + (x - ox) / s; }, v: function (y) { return IB[1] + (y - oy) / s; }
+      };
+    }
+    var IMAGE_KEY = ["● target now", "◯ yellow: last frame", "+ y_d", "◯ white: y_f", "· frames"];
+    // The image panel: the key rows on top, the image area, u labels below it and v labels
+    // left of it (outside the area: what is drawn in the image is clipped to it, so no
+    // marker covers a label), ticks over the whole range the area shows.
+    function layoutImage(w, h) {
+      var key = wrapKey(IMAGE_KEY.map(function (s) { return { text: s, font: FONT, color: "#d0d0d8" }; }), w, 14, 15, 14);
+      var top = Math.ceil(key.bottom) + 12, bottom = 20, right = 8, left = 34;
+      var lineH = measure(FONT, "0").asc + measure(FONT, "0").desc;
+      var A, M, tv, ur, vr;
+      for (var pass = 0; pass < 3; pass++) {
+        A = { x0: left, y0: top, x1: Math.max(left + 10, w - right), y1: Math.max(top + 10, h - bottom) };
+        M = imageMap(A);
+        ur = [M.u(A.x0), M.u(A.x1)]; vr = [M.v(A.y0), M.v(A.y1)];
+        tv = fittedTicks(vr[0], vr[1], 8, A.y1 - A.y0, function () { return lineH; }, 6);
+        var need = 0;
+        tv.forEach(function (v) { need = Math.max(need, width(FONT, tickLabel(v))); });
+        need = Math.max(24, Math.ceil(need) + 10);
+        if (need === left) break;
+        left = need;
+      }
+      var tu = fittedTicks(ur[0], ur[1], 8, A.x1 - A.x0, function (s) { return width(FONT, s); }, 12);
+      var labels = key.boxes.slice();
+      tu.forEach(function (u) { labels.push(textBox(FONT, tickLabel(u), M.x(u), h - 6, "center", "u")); });
+      tv.forEach(function (v) { labels.push(textBox(FONT, tickLabel(v), A.x0 - 5, M.y(v) + 4, "right", "v")); });
+      return {
+        w: w, h: h, plot: A, map: M, uRange: ur, vRange: vr, uTicks: tu, vTicks: tv,
+        labels: keepApart(labels, { x0: 0, y0: 0, x1: w, y1: h }, 2)
+      };
     }
 
     function drawImage() {
-      var f = fit(img), ctx = f.ctx, w = f.w, h = f.h, M = imageMap(w, h);
+      var f = fit(img), ctx = f.ctx, w = f.w, h = f.h;
+      var L = layoutImage(w, h), M = L.map, A = L.plot;
       state.imgMap = M;
+      LAYOUT.image = { w: w, h: h, plot: A, uRange: L.uRange, vRange: L.vRange, uTicks: L.uTicks, vTicks: L.vTicks, labels: L.labels };
       ctx.fillStyle = "#202024"; ctx.fillRect(0, 0, w, h);
-      // Sensor area brighter; pixel grid ticks.
+      ctx.save();
+      ctx.beginPath(); ctx.rect(A.x0, A.y0, A.x1 - A.x0, A.y1 - A.y0); ctx.clip();
+      ctx.fillStyle = "#18181b"; ctx.fillRect(A.x0, A.y0, A.x1 - A.x0, A.y1 - A.y0);
+      // Sensor area brighter; pixel grid over the whole area.
       var r0 = runs[0].meta;
       ctx.fillStyle = "#2c2c32";
       ctx.fillRect(M.x(0), M.y(0), r0.res[0] * M.s, r0.res[1] * M.s);
       ctx.strokeStyle = "#8a8a95"; ctx.lineWidth = 1;
       ctx.strokeRect(M.x(0), M.y(0), r0.res[0] * M.s, r0.res[1] * M.s);
       ctx.strokeStyle = "rgba(255,255,255,0.07)";
-      var tu = ticks(IB[0], IB[2], 8), tv = ticks(IB[1], IB[3], 8);
-      tu.forEach(function (u) { ctx.beginPath(); ctx.moveTo(M.x(u), 0); ctx.lineTo(M.x(u), h); ctx.stroke(); });
-      tv.forEach(function (v) { ctx.beginPath(); ctx.moveTo(0, M.y(v)); ctx.lineTo(w, M.y(v)); ctx.stroke(); });
-      ctx.fillStyle = "#b0b0ba"; ctx.font = "11px sans-serif";
-      tu.forEach(function (u) { ctx.fillText(tickLabel(u), M.x(u) + 2, h - 4); });
-      tv.forEach(function (v) { ctx.fillText(tickLabel(v), 3, M.y(v) - 2); });
+      L.uTicks.forEach(function (u) { ctx.beginPath(); ctx.moveTo(M.x(u), A.y0); ctx.lineTo(M.x(u), A.y1); ctx.stroke(); });
+      L.vTicks.forEach(function (v) { ctx.beginPath(); ctx.moveTo(A.x0, M.y(v)); ctx.lineTo(A.x1, M.y(v)); ctx.stroke(); });
       cross(ctx, M.x(r0.pp[0]), M.y(r0.pp[1]), 6, "#777");
       var info = [];
       runs.forEach(function (r, k) {
@@ -327,13 +533,14 @@
         }
         info.push(r.label + ": y = (" + fmt(yt1, 2) + ", " + fmt(yt2, 2) + ") px, frame (" + fmt(y1, 2) + ", " + fmt(y2, 2) + "), y_d = (" + fmt(yd1, 2) + ", " + fmt(yd2, 2) + ")");
       });
-      ctx.fillStyle = "#d0d0d8"; ctx.font = "11px sans-serif";
-      ctx.fillText("● target now   ◯ yellow: last frame   + y_d   ◯ white: y_f   · frames", 8, 14);
+      ctx.restore();
+      ctx.strokeStyle = "#55555e"; ctx.lineWidth = 1;
+      ctx.strokeRect(A.x0 - 0.5, A.y0 - 0.5, A.x1 - A.x0 + 1, A.y1 - A.y0 + 1);
+      L.labels.forEach(function (b) { drawText(ctx, b, "#b0b0ba"); });
       imgRead.textContent = info.join(" · ");
     }
 
     // Time plots: static layer cached, cursor drawn on top.
-    var PAD = { l: 56, r: 12, t: 8, b: 22 };
     function plotRange(p) {
       var lo = Infinity, hi = -Infinity;
       function add(v) { if (v !== null && isFinite(v)) { if (v < lo) lo = v; if (v > hi) hi = v; } }
@@ -348,6 +555,18 @@
       var m = 0.06 * (hi - lo);
       return [lo - m, hi + m];
     }
+    // The θ̂ panel's key: a colour per parameter (named as summary.json names it, with a
+    // hat: the estimate), then the line style of each shown run and of the true θ.
+    function thetaKey() {
+      var items = PARAMS.map(function (info, j) {
+        return { kind: "param", param: j, text: info.key, font: KEY_FONT, color: THETA_COLORS[j % THETA_COLORS.length] };
+      });
+      runs.forEach(function (r, k) {
+        if (r.visible) items.push({ kind: "run", run: k, text: "θ̂ " + short(r.label), font: FONT, color: "#333", sample: 24, dash: runDash(k) });
+      });
+      items.push({ kind: "truth", text: "true θ", font: FONT, color: "#333", sample: 24, dash: TRUTH_DASH });
+      return items;
+    }
     function renderPlot(p) {
       var f = fit(p.canvas), w = f.w, h = f.h;
       var off = p.off || (p.off = document.createElement("canvas"));
@@ -355,15 +574,16 @@
       var ctx = off.getContext("2d"); ctx.setTransform(DPR, 0, 0, DPR, 0, 0);
       ctx.fillStyle = "#fff"; ctx.fillRect(0, 0, w, h);
       var yr = plotRange(p);
-      var X = function (t) { return PAD.l + (t / T) * (w - PAD.l - PAD.r); };
-      var Y = function (v) { return PAD.t + (1 - (v - yr[0]) / (yr[1] - yr[0])) * (h - PAD.t - PAD.b); };
-      p.X = X; p.w = w; p.h = h;
-      ctx.strokeStyle = "#ececec"; ctx.lineWidth = 1; ctx.fillStyle = "#555"; ctx.font = "11px sans-serif";
-      ticks(0, T, 10).forEach(function (t) { ctx.beginPath(); ctx.moveTo(X(t), PAD.t); ctx.lineTo(X(t), h - PAD.b); ctx.stroke(); ctx.fillText(tickLabel(t), X(t) - 4, h - 6); });
-      ticks(yr[0], yr[1], 5).forEach(function (v) { ctx.beginPath(); ctx.moveTo(PAD.l, Y(v)); ctx.lineTo(w - PAD.r, Y(v)); ctx.stroke(); var s = tickLabel(v); ctx.fillText(s, PAD.l - 6 - ctx.measureText(s).width, Y(v) + 4); });
-      ctx.fillText("t (s)", w - PAD.r - 24, h - 6);
-      ctx.strokeStyle = "#999"; ctx.strokeRect(PAD.l, PAD.t, w - PAD.l - PAD.r, h - PAD.t - PAD.b);
-      ctx.save(); ctx.beginPath(); ctx.rect(PAD.l, PAD.t, w - PAD.l - PAD.r, h - PAD.t - PAD.b); ctx.clip();
+      var L = layoutTimePlot(w, h, T, yr, p.theta ? thetaKey() : null), P = L.plot;
+      var X = function (t) { return P.x0 + (t / T) * (P.x1 - P.x0); };
+      var Y = function (v) { return P.y0 + (1 - (v - yr[0]) / (yr[1] - yr[0])) * (P.y1 - P.y0); };
+      p.X = X; p.w = w; p.h = h; p.L = L;
+      L.lines = [];
+      ctx.strokeStyle = "#ececec"; ctx.lineWidth = 1;
+      L.xTicks.forEach(function (t) { ctx.beginPath(); ctx.moveTo(X(t), P.y0); ctx.lineTo(X(t), P.y1); ctx.stroke(); });
+      L.yTicks.forEach(function (v) { ctx.beginPath(); ctx.moveTo(P.x0, Y(v)); ctx.lineTo(P.x1, Y(v)); ctx.stroke(); });
+      ctx.strokeStyle = "#999"; ctx.strokeRect(P.x0, P.y0, P.x1 - P.x0, P.y1 - P.y0);
+      ctx.save(); ctx.beginPath(); ctx.rect(P.x0, P.y0, P.x1 - P.x0, P.y1 - P.y0); ctx.clip();
       function line(t, c, color, dash, width) {
         ctx.strokeStyle = color; ctx.setLineDash(dash); ctx.lineWidth = width;
         ctx.beginPath();
@@ -378,25 +598,41 @@
         p.hlines().forEach(function (v) { line([0, T], [v, v], "#8a8a8a", [3, 4], 1); });
         runs.forEach(function (r) { if (r.visible) p.series(r).forEach(function (sd) { line(r.s.t, sd[0], r.color, sd[1], 1.3); }); });
       } else {
-        var dashes = [[], [7, 4], [2, 3]];
         runs.forEach(function (r, k) {
           if (!r.visible) return;
-          r.th.forEach(function (c, j) { line(r.s.t, c, THETA_COLORS[j % THETA_COLORS.length], dashes[k % 3], 1.5); });
-        });
-        var r0 = runs[0];
-        r0.true_theta.forEach(function (v, j) { line([0, T], [v, v], THETA_COLORS[j % THETA_COLORS.length], [1, 3], 1); });
-        ctx.restore(); ctx.save();
-        // Parameter key.
-        var x = PAD.l + 8;
-        ctx.font = "11px sans-serif";
-        r0.th.forEach(function (c, j) {
-          ctx.fillStyle = THETA_COLORS[j % THETA_COLORS.length];
-          var s = "θ" + (j + 1);
-          ctx.fillText(s, x, PAD.t + 12); x += ctx.measureText(s).width + 8;
+          r.th.forEach(function (c, j) {
+            line(r.s.t, c, THETA_COLORS[j % THETA_COLORS.length], runDash(k), 1.5);
+            L.lines.push({ run: k, param: j, what: "estimate", dash: runDash(k) });
+          });
+          r.true_theta.forEach(function (v, j) {
+            line([0, T], [v, v], THETA_COLORS[j % THETA_COLORS.length], TRUTH_DASH, 1);
+            L.lines.push({ run: k, param: j, what: "truth", dash: TRUTH_DASH });
+          });
         });
       }
       ctx.restore();
+      L.labels.forEach(function (b) {
+        if (b.sample) {
+          ctx.strokeStyle = "#333"; ctx.lineWidth = b.item.kind === "truth" ? 1.2 : 1.5; ctx.setLineDash(b.item.dash);
+          ctx.beginPath(); ctx.moveTo(b.sample.x0, b.sample.y); ctx.lineTo(b.sample.x1, b.sample.y); ctx.stroke(); ctx.setLineDash([]);
+        }
+        drawText(ctx, b, "#555");
+      });
+      LAYOUT[p.id] = {
+        w: w, h: h, plot: P, xTicks: L.xTicks, yTicks: L.yTicks, lines: L.lines,
+        labels: L.labels.map(function (b) {
+          return { kind: b.kind, text: b.text, x0: b.x0, y0: b.y0, x1: b.x1, y1: b.y1, color: b.color || null, dash: b.item && b.item.dash ? b.item.dash : null, run: b.item && b.item.run !== undefined ? b.item.run : null, param: b.item && b.item.param !== undefined ? b.item.param : null };
+        }),
+        cursor: []
+      };
       p.canvas.dataset.lines = String(runs.filter(function (r) { return r.visible; }).length);
+    }
+    function fmtSig(v) {
+      if (v === null || v === undefined || !isFinite(v)) return "—";
+      if (v === 0) return "0";
+      var a = Math.abs(v);
+      if (a >= 1e6 || a < 1e-4) return v.toExponential(3);
+      return String(parseFloat(v.toPrecision(4)));
     }
     function drawPlot(p) {
       var f = fit(p.canvas), ctx = f.ctx;
@@ -404,23 +640,55 @@
       ctx.setTransform(1, 0, 0, 1, 0, 0);
       ctx.drawImage(p.off, 0, 0);
       ctx.setTransform(DPR, 0, 0, DPR, 0, 0);
-      var x = p.X(state.t);
+      var P = p.L.plot, x = p.X(state.t);
       ctx.strokeStyle = "#e0245e"; ctx.lineWidth = 1.5;
-      ctx.beginPath(); ctx.moveTo(x, PAD.t); ctx.lineTo(x, p.h - PAD.b); ctx.stroke();
+      ctx.beginPath(); ctx.moveTo(x, P.y0); ctx.lineTo(x, P.y1); ctx.stroke();
       p.canvas.dataset.cursorX = x.toFixed(2);
-      // Values at the cursor, first run.
-      var r = runs[0];
-      if (!p.theta && r.visible) {
-        var vals = p.series(r).map(function (sd) { return fmt(sample(r.s.t, sd[0], state.t), 3); });
-        ctx.fillStyle = "#333"; ctx.font = "11px sans-serif";
-        ctx.fillText(vals.join(" / "), Math.min(x + 6, p.w - PAD.r - 110), PAD.t + 24);
+      var shown = runs.filter(function (r) { return r.visible; });
+      if (p.theta) {
+        // The table under the plot: θ̂ of every run at the cursor.
+        runs.forEach(function (r, k) {
+          thetaRows.forEach(function (cells, j) {
+            var c = r.th[j];
+            cells[k].textContent = c ? fmtSig(sample(r.s.t, c, state.t)) : "—";
+          });
+        });
+        return;
       }
+      // Values at the cursor, one line per run shown, named when the page has several.
+      var lines = shown.map(function (r) {
+        var vals = p.series(r).map(function (sd) { return sample(r.s.t, sd[0], state.t); });
+        return { r: r, vals: vals, text: (many ? short(r.label) + ": " : "") + vals.map(function (v) { return fmt(v, 3); }).join(" / ") };
+      });
+      var wmax = 0;
+      lines.forEach(function (l) { wmax = Math.max(wmax, width(FONT, l.text)); });
+      var x0 = x + 6;
+      if (x0 + wmax > P.x1 - 4) x0 = x - 6 - wmax;
+      x0 = Math.max(P.x0 + 4, x0);
+      var boxes = lines.map(function (l, i) {
+        var b = textBox(FONT, l.text, x0, P.y0 + 14 + 14 * i, "left", "cursor");
+        b.color = l.r.color;
+        return b;
+      });
+      boxes.forEach(function (b) {
+        ctx.fillStyle = "rgba(255,255,255,0.85)"; ctx.fillRect(b.x0 - 2, b.y0, b.x1 - b.x0 + 4, b.y1 - b.y0);
+        drawText(ctx, b, "#333");
+      });
+      LAYOUT[p.id].cursor = boxes.map(function (b) { return { text: b.text, x0: b.x0, y0: b.y0, x1: b.x1, y1: b.y1 }; });
+      // The same in the readout under the plot, with the series' names and unit.
+      p.readout.textContent = "";
+      lines.forEach(function (l, i) {
+        if (i) p.readout.appendChild(document.createTextNode(" · "));
+        p.readout.appendChild(el("span", { className: "swatch", style: "background:" + l.r.color }));
+        p.readout.appendChild(document.createTextNode(" " + l.r.label + ": " + l.vals.map(function (v, j) { return p.names[j] + " = " + fmt(v, 3) + " " + p.unit; }).join(", ")));
+      });
+      if (!lines.length) p.readout.textContent = "no run shown";
     }
     function redrawStatic() { plotDefs.forEach(function (p) { p.off = null; }); }
     function seekFromPlot(p, ev) {
       var rect = p.canvas.getBoundingClientRect();
-      var x = ev.clientX - rect.left;
-      seek(((x - PAD.l) / (rect.width - PAD.l - PAD.r)) * T);
+      var x = ev.clientX - rect.left, P = p.L.plot;
+      seek(((x - P.x0) / (P.x1 - P.x0)) * T);
     }
     plotDefs.forEach(function (p) {
       var down = false;
@@ -504,6 +772,13 @@
       // Where a point of the plane (m) / of the image (px) is drawn, in CSS px of the canvas.
       armToCanvas: function (x, y) { var M = state.armMap; return [M.x(x), M.y(y)]; },
       imageToCanvas: function (u, v) { var M = state.imgMap; return [M.x(u), M.y(v)]; },
+      // What a canvas has drawn where: its plot area, ticks and every label's box (CSS px).
+      layout: function (id) { return JSON.parse(JSON.stringify(LAYOUT[id] || null)); },
+      // The time-plot layout for any size (pure; what renderPlot draws).
+      layoutTimePlot: function (w, h, t, yr, withKey) {
+        var L = layoutTimePlot(w, h, t, yr, withKey ? thetaKey() : null);
+        return JSON.parse(JSON.stringify({ plot: L.plot, xTicks: L.xTicks, yTicks: L.yTicks, labels: L.labels.map(function (b) { return { kind: b.kind, text: b.text, x0: b.x0, y0: b.y0, x1: b.x1, y1: b.y1 }; }) }));
+      },
       state: function () {
         return {
           t: state.t, playing: state.playing, speed: state.speed,
@@ -513,7 +788,9 @@
               label: r.label, q1: sample(s.t, s.q1, t), q2: sample(s.t, s.q2, t),
               y1: sample(s.t, s.y1, t, true), y2: sample(s.t, s.y2, t, true),
               yt1: sample(s.t, s.yt1, t), yt2: sample(s.t, s.yt2, t),
-              yd1: sample(s.t, s.yd1, t), yd2: sample(s.t, s.yd2, t)
+              yd1: sample(s.t, s.yd1, t), yd2: sample(s.t, s.yd2, t),
+              e1: sample(s.t, s.e1, t), e2: sample(s.t, s.e2, t),
+              u1: sample(s.t, s.u1, t), u2: sample(s.t, s.u2, t)
             };
           })
         };
@@ -523,6 +800,7 @@
     document.body.dataset.drawMs = (performance.now() - T0).toFixed(1);
     document.body.dataset.ready = "true";
   }
+
 
   // ------------------------------------------------------------------ sweep
   function sweepPage(data) {
@@ -669,4 +947,6 @@
     draw();
     document.body.dataset.ready = "true";
   }
+
+  if (data.kind === "sweep") sweepPage(data); else runsPage(data);
 })();
