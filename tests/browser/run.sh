@@ -48,13 +48,16 @@ trap cleanup EXIT
 echo "[$SUITE] building the CLI"
 timeout 1800 cargo build --release --quiet -p amca-cli
 AMCA="$(bash tests/target-dir.sh)/release/amca"
-echo "[$SUITE] running scenarios/paper.toml, scenarios/ideal-camera.toml and sweeps/calibration.toml"
+echo "[$SUITE] running scenarios/paper.toml (also with a 0.01 px tolerance), scenarios/ideal-camera.toml and sweeps/calibration.toml"
 timeout 300 "$AMCA" run scenarios/paper.toml --out "$WORK/paper" >/dev/null
 timeout 300 "$AMCA" run scenarios/ideal-camera.toml --out "$WORK/ideal" >/dev/null
 timeout 300 "$AMCA" sweep sweeps/calibration.toml --out "$WORK/sweep" >/dev/null
+# The paper run held to a 0.01 px tolerance: its verdict fails (reached).
+timeout 300 "$AMCA" run scenarios/paper.toml --set verdict.tolerance=0.01 --out "$WORK/tight" >/dev/null
 timeout 120 "$AMCA" view "$WORK/paper" --out "$WORK/paper.html"
 timeout 120 "$AMCA" view "$WORK/paper" "$WORK/ideal" --out "$WORK/two.html"
 timeout 120 "$AMCA" view "$WORK/sweep" --out "$WORK/sweep.html"
+timeout 120 "$AMCA" view "$WORK/paper" "$WORK/tight" --out "$WORK/verdict.html"
 # Hostile names (issue #23's viewer findings): a placeholder plus markup, and a comment
 # opener before a script tag, as run folder names; the page must treat them as text.
 HOSTILE_A="$WORK/{{DATA}}<img src=x onerror=window.__pwned=1>"
@@ -70,6 +73,8 @@ export AMCA_TWO_PAGE="$WORK/two.html"
 export AMCA_SWEEP_PAGE="$WORK/sweep.html"
 export AMCA_SWEEP_CSV="$WORK/sweep/runs.csv"
 export AMCA_HOSTILE_PAGE="$WORK/hostile.html"
+export AMCA_VERDICT_PAGE="$WORK/verdict.html"
+export AMCA_TIGHT_DIR="$WORK/tight"
 export AMCA_SHOTS="$ROOT/target/browser"
 export AMCA_CHROMIUM=/usr/bin/chromium
 

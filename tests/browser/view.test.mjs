@@ -5,6 +5,8 @@
 //   AMCA_SWEEP_PAGE, AMCA_SWEEP_CSV  the calibration sweep's page and its runs.csv
 //   AMCA_HOSTILE_PAGE            two runs in folders named "{{DATA}}<img src=x onerror=…>"
 //                                and "<!--<script>"
+//   AMCA_VERDICT_PAGE, AMCA_TIGHT_DIR  the paper run and the same held to a 0.01 px
+//                                tolerance (its verdict fails), and the latter's folder
 //   AMCA_SHOTS                   where screenshots go (target/browser)
 //   AMCA_CHROMIUM                the browser (/usr/bin/chromium)
 import { test, before, after } from "node:test";
@@ -27,6 +29,8 @@ const SWEEP_PAGE = env("AMCA_SWEEP_PAGE");
 const SWEEP_CSV = env("AMCA_SWEEP_CSV");
 const SHOTS = env("AMCA_SHOTS");
 const HOSTILE_PAGE = env("AMCA_HOSTILE_PAGE");
+const VERDICT_PAGE = env("AMCA_VERDICT_PAGE");
+const TIGHT_DIR = env("AMCA_TIGHT_DIR");
 const PAPER_DIR = path.dirname(RUN_CSV);
 const STEP = 30_000; // ms, the limit of every single browser step
 
@@ -512,7 +516,7 @@ test("the image panel's ticks span its whole axes and no marker sits on a tick l
 });
 
 test("joints are named generically (q1, q2), not as the paper's arm (joint 2, joint 3)", async () => {
-  for (const file of [PAGE, TWO_PAGE]) {
+  for (const file of [PAGE, TWO_PAGE, VERDICT_PAGE]) {
     const { page, errors } = await open(file);
     const text = await page.evaluate(() => document.body.innerText);
     assert.ok(!/joint [23]\b|joints 2/i.test(text), `${path.basename(file)}: ${text.match(/.{0,40}joint.{0,40}/i)}`);
@@ -525,5 +529,40 @@ test("joints are named generically (q1, q2), not as the paper's arm (joint 2, jo
   }
 });
 
+test("each run's verdict is shown as summary.json has it: badge, every check, the sentences", async () => {
+  const sums = [summaryOf(PAPER_DIR), summaryOf(TIGHT_DIR)];
+  assert.equal(sums[0].verdict.pass, true);
+  assert.equal(sums[1].verdict.pass, false);
+  assert.ok(sums[1].verdict.failed.includes("reached"), JSON.stringify(sums[1].verdict.failed));
+  const { page, errors } = await open(VERDICT_PAGE);
+  for (const [k, s] of sums.entries()) {
+    const v = s.verdict;
+    const block = page.locator(`#verdict .verdict-run[data-run="${k}"]`);
+    assert.equal(await block.getAttribute("data-pass"), String(v.pass));
+    const badge = await block.locator(".badge").textContent();
+    assert.equal(badge, v.pass ? "verdict: pass" : `verdict: FAIL (${v.failed.join(", ")})`);
+    const rows = await block.locator("tbody tr").evaluateAll((trs) => trs.map((tr) => ({
+      criterion: tr.dataset.criterion, holds: tr.classList.contains("holds"), cells: Array.from(tr.cells, (c) => c.textContent),
+    })));
+    assert.deepEqual(rows.map((r) => r.criterion), v.checks.map((c) => c.criterion));
+    assert.deepEqual(rows.map((r) => r.holds), v.checks.map((c) => c.holds));
+    rows.forEach((r, i) => {
+      const m = Number(r.cells[2].split(" ")[0]), want = v.checks[i].measured;
+      assert.ok(Math.abs(m - want) <= 1e-3 * Math.max(1, Math.abs(want)), `${r.criterion}: shown ${r.cells[2]}, summary.json ${want}`);
+    });
+    // settled, timing and finished are lower bounds; the rest upper bounds (sim's).
+    const bound = Object.fromEntries(rows.map((r) => [r.criterion, r.cells[3].slice(0, 1)]));
+    assert.equal(bound.reached, "≤");
+    assert.equal(bound.finished, "≥");
+    const warnings = await block.locator(".warnings li").allTextContents();
+    assert.deepEqual(warnings, v.warnings);
+    // The legend says it too.
+    const legend = await page.locator("#legend label").nth(k).locator(".badge").textContent();
+    assert.equal(legend, badge);
+  }
+  await page.locator("#verdict").screenshot({ path: path.join(SHOTS, "verdict.png") });
+  assert.deepEqual(errors, []);
+  await page.close();
+});
 
 

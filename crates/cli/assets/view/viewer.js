@@ -221,16 +221,20 @@
     // arm): the joints are run.csv's q1 and q2.
     var JOINTS = ["q1", "q2"];
 
-    // Legend with show/hide.
+    // Legend with show/hide, and each run's verdict as summary.json has it.
     var legend = document.getElementById("legend");
+    function verdictText(v) {
+      if (!v) return "no verdict";
+      return v.pass ? "verdict: pass" : "verdict: FAIL (" + v.failed.join(", ") + ")";
+    }
     runs.forEach(function (r, k) {
       var cb = el("input", { type: "checkbox", "data-run": String(k) });
       cb.checked = true;
       cb.addEventListener("change", function () { r.visible = cb.checked; redrawStatic(); draw(); });
-      var verdict = r.verdict ? (r.verdict.pass ? " · verdict pass" : " · verdict FAIL: " + r.verdict.failed.join(", ")) : "";
-      var text = r.label + (r.status && r.status !== "ok" ? " (" + r.status + ")" : "") + verdict +
+      var text = r.label + (r.status && r.status !== "ok" ? " (" + r.status + ")" : "") +
         (r.meta.from_file ? "" : " · default scenario");
-      var label = el("label", {}, [cb, el("span", { className: "swatch", style: "background:" + r.color }), el("span", { text: text })]);
+      var badge = el("span", { className: "badge " + (r.verdict ? (r.verdict.pass ? "pass" : "fail") : "none"), text: verdictText(r.verdict) });
+      var label = el("label", {}, [cb, el("span", { className: "swatch", style: "background:" + r.color }), el("span", { text: text }), badge]);
       if (r.verdict && r.verdict.warnings.length) { label.title = r.verdict.warnings.join("\n"); }
       legend.appendChild(label);
     });
@@ -319,6 +323,42 @@
       p.readout.appendChild(el("details", { open: "" }, [el("summary", { text: "θ̂ at the cursor and what each parameter is (summary.json's parameters)" }), table]));
     })();
 
+    // The verdict of each run, as summary.json has it (sim::Verdict: pass, every check
+    // with its measured value and threshold, the failed criteria's sentences).
+    var verdictCard = el("div", { id: "verdict", className: "card" }, [el("h2", {}, [el("span", { text: "task verdict (summary.json): every criterion judged, its measured value and threshold" })])]);
+    var verdictRuns = el("div", { className: "verdict-runs" });
+    runs.forEach(function (r, k) {
+      var v = r.verdict;
+      var head = el("div", { className: "verdict-head" }, [
+        el("span", { className: "swatch", style: "background:" + r.color }),
+        el("span", { className: "run-name", text: r.label }),
+        el("span", { className: "badge " + (v ? (v.pass ? "pass" : "fail") : "none"), text: verdictText(v) }),
+        el("span", { className: "note", text: "status " + (r.status || "—") + (r.failure ? ": " + r.failure : "") +
+          (v && v.settling_time !== null && v.settling_time !== undefined ? " · settling time " + fmtSig(v.settling_time) + " s" : "") })
+      ]);
+      var kids = [head];
+      if (v) {
+        var rows = v.checks.map(function (c) {
+          var unit = c.unit ? " " + c.unit : "";
+          return el("tr", { className: c.holds ? "holds" : "fails", "data-criterion": c.criterion }, [
+            el("td", { text: c.criterion }), el("td", { text: c.measures }),
+            el("td", { className: "num", text: fmtSig(c.measured) + unit }),
+            el("td", { className: "num", text: (c.at_least ? "≥ " : "≤ ") + fmtSig(c.threshold) + unit }),
+            el("td", { text: c.holds ? "✓ holds" : "✗ fails" })
+          ]);
+        });
+        kids.push(el("table", { className: "verdict-table" }, [
+          el("thead", {}, [el("tr", {}, ["criterion", "measures", "measured", "threshold", ""].map(function (s) { return el("th", { text: s }); }))]),
+          el("tbody", {}, rows)
+        ]));
+        if (v.warnings.length) kids.push(el("ul", { className: "warnings" }, v.warnings.map(function (w) { return el("li", { text: w }); })));
+      } else {
+        kids.push(el("p", { className: "note", text: "summary.json holds no verdict (written before verdicts, or of another layout)." }));
+      }
+      verdictRuns.appendChild(el("div", { className: "verdict-run", "data-run": String(k), "data-pass": v ? String(v.pass) : "none" }, kids));
+    });
+    verdictCard.appendChild(verdictRuns);
+    app.appendChild(verdictCard);
     app.appendChild(el("p", { className: "note", text: "Series decimated for display (run.csv keeps every step). Keys: space play/pause, ←/→ step 0.1 s. Click or drag a plot to seek." }));
 
     // World bounds of the arm view: base, every arm pose, field of view, target.
