@@ -565,4 +565,82 @@ test("each run's verdict is shown as summary.json has it: badge, every check, th
   await page.close();
 });
 
+// The bytes of a download started by clicking `selector`.
+async function download(page, selector) {
+  const [d] = await Promise.all([page.waitForEvent("download", { timeout: STEP }), page.click(selector)]);
+  const file = await d.path();
+  return { name: d.suggestedFilename(), bytes: fs.readFileSync(file) };
+}
+
+test("PNG and SVG export: the download happens, the PNG is a valid image of the view, the SVG a valid SVG", async () => {
+  for (const file of [TWO_PAGE, HOSTILE_PAGE]) {
+    const { page, errors, network } = await open(file);
+    await page.evaluate(() => window.viewer.seek(5));
+    const size = await page.evaluate(() => ({
+      w: Math.ceil(Math.max(document.documentElement.scrollWidth, document.body.scrollWidth)),
+      h: Math.ceil(Math.max(document.documentElement.scrollHeight, document.body.scrollHeight)),
+    }));
+    const png = await download(page, "#export-png");
+    assert.equal(png.name, "amca-view-t5.000.png");
+    const b = png.bytes;
+    assert.deepEqual([...b.subarray(0, 8)], [0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a], "PNG signature");
+    assert.equal(b.subarray(12, 16).toString("latin1"), "IHDR");
+    assert.equal(b.readUInt32BE(16), size.w);
+    assert.equal(b.readUInt32BE(20), size.h);
+    assert.equal(b.subarray(b.length - 8, b.length - 4).toString("latin1"), "IEND");
+    const svg = await download(page, "#export-svg");
+    assert.equal(svg.name, "amca-view-t5.000.svg");
+    const shot = path.join(SHOTS, `export-${path.basename(file, ".html")}`);
+    fs.writeFileSync(`${shot}.png`, png.bytes);
+    fs.writeFileSync(`${shot}.svg`, svg.bytes);
+    assert.deepEqual(network, []);
+    assert.deepEqual(errors, []);
+    await page.close();
+
+    // The browser decodes the PNG: its size, and drawn (not blank).
+    const viewer = await context.newPage();
+    await viewer.goto(pathToFileURL(`${shot}.png`).href);
+    const img = await viewer.evaluate(async () => {
+      const i = document.images[0];
+      await i.decode();
+      const c = document.createElement("canvas");
+      c.width = i.naturalWidth; c.height = i.naturalHeight;
+      const g = c.getContext("2d");
+      g.drawImage(i, 0, 0);
+      const d = g.getImageData(0, 0, c.width, c.height).data;
+      let ink = 0;
+      for (let k = 0; k < d.length; k += 4 * 13) if (d[k] < 200 || d[k + 1] < 200 || d[k + 2] < 200) ink++;
+      return { w: i.naturalWidth, h: i.naturalHeight, ink: ink / (d.length / (4 * 13)) };
+    });
+    assert.deepEqual([img.w, img.h], [size.w, size.h]);
+    assert.ok(img.ink > 0.05, `the PNG looks blank: ${img.ink}`);
+    // The SVG parses as SVG (an XML error would show as <parsererror>), holds each canvas
+    // as an embedded PNG and the run names as text, and runs no script.
+    await viewer.goto(pathToFileURL(`${shot}.svg`).href);
+    const doc = await viewer.evaluate(() => ({
+      root: document.documentElement.localName,
+      ns: document.documentElement.namespaceURI,
+      errors: document.getElementsByTagName("parsererror").length,
+      images: Array.from(document.getElementsByTagName("image"), (i) => i.getAttribute("href").slice(0, 22)),
+      scripts: document.getElementsByTagName("script").length,
+      text: Array.from(document.getElementsByTagName("text"), (t) => t.textContent).join("\n"),
+      pwned: window.__pwned,
+    }));
+    assert.equal(doc.root, "svg");
+    assert.equal(doc.ns, "http://www.w3.org/2000/svg");
+    assert.equal(doc.errors, 0);
+    assert.deepEqual(doc.images, Array(CANVASES.length).fill("data:image/png;base64,"));
+    assert.equal(doc.scripts, 0);
+    assert.equal(doc.pwned, undefined);
+    assert.ok(doc.text.includes("t = 5.000 s"), "the time is in the SVG");
+    if (file === HOSTILE_PAGE) {
+      assert.ok(doc.text.includes("<!--<script>"), "the hostile name is text in the SVG");
+      assert.ok(doc.text.includes("{{DATA}}<img src=x onerror=window.__pwned=1>"));
+    } else {
+      assert.ok(doc.text.includes("paper") && doc.text.includes("ideal"));
+    }
+    await viewer.screenshot({ path: `${shot}-svg.png` });
+    await viewer.close();
+  }
+});
 

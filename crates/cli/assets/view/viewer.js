@@ -1,7 +1,7 @@
 // The amca viewer: one page, no network. Data comes from <script id="amca-data">.
 // State for tests: document.body.dataset.{ready,t,q1,q2,y1,y2,yt1,yt2} (the first run),
 // data attributes on each canvas, and window.viewer.{seek,play,pause,state,layout,
-// layoutTimePlot}.
+// layoutTimePlot}. PNG / SVG buttons save the view.
 (function () {
   "use strict";
   var T0 = performance.now();
@@ -249,7 +249,10 @@
     });
     var scrub = el("input", { id: "scrub", type: "range", min: "0", max: String(T), step: "0.001", value: "0", "aria-label": "time" });
     var timeOut = el("span", { id: "time", className: "time" });
-    app.appendChild(el("div", { className: "controls" }, [play, speed, scrub, timeOut]));
+    var pngBtn = el("button", { id: "export-png", type: "button", text: "PNG", title: "save the view as it is now as a PNG image" });
+    var svgBtn = el("button", { id: "export-svg", type: "button", text: "SVG", title: "save the view as an SVG: text and boxes as SVG, each canvas embedded as a PNG image" });
+    var status = el("span", { id: "status", className: "status", "aria-live": "polite", "data-no-export": "" });
+    app.appendChild(el("div", { className: "controls" }, [play, speed, scrub, timeOut, pngBtn, svgBtn, status]));
 
     var arm = el("canvas", { id: "arm", className: "square" });
     var img = el("canvas", { id: "image", className: "square" });
@@ -359,7 +362,7 @@
     });
     verdictCard.appendChild(verdictRuns);
     app.appendChild(verdictCard);
-    app.appendChild(el("p", { className: "note", text: "Series decimated for display (run.csv keeps every step). Keys: space play/pause, ←/→ step 0.1 s. Click or drag a plot to seek." }));
+    app.appendChild(el("p", { className: "note", text: "Series decimated for display (run.csv keeps every step). Keys: space play/pause, ←/→ step 0.1 s. Click or drag a plot to seek. PNG: the view as drawn; SVG: the same with text and boxes as SVG and each canvas embedded as a PNG image." }));
 
     // World bounds of the arm view: base, every arm pose, field of view, target.
     function fov(r) {
@@ -804,6 +807,20 @@
       resizeTimer = setTimeout(function () { redrawStatic(); draw(); }, 100);
     });
 
+    // Export of the view as it is now.
+    function stamp() { return "amca-view-t" + state.t.toFixed(3); }
+    pngBtn.addEventListener("click", function () {
+      exportPng(function (blob) {
+        if (!blob) { status.textContent = "the PNG could not be made"; return; }
+        save(stamp() + ".png", blob);
+        status.textContent = "saved " + stamp() + ".png";
+      });
+    });
+    svgBtn.addEventListener("click", function () {
+      save(stamp() + ".svg", new Blob([exportSvg()], { type: "image/svg+xml" }));
+      status.textContent = "saved " + stamp() + ".svg";
+    });
+
     window.viewer = {
       seek: seek,
       play: playFn,
@@ -841,6 +858,143 @@
     document.body.dataset.ready = "true";
   }
 
+  // ------------------------------------------------------------------ export
+  // The view as the page shows it now, from the top of the page to the end of its last
+  // card, as a list of what to paint: boxes (backgrounds, borders), text (one item per
+  // line box, with its element's font and colour) and each canvas as an image. Controls
+  // (buttons, the slider, inputs) and messages are left out; the time shown is kept.
+  function exportScene() {
+    var sx = window.scrollX, sy = window.scrollY;
+    window.scrollTo(0, 0);
+    var root = document.documentElement, R = root.getBoundingClientRect();
+    var W = Math.ceil(Math.max(root.scrollWidth, document.body.scrollWidth));
+    var H = Math.ceil(Math.max(root.scrollHeight, document.body.scrollHeight));
+    var items = [];
+    var range = document.createRange();
+    function transparent(c) { return !c || c === "transparent" || /rgba\([^)]*,\s*0\)$/.test(c); }
+    function skip(e) { return /^(SCRIPT|STYLE|NOSCRIPT|BUTTON|SELECT|OPTION|INPUT|TEMPLATE|A)$/.test(e.tagName) || e.classList.contains("tip") || e.hasAttribute("data-no-export"); }
+    function text(node, cs) {
+      var s = node.data;
+      if (!/\S/.test(s)) return;
+      var font = [cs.fontStyle, cs.fontWeight, cs.fontSize, cs.fontFamily].join(" ");
+      var asc = measure(font, "x").asc;
+      var lines = [], line = null;
+      for (var i = 0; i < s.length; i++) {
+        range.setStart(node, i); range.setEnd(node, i + 1);
+        var rects = range.getClientRects();
+        if (!rects.length) continue;
+        var b = rects[0];
+        if (!line || Math.abs(b.top - line.top) > 1) {
+          // A line starts at its first visible character.
+          if (/\s/.test(s.charAt(i))) continue;
+          line = { top: b.top, left: b.left, text: "" }; lines.push(line);
+        }
+        line.text += s.charAt(i);
+      }
+      lines.forEach(function (l) {
+        var t = l.text.replace(/\s+/g, " ").trim();
+        if (t) items.push({ kind: "text", x: l.left - R.left, y: l.top - R.top + asc, text: t, font: font, style: cs, color: cs.color });
+      });
+    }
+    function walk(e) {
+      if (skip(e)) return;
+      var cs = getComputedStyle(e);
+      if (cs.display === "none" || cs.visibility === "hidden") return;
+      var r = e.getBoundingClientRect();
+      if (r.width > 0 && r.height > 0) {
+        var x = r.left - R.left, y = r.top - R.top, rad = parseFloat(cs.borderTopLeftRadius) || 0;
+        if (!transparent(cs.backgroundColor)) items.push({ kind: "rect", x: x, y: y, w: r.width, h: r.height, r: rad, fill: cs.backgroundColor });
+        var sides = ["Top", "Right", "Bottom", "Left"].map(function (k) {
+          var bw = parseFloat(cs["border" + k + "Width"]) || 0, col = cs["border" + k + "Color"];
+          return bw > 0 && cs["border" + k + "Style"] !== "none" && !transparent(col) ? { w: bw, c: col } : null;
+        });
+        if (sides.every(function (b) { return b && b.w === sides[0].w && b.c === sides[0].c; })) {
+          var bw = sides[0].w;
+          items.push({ kind: "rect", x: x + bw / 2, y: y + bw / 2, w: r.width - bw, h: r.height - bw, r: rad, stroke: sides[0].c, lw: bw });
+        } else {
+          if (sides[0]) items.push({ kind: "rect", x: x, y: y, w: r.width, h: sides[0].w, fill: sides[0].c });
+          if (sides[1]) items.push({ kind: "rect", x: x + r.width - sides[1].w, y: y, w: sides[1].w, h: r.height, fill: sides[1].c });
+          if (sides[2]) items.push({ kind: "rect", x: x, y: y + r.height - sides[2].w, w: r.width, h: sides[2].w, fill: sides[2].c });
+          if (sides[3]) items.push({ kind: "rect", x: x, y: y, w: sides[3].w, h: r.height, fill: sides[3].c });
+        }
+        if (e.tagName === "CANVAS") items.push({ kind: "image", x: x, y: y, w: r.width, h: r.height, canvas: e });
+      }
+      for (var c = e.firstChild; c; c = c.nextSibling) {
+        if (c.nodeType === 3) text(c, cs); else if (c.nodeType === 1) walk(c);
+      }
+    }
+    walk(document.body);
+    window.scrollTo(sx, sy);
+    return { w: W, h: H, items: items };
+  }
+  function exportPng(done) {
+    var sc = exportScene(), k = DPR;
+    var c = document.createElement("canvas");
+    c.width = Math.round(sc.w * k); c.height = Math.round(sc.h * k);
+    var ctx = c.getContext("2d");
+    ctx.setTransform(k, 0, 0, k, 0, 0);
+    ctx.fillStyle = "#fff"; ctx.fillRect(0, 0, sc.w, sc.h);
+    sc.items.forEach(function (it) {
+      if (it.kind === "rect") {
+        ctx.beginPath();
+        if (it.r && ctx.roundRect) ctx.roundRect(it.x, it.y, it.w, it.h, it.r); else ctx.rect(it.x, it.y, it.w, it.h);
+        if (it.fill) { ctx.fillStyle = it.fill; ctx.fill(); }
+        if (it.stroke) { ctx.strokeStyle = it.stroke; ctx.lineWidth = it.lw; ctx.stroke(); }
+      } else if (it.kind === "image") {
+        ctx.drawImage(it.canvas, it.x, it.y, it.w, it.h);
+      } else {
+        ctx.font = it.font; ctx.fillStyle = it.color; ctx.textAlign = "left"; ctx.textBaseline = "alphabetic";
+        ctx.fillText(it.text, it.x, it.y);
+      }
+    });
+    c.toBlob(done, "image/png");
+  }
+  // SVG: the same scene, boxes and text as SVG elements, each canvas as an embedded PNG
+  // (data: address). The SVG namespace is the one the HTML parser gives an <svg> element:
+  // the page holds no address.
+  function exportSvg() {
+    var sc = exportScene();
+    var holder = document.createElement("div");
+    holder.innerHTML = "<svg></svg>";
+    var NS = holder.firstChild.namespaceURI;
+    function node(tag, attrs) {
+      var e = document.createElementNS(NS, tag);
+      for (var k in attrs) e.setAttribute(k, String(attrs[k]));
+      return e;
+    }
+    var svg = node("svg", { width: sc.w, height: sc.h, viewBox: "0 0 " + sc.w + " " + sc.h });
+    var title = node("title", {}); title.textContent = document.title; svg.appendChild(title);
+    var desc = node("desc", {});
+    desc.textContent = "amca view at t = " + (document.body.dataset.t || "") + " s: text and boxes as SVG, each canvas embedded as a PNG image.";
+    svg.appendChild(desc);
+    svg.appendChild(node("rect", { x: 0, y: 0, width: sc.w, height: sc.h, fill: "#ffffff" }));
+    sc.items.forEach(function (it) {
+      if (it.kind === "rect") {
+        var a = { x: it.x, y: it.y, width: it.w, height: it.h, fill: it.fill || "none" };
+        if (it.r) { a.rx = it.r; a.ry = it.r; }
+        if (it.stroke) { a.stroke = it.stroke; a["stroke-width"] = it.lw; }
+        svg.appendChild(node("rect", a));
+      } else if (it.kind === "image") {
+        svg.appendChild(node("image", { x: it.x, y: it.y, width: it.w, height: it.h, preserveAspectRatio: "none", href: it.canvas.toDataURL("image/png") }));
+      } else {
+        var t = node("text", {
+          x: it.x.toFixed(2), y: it.y.toFixed(2), fill: it.color, "font-family": it.style.fontFamily,
+          "font-size": it.style.fontSize, "font-weight": it.style.fontWeight, "font-style": it.style.fontStyle
+        });
+        t.textContent = it.text;
+        svg.appendChild(t);
+      }
+    });
+    return '<?xml version="1.0" encoding="UTF-8"?>\n' + new XMLSerializer().serializeToString(svg) + "\n";
+  }
+  function save(name, blob) {
+    var url = URL.createObjectURL(blob);
+    var a = document.createElement("a");
+    a.href = url; a.download = name; a.style.display = "none";
+    document.body.appendChild(a);
+    a.click();
+    setTimeout(function () { URL.revokeObjectURL(url); a.remove(); }, 10000);
+  }
 
   // ------------------------------------------------------------------ sweep
   function sweepPage(data) {
