@@ -644,3 +644,34 @@ test("PNG and SVG export: the download happens, the PNG is a valid image of the 
   }
 });
 
+test("a link to a time: #t=5.2 opens there, a new hash seeks, 'link to this time' writes it", async () => {
+  const { page, errors } = await open(PAGE, "#t=5.2");
+  assert.equal(Number(await page.evaluate(() => document.body.dataset.t)), 5.2);
+  assert.ok((await page.textContent("#time")).startsWith("t = 5.200 s"));
+  assert.equal(Number(await page.$eval("#scrub", (s) => s.value)), 5.2);
+  // The hash changes (a link followed, the address edited): the page seeks.
+  await page.evaluate(() => { location.hash = "#t=2.5"; });
+  await page.waitForFunction(() => Number(document.body.dataset.t) === 2.5, null, { timeout: STEP });
+  // Among other fragment keys, and clamped to the run.
+  await page.evaluate(() => { location.hash = "#x=1&t=1e9"; });
+  await page.waitForFunction(() => Number(document.body.dataset.t) === window.viewer.duration, null, { timeout: STEP });
+  // The button writes the cursor's time to the address.
+  await page.evaluate(() => window.viewer.seek(3.3));
+  await page.click("#link-time");
+  assert.equal(await page.evaluate(() => location.hash), "#t=3.300");
+  assert.equal(Number(await page.evaluate(() => document.body.dataset.t)), 3.3);
+  assert.ok((await page.textContent("#status")).includes("#t=3.300"));
+  // The address opens at that time again.
+  await page.reload({ waitUntil: "load" });
+  await page.waitForSelector("body[data-ready=true]", { timeout: STEP });
+  assert.equal(Number(await page.evaluate(() => document.body.dataset.t)), 3.3);
+  assert.deepEqual(errors, []);
+  await page.close();
+  // A fragment without a time, or with something else, opens at 0.
+  for (const hash of ["#t=abc", "#top", "#tt=4"]) {
+    const p = await open(PAGE, hash);
+    assert.equal(Number(await p.page.evaluate(() => document.body.dataset.t)), 0, hash);
+    assert.deepEqual(p.errors, []);
+    await p.page.close();
+  }
+});

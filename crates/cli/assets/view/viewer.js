@@ -1,7 +1,7 @@
 // The amca viewer: one page, no network. Data comes from <script id="amca-data">.
 // State for tests: document.body.dataset.{ready,t,q1,q2,y1,y2,yt1,yt2} (the first run),
 // data attributes on each canvas, and window.viewer.{seek,play,pause,state,layout,
-// layoutTimePlot}. PNG / SVG buttons save the view.
+// layoutTimePlot}. The address's #t=… is a time to open at; PNG / SVG buttons save the view.
 (function () {
   "use strict";
   var T0 = performance.now();
@@ -249,10 +249,11 @@
     });
     var scrub = el("input", { id: "scrub", type: "range", min: "0", max: String(T), step: "0.001", value: "0", "aria-label": "time" });
     var timeOut = el("span", { id: "time", className: "time" });
+    var linkBtn = el("button", { id: "link-time", type: "button", text: "link to this time", title: "put this time in the page's address (#t=…)" });
     var pngBtn = el("button", { id: "export-png", type: "button", text: "PNG", title: "save the view as it is now as a PNG image" });
     var svgBtn = el("button", { id: "export-svg", type: "button", text: "SVG", title: "save the view as an SVG: text and boxes as SVG, each canvas embedded as a PNG image" });
     var status = el("span", { id: "status", className: "status", "aria-live": "polite", "data-no-export": "" });
-    app.appendChild(el("div", { className: "controls" }, [play, speed, scrub, timeOut, pngBtn, svgBtn, status]));
+    app.appendChild(el("div", { className: "controls" }, [play, speed, scrub, timeOut, linkBtn, pngBtn, svgBtn, status]));
 
     var arm = el("canvas", { id: "arm", className: "square" });
     var img = el("canvas", { id: "image", className: "square" });
@@ -362,7 +363,7 @@
     });
     verdictCard.appendChild(verdictRuns);
     app.appendChild(verdictCard);
-    app.appendChild(el("p", { className: "note", text: "Series decimated for display (run.csv keeps every step). Keys: space play/pause, ←/→ step 0.1 s. Click or drag a plot to seek. PNG: the view as drawn; SVG: the same with text and boxes as SVG and each canvas embedded as a PNG image." }));
+    app.appendChild(el("p", { className: "note", text: "Series decimated for display (run.csv keeps every step). Keys: space play/pause, ←/→ step 0.1 s. Click or drag a plot to seek. An address ending in #t=5.2 opens at 5.2 s. PNG: the view as drawn; SVG: the same with text and boxes as SVG and each canvas embedded as a PNG image." }));
 
     // World bounds of the arm view: base, every arm pose, field of view, target.
     function fov(r) {
@@ -807,6 +808,19 @@
       resizeTimer = setTimeout(function () { redrawStatic(); draw(); }, 100);
     });
 
+    // A link to a time: #t=5.2 in the address seeks there (on load and when it changes);
+    // "link to this time" writes the cursor's time there.
+    linkBtn.addEventListener("click", function () {
+      var t = state.t.toFixed(3);
+      location.hash = "t=" + t;
+      status.textContent = "this time is in the address: #t=" + t;
+    });
+    window.addEventListener("hashchange", function () {
+      var t = hashTime(location.hash);
+      if (t === null || Math.abs(t - state.t) < 5e-4) return;
+      pause(); seek(t);
+    });
+
     // Export of the view as it is now.
     function stamp() { return "amca-view-t" + state.t.toFixed(3); }
     pngBtn.addEventListener("click", function () {
@@ -853,9 +867,18 @@
         };
       }
     };
+    var t0 = hashTime(location.hash);
+    if (t0 !== null) state.t = Math.max(0, Math.min(T, t0));
     draw();
     document.body.dataset.drawMs = (performance.now() - T0).toFixed(1);
     document.body.dataset.ready = "true";
+  }
+
+  // The time in an address's fragment: #t=5.2 (also among other key=value pairs joined
+  // by & or ;), null without one.
+  function hashTime(hash) {
+    var m = /(?:^#|[&;])t=([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)(?:$|[&;])/.exec(hash || "");
+    return m ? Number(m[1]) : null;
   }
 
   // ------------------------------------------------------------------ export
