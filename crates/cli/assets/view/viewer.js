@@ -89,16 +89,22 @@
   var FONT = "11px " + FAMILY;
   var KEY_FONT = "bold 12px " + FAMILY;
   var LAYOUT = {};
-  var scratch = null;
+  var scratch = null, measured = new Map();
+  // Width, ascent and descent of s in font (remembered: labels repeat every frame).
   function measure(font, s) {
+    var key = font + "\n" + s, got = measured.get(key);
+    if (got) return got;
     if (!scratch) scratch = document.createElement("canvas").getContext("2d");
-    scratch.font = font;
+    if (scratch.font !== font) scratch.font = font;
     var m = scratch.measureText(s), px = Number((/(\d+(?:\.\d+)?)px/.exec(font) || [0, 11])[1]);
-    return {
+    got = {
       w: m.width,
       asc: isFinite(m.fontBoundingBoxAscent) ? m.fontBoundingBoxAscent : 0.8 * px,
       desc: isFinite(m.fontBoundingBoxDescent) ? m.fontBoundingBoxDescent : 0.25 * px
     };
+    if (measured.size > 20000) measured.clear();
+    measured.set(key, got);
+    return got;
   }
   function width(font, s) { return measure(font, s).w; }
   // The box of `s` drawn with its baseline at y, starting at, centred on or ending at x.
