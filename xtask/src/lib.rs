@@ -48,7 +48,20 @@ pub fn subscripted(label: &str) -> String {
 /// Draws `fig` (the figures crate renders bytes) and writes `<dir>/<name>.svg` and
 /// `<dir>/<name>.png`, each atomically through `records`.
 pub fn write_figure(fig: &figures::Figure, dir: &std::path::Path) -> Result<(), String> {
-    for (name, bytes) in figures::render(fig)?.files() {
+    // The reports' labels are written as prose (`K_p`, `y_d`): set them as subscripts.
+    let mut fig = fig.clone();
+    for p in &mut fig.panels {
+        p.caption = subscripted(&p.caption);
+        p.x_label = subscripted(&p.x_label);
+        p.y_label = subscripted(&p.y_label);
+        for l in &mut p.lines {
+            l.label = subscripted(&l.label);
+        }
+        for h in &mut p.hlines {
+            h.1 = subscripted(&h.1);
+        }
+    }
+    for (name, bytes) in figures::render(&fig)?.files() {
         let path = dir.join(name);
         records::write_atomic(&path, bytes)
             .map_err(|e| format!("cannot write {}: {e}", path.display()))?;

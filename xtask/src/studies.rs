@@ -573,7 +573,7 @@ pub fn robustness(fig_dir: &Path, best: &'static Contender, jobs: usize) -> Resu
                         "peak voltage".into(),
                         "max |V| (V)",
                         v_lines,
-                        (v_max, "V_max"),
+                        (v_max, "V_{max}"),
                     ),
                 ],
             },

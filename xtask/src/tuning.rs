@@ -287,7 +287,10 @@ fn sweep_section(sw: &Sweep, curves: &[Vec<Point>], fig_dir: &Path) -> Result<St
             size: (1000, 850),
             panels: vec![
                 Panel {
-                    caption: format!("{} swept: chatter and saturation", sw.what),
+                    caption: crate::subscripted(&format!(
+                        "{} swept: chatter and saturation",
+                        sw.what
+                    )),
                     x_label: crate::subscripted(sw.margin_name),
                     y_label: "fraction of control steps".into(),
                     lines: chatter,
