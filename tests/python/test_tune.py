@@ -78,3 +78,26 @@ def test_identify_gives_the_arm_of_a_run_back_as_the_cli_does(cli, root, tmp_pat
     assert got["parameters"][0]["name"] == "θ1"
     with pytest.raises(ValueError, match="no column `time`"):
         amca.identify(out / "run.csv", columns={"t": "time"})
+
+
+def test_calibrate_is_the_clis(cli, root, tmp_path):
+    """Issue #22: amca.calibrate is `amca calibrate --json`."""
+    out = tmp_path / "noisy"
+    paper = str(root / "scenarios" / "paper.toml")
+    proc = subprocess.run(
+        [str(cli), "run", paper, "--set", "noise.pixel_sigma=0.1", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr
+    scen = str(out / "scenario.toml")
+    got = amca.calibrate(out / "run.csv", scen)
+    cli_json = subprocess.run(
+        [str(cli), "calibrate", str(out / "run.csv"), "--scenario", scen, "--json"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert got == json.loads(cli_json.stdout)
+    assert abs(got["alpha_lambda"] - 67567.0 * 0.0085 / 1.0085) < 0.0005 * 569.5

@@ -171,3 +171,122 @@ fn table(
     }
     t
 }
+
+/// Arguments of `amca calibrate`.
+#[derive(clap::Args)]
+pub struct CalibrateArgs {
+    /// Logs with run.csv's t, q1, q2, y1, y2 and frame columns (frame = 1 at a capture).
+    #[arg(required = true, value_name = "LOG")]
+    logs: Vec<PathBuf>,
+    /// The scenario that ran: its link lengths, principal point and camera latency are
+    /// taken as known; with --out, the camera it writes starts from this one.
+    #[arg(long, value_name = "SCENARIO")]
+    scenario: PathBuf,
+    /// Keep l1 and find l2 too (α_λ and the lengths trade a common scale: one must be known).
+    #[arg(long)]
+    free_l2: bool,
+    /// Write the scenario with its [camera] replaced (z from α_λ with α and λ kept, φ,
+    /// optical_center) here.
+    #[arg(long, value_name = "FILE")]
+    out: Option<PathBuf>,
+    /// Print the result as JSON (alpha_lambda, phi, optical_center, offset, l2, std,
+    /// residual_rms_px, frames).
+    #[arg(long)]
+    json: bool,
+}
+
+/// Runs `amca calibrate`.
+pub fn calibrate(args: &CalibrateArgs) -> Result<(), Failure> {
+    use identify::camera::{CameraOptions, calibrate, frame_pairs};
+    let (file, sc) = crate::load(&args.scenario, &[])?;
+    let g = sc.geometry();
+    let pairs = args
+        .logs
+        .iter()
+        .map(|p| {
+            let name = p.display().to_string();
+            let bytes =
+                std::fs::read(p).map_err(|e| Failure::input(format!("cannot read {name}: {e}")))?;
+            frame_pairs(&name, &bytes, sc.latency_frames()).map_err(Failure::input)
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let cam = file.camera.params;
+    let fit = calibrate(
+        &pairs,
+        &CameraOptions {
+            lengths: [g.l1, g.l2],
+            principal_point: cam.principal_point,
+            free_l2: args.free_l2,
+        },
+    )
+    .map_err(Failure::input)?;
+    if let Some(path) = &args.out {
+        let mut f = file.clone();
+        let p = &mut f.camera.params;
+        p.z = p.alpha * p.lambda / fit.alpha_lambda - p.lambda;
+        p.phi = fit.phi;
+        p.optical_center = fit.optical_center;
+        if args.free_l2 {
+            f.robot.params.l2 = fit.l2;
+        }
+        scenario::Scenario::build(&f).map_err(|e| {
+            Failure::input(format!(
+                "the calibrated camera makes no valid scenario: {e}"
+            ))
+        })?;
+        let text = format!(
+            "# Calibrated by `amca calibrate` from {} ({} frames, residual RMS {:.3} / {:.3} px).\n{}",
+            args.logs
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", "),
+            fit.frames,
+            fit.residual_rms_px[0],
+            fit.residual_rms_px[1],
+            scenario::resolved::to_commented_toml(&f)
+        );
+        records::write_atomic(path, text.as_bytes())
+            .map_err(|e| Failure::output(format!("cannot write {}: {e}", path.display())))?;
+    }
+    if args.json {
+        let j = identify::camera::to_json(&fit);
+        return crate::out(&format!("{j:#}\n"));
+    }
+    let mut t = format!(
+        "camera from {} frames (latency {} frames; l1 = {} m{}; principal point {:?} px)\n\n",
+        fit.frames,
+        sc.latency_frames(),
+        g.l1,
+        if args.free_l2 {
+            ", l2 fitted"
+        } else {
+            ", l2 given"
+        },
+        cam.principal_point
+    );
+    t += &format!(
+        "alpha_lambda     {:.4} ± {:.2e} px/m\nphi              {:.5}° ± {:.2e}°\noptical_center   ({:.5}, {:.5}) ± ({:.1e}, {:.1e}) m (through the principal point; the image determines the offset {:.3}, {:.3} px)\n",
+        fit.alpha_lambda,
+        fit.std[0],
+        fit.phi.to_degrees(),
+        fit.std[1].to_degrees(),
+        fit.optical_center[0],
+        fit.optical_center[1],
+        fit.std[2],
+        fit.std[3],
+        fit.offset[0],
+        fit.offset[1]
+    );
+    if args.free_l2 {
+        t += &format!("l2               {:.5} ± {:.1e} m\n", fit.l2, fit.std[4]);
+    }
+    t += &format!(
+        "residual RMS     {:.4} and {:.4} px\n",
+        fit.residual_rms_px[0], fit.residual_rms_px[1]
+    );
+    if let Some(p) = &args.out {
+        t += &format!("wrote {}\n", p.display());
+    }
+    crate::out(&t)
+}

@@ -91,6 +91,9 @@ enum Command {
     /// zero-phase filtered least squares with standard deviations, the condition number,
     /// residuals and a physical-consistency check (spec 8).
     Identify(identify::IdentifyArgs),
+    /// Calibrate the camera (α_λ, φ, optical centre) from (q, y) at the frames of logs,
+    /// with the scenario's link lengths and principal point (spec 8).
+    Calibrate(identify::CalibrateArgs),
     /// Print H, C, g, D, Ḣ, J, θ and Y(q, q̇, v, a) of the arm at one state.
     Model(model::ModelArgs),
     /// Run a sweep (many runs of one scenario, values varied by TOML path) in parallel, or
@@ -198,6 +201,7 @@ fn main() -> ExitCode {
         Command::Check { scenario, set } => check(&scenario, &set),
         Command::Scenario => out(scenario::DEFAULT_SCENARIO_TOML),
         Command::Identify(args) => identify::identify(&args),
+        Command::Calibrate(args) => identify::calibrate(&args),
         Command::Model(args) => model::model(&args),
         Command::Sweep(args) => sweep::sweep(&args),
         Command::Merge(args) => sweep::merge(&args),

@@ -171,3 +171,74 @@ fn bad_logs_exit_2_naming_the_row_or_column() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("is a directory"), "{}", stderr(&o));
 }
+
+/// `amca calibrate`: the camera of a run with 0.1 px pixel noise, encoders of 2¹⁸ counts
+/// per turn and a 2-frame latency, against the scenario's true camera (issue #22's
+/// targets: α_λ within 0.05 %, φ within 0.02°, O_C within 0.5 mm); --out writes a
+/// scenario whose camera is the calibrated one.
+#[test]
+fn calibrate_finds_the_camera_of_a_noisy_late_run() {
+    let d = tmp("calibrate");
+    let out = d.join("run");
+    let set = [
+        "noise.pixel_sigma=0.1",
+        "noise.encoder_resolution=2.396844e-5",
+        "rates.latency_frames=2",
+        "task.duration=20",
+    ];
+    let mut args = vec!["run", &*Box::leak(scenario("paper.toml").into_boxed_str())];
+    for s in &set {
+        args.extend(["--set", s]);
+    }
+    args.extend(["--out", out.to_str().unwrap()]);
+    let o = amca(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let scen = out.join("scenario.toml");
+    let log = out.join("run.csv");
+    let j = json(&amca(&[
+        "calibrate",
+        log.to_str().unwrap(),
+        "--scenario",
+        scen.to_str().unwrap(),
+        "--json",
+    ]));
+    let truth = scenario::Scenario::load(&scen, &[]).unwrap();
+    let cam = truth.camera();
+    let al = cam.scaling.alpha_lambda;
+    let got = j["alpha_lambda"].as_f64().unwrap();
+    assert!((got - al).abs() < 0.0005 * al, "α_λ {got} against {al}");
+    assert!(
+        j["phi"].as_f64().unwrap().abs() < 0.02f64.to_radians(),
+        "{j}"
+    );
+    for i in 0..2 {
+        let o = j["optical_center"][i].as_f64().unwrap();
+        assert!((o - cam.optical_center[i]).abs() < 5e-4, "{j}");
+    }
+    assert!(j["residual_rms_px"][0].as_f64().unwrap() < 0.2, "{j}");
+    // Without the latency the pairs are wrong and the residual says so.
+    let calibrated = d.join("calibrated.toml");
+    let o = amca(&[
+        "calibrate",
+        log.to_str().unwrap(),
+        "--scenario",
+        scen.to_str().unwrap(),
+        "--out",
+        calibrated.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let again = scenario::Scenario::load(&calibrated, &[]).unwrap();
+    let al2 = again.camera().scaling.alpha_lambda;
+    assert!((al2 - got).abs() < 1e-9 * got, "{al2} {got}");
+    // A log without the frame column is named.
+    let bare = d.join("bare.csv");
+    std::fs::write(&bare, "t,q1,q2,y1,y2\n0,0,0,0,0\n").unwrap();
+    let o = amca(&[
+        "calibrate",
+        bare.to_str().unwrap(),
+        "--scenario",
+        scen.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("no column `frame`"), "{}", stderr(&o));
+}

@@ -31,6 +31,7 @@
 //! assert_eq!(o.cutoff_hz, identify::DEFAULT_CUTOFF_HZ);
 //! ```
 
+pub mod camera;
 pub mod filter;
 pub mod log;
 

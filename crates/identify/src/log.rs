@@ -152,140 +152,20 @@ impl Log {
 
     /// Reads a CSV log from `bytes`; `name` names it in messages.
     pub fn from_csv(name: &str, bytes: &[u8], columns: &Columns) -> Result<Self, LogError> {
-        let err = |row: Option<u64>, column: Option<&str>, message: String| LogError {
+        let names = columns.all();
+        let (cols, theta_end) = read_columns(
+            name,
+            bytes,
+            &names,
+            "name them with --columns t=…,q1=…,q2=…,u1=…,u2=…",
+        )?;
+        let [t, q1, q2, u1, u2]: [Vec<f64>; 5] = cols.try_into().map_err(|_| LogError {
             file: name.to_string(),
-            row,
-            column: column.map(str::to_string),
-            message,
-        };
-        let mut reader = csv::ReaderBuilder::new()
-            .has_headers(true)
-            .flexible(false)
-            .from_reader(bytes);
-        let header = reader
-            .headers()
-            .map_err(|e| err(Some(1), None, format!("cannot read the header: {e}")))?
-            .clone();
-        let index_of = |c: &str| header.iter().position(|h| h.trim() == c);
-        let missing: Vec<&str> = columns
-            .all()
-            .into_iter()
-            .filter(|c| index_of(c).is_none())
-            .collect();
-        if !missing.is_empty() {
-            let have: Vec<&str> = header.iter().take(40).collect();
-            return Err(err(
-                Some(1),
-                None,
-                format!(
-                    "no column {} (the header has {}{}); name them with --columns t=…,q1=…,q2=…,u1=…,u2=…",
-                    missing
-                        .iter()
-                        .map(|m| format!("`{m}`"))
-                        .collect::<Vec<_>>()
-                        .join(", "),
-                    have.join(", "),
-                    if header.len() > 40 { ", …" } else { "" }
-                ),
-            ));
-        }
-        let idx: Vec<usize> = columns.all().iter().filter_map(|c| index_of(c)).collect();
-        let theta_idx: Vec<usize> = (1..)
-            .map_while(|k| index_of(&format!("theta{k}")))
-            .collect();
-        let mut cols: [Vec<f64>; 5] = Default::default();
-        let mut theta_end = None;
-        let mut record = csv::StringRecord::new();
-        loop {
-            match reader.read_record(&mut record) {
-                Ok(false) => break,
-                Ok(true) => {}
-                Err(e) => {
-                    let row = e.position().map(|p| p.line());
-                    return Err(err(row, None, format!("not CSV: {e}")));
-                }
-            }
-            let line = record.position().map_or(0, |p| p.line());
-            if cols[0].len() == MAX_ROWS {
-                return Err(err(
-                    Some(line),
-                    None,
-                    format!("more than {MAX_ROWS} rows: split the log"),
-                ));
-            }
-            for (k, &i) in idx.iter().enumerate() {
-                let field = record.get(i).unwrap_or("").trim();
-                let v: f64 = field.parse().map_err(|_| {
-                    err(
-                        Some(line),
-                        Some(columns.all()[k]),
-                        format!(
-                            "`{}` is not a number",
-                            field.chars().take(40).collect::<String>()
-                        ),
-                    )
-                })?;
-                if !v.is_finite() {
-                    return Err(err(
-                        Some(line),
-                        Some(columns.all()[k]),
-                        format!("{v} is not a finite number"),
-                    ));
-                }
-                cols[k].push(v);
-            }
-            if !theta_idx.is_empty() {
-                theta_end = theta_idx
-                    .iter()
-                    .map(|&i| record.get(i).and_then(|f| f.trim().parse::<f64>().ok()))
-                    .collect::<Option<Vec<f64>>>();
-            }
-        }
-        let [t, q1, q2, u1, u2] = cols;
-        let n = t.len();
-        if n < MIN_ROWS {
-            return Err(err(
-                None,
-                None,
-                format!(
-                    "{n} rows: a log needs at least {MIN_ROWS} (the filter's edges are dropped)"
-                ),
-            ));
-        }
-        // t strictly increasing, at one step.
-        for k in 1..n {
-            if t[k] <= t[k - 1] {
-                let what = if t[k] == t[k - 1] {
-                    "repeats"
-                } else {
-                    "goes back from"
-                };
-                return Err(err(
-                    Some(k as u64 + 2),
-                    Some(&columns.t),
-                    format!(
-                        "t = {} {what} the previous row's t = {}: the log must be sorted by time, one row per sample",
-                        t[k],
-                        t[k - 1]
-                    ),
-                ));
-            }
-        }
-        let mut steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
-        steps.sort_by(f64::total_cmp);
-        let step = steps[steps.len() / 2];
-        for k in 1..n {
-            let d = t[k] - t[k - 1];
-            if d > 1.5 * step || d < 0.5 * step {
-                return Err(err(
-                    Some(k as u64 + 2),
-                    Some(&columns.t),
-                    format!(
-                        "a gap: t steps by {d} s here, the log by {step} s; identification needs every sample (run.csv with record.decimation = 1)"
-                    ),
-                ));
-            }
-        }
+            row: None,
+            column: None,
+            message: "internal: column count".into(),
+        })?;
+        let step = check_time(name, &t, &columns.t)?;
         Ok(Self {
             name: name.to_string(),
             t,
@@ -305,6 +185,165 @@ impl Log {
     pub fn is_empty(&self) -> bool {
         self.t.is_empty()
     }
+}
+
+/// The columns read (in the order asked) and θ̂ at the last row, if the log has it.
+pub type ReadColumns = (Vec<Vec<f64>>, Option<Vec<f64>>);
+
+/// The columns `names` of a CSV (by header name; every value finite) and θ̂ at the last
+/// row (`theta1` …, if the header has them); at most [`MAX_ROWS`] rows. `hint` ends the
+/// message of a missing column (how to name it).
+pub fn read_columns(
+    name: &str,
+    bytes: &[u8],
+    names: &[&str],
+    hint: &str,
+) -> Result<ReadColumns, LogError> {
+    let err = |row: Option<u64>, column: Option<&str>, message: String| LogError {
+        file: name.to_string(),
+        row,
+        column: column.map(str::to_string),
+        message,
+    };
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .flexible(false)
+        .from_reader(bytes);
+    let header = reader
+        .headers()
+        .map_err(|e| err(Some(1), None, format!("cannot read the header: {e}")))?
+        .clone();
+    let index_of = |c: &str| header.iter().position(|h| h.trim() == c);
+    let missing: Vec<&str> = names
+        .iter()
+        .copied()
+        .filter(|c| index_of(c).is_none())
+        .collect();
+    if !missing.is_empty() {
+        let have: Vec<&str> = header.iter().take(40).collect();
+        return Err(err(
+            Some(1),
+            None,
+            format!(
+                "no column {} (the header has {}{}); {hint}",
+                missing
+                    .iter()
+                    .map(|m| format!("`{m}`"))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                have.join(", "),
+                if header.len() > 40 { ", …" } else { "" }
+            ),
+        ));
+    }
+    let idx: Vec<usize> = names.iter().filter_map(|c| index_of(c)).collect();
+    let theta_idx: Vec<usize> = (1..)
+        .map_while(|k| index_of(&format!("theta{k}")))
+        .collect();
+    let mut cols: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
+    let mut theta_end = None;
+    let mut record = csv::StringRecord::new();
+    loop {
+        match reader.read_record(&mut record) {
+            Ok(false) => break,
+            Ok(true) => {}
+            Err(e) => {
+                let row = e.position().map(|p| p.line());
+                return Err(err(row, None, format!("not CSV: {e}")));
+            }
+        }
+        let line = record.position().map_or(0, |p| p.line());
+        if cols[0].len() == MAX_ROWS {
+            return Err(err(
+                Some(line),
+                None,
+                format!("more than {MAX_ROWS} rows: split the log"),
+            ));
+        }
+        for (k, &i) in idx.iter().enumerate() {
+            let field = record.get(i).unwrap_or("").trim();
+            let v: f64 = field.parse().map_err(|_| {
+                err(
+                    Some(line),
+                    Some(names[k]),
+                    format!(
+                        "`{}` is not a number",
+                        field.chars().take(40).collect::<String>()
+                    ),
+                )
+            })?;
+            if !v.is_finite() {
+                return Err(err(
+                    Some(line),
+                    Some(names[k]),
+                    format!("{v} is not a finite number"),
+                ));
+            }
+            cols[k].push(v);
+        }
+        if !theta_idx.is_empty() {
+            theta_end = theta_idx
+                .iter()
+                .map(|&i| record.get(i).and_then(|f| f.trim().parse::<f64>().ok()))
+                .collect::<Option<Vec<f64>>>();
+        }
+    }
+    let n = cols[0].len();
+    if n < MIN_ROWS {
+        return Err(err(
+            None,
+            None,
+            format!("{n} rows: a log needs at least {MIN_ROWS} (the filter's edges are dropped)"),
+        ));
+    }
+    Ok((cols, theta_end))
+}
+
+/// Checks that `t` is strictly increasing at one step (no gaps); returns the step (the
+/// median difference), s.
+pub fn check_time(name: &str, t: &[f64], column: &str) -> Result<f64, LogError> {
+    let err = |row: u64, message: String| LogError {
+        file: name.to_string(),
+        row: Some(row),
+        column: Some(column.to_string()),
+        message,
+    };
+    let n = t.len();
+    for k in 1..n {
+        if t[k] <= t[k - 1] {
+            let what = if t[k] == t[k - 1] {
+                "repeats"
+            } else {
+                "goes back from"
+            };
+            return Err(err(
+                k as u64 + 2,
+                format!(
+                    "t = {} {what} the previous row's t = {}: the log must be sorted by time, one row per sample",
+                    t[k],
+                    t[k - 1]
+                ),
+            ));
+        }
+    }
+    if n < 2 {
+        return Ok(f64::NAN);
+    }
+    let mut steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    steps.sort_by(f64::total_cmp);
+    let step = steps[steps.len() / 2];
+    for k in 1..n {
+        let d = t[k] - t[k - 1];
+        if d > 1.5 * step || d < 0.5 * step {
+            return Err(err(
+                k as u64 + 2,
+                format!(
+                    "a gap: t steps by {d} s here, the log by {step} s; identification needs every sample (run.csv with record.decimation = 1)"
+                ),
+            ));
+        }
+    }
+    Ok(step)
 }
 
 #[cfg(test)]

@@ -554,6 +554,40 @@ fn identify_logs<'py>(
     })
 }
 
+/// `amca calibrate`: the camera from (q, y) at the frames of logs, with the scenario's
+/// link lengths, principal point and latency, as the CLI's `--json`, as JSON text.
+#[pyfunction]
+#[pyo3(signature = (logs, scenario=None, free_l2=false))]
+fn calibrate_logs<'py>(
+    py: Python<'py>,
+    logs: Vec<PathBuf>,
+    scenario: Option<&Bound<'py, PyAny>>,
+    free_l2: bool,
+) -> PyResult<String> {
+    use identify::camera::{CameraOptions, calibrate, frame_pairs};
+    let (file, sc) = load_scenario(py, scenario, None)?;
+    let g = sc.geometry();
+    let latency = sc.latency_frames();
+    let opts = CameraOptions {
+        lengths: [g.l1, g.l2],
+        principal_point: file.camera.params.principal_point,
+        free_l2,
+    };
+    py.detach(|| -> Result<String, String> {
+        let pairs = logs
+            .iter()
+            .map(|p| {
+                let name = p.display().to_string();
+                let bytes = std::fs::read(p).map_err(|e| format!("cannot read {name}: {e}"))?;
+                frame_pairs(&name, &bytes, latency).map_err(|e| e.to_string())
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let fit = calibrate(&pairs, &opts).map_err(|e| e.to_string())?;
+        Ok(identify::camera::to_json(&fit).to_string())
+    })
+    .map_err(PyValueError::new_err)
+}
+
 /// For the performance comparison (docs/performance.md): the wall time, in seconds, of the
 /// Rust in-memory run of a loaded scenario (`scenario::run` into `sim::Series`, every step
 /// recorded, as the `sim` criterion bench), `repeats` times, GIL released.
@@ -596,6 +630,7 @@ fn _amca(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(check, m)?)?;
     m.add_function(wrap_pyfunction!(tune, m)?)?;
     m.add_function(wrap_pyfunction!(identify_logs, m)?)?;
+    m.add_function(wrap_pyfunction!(calibrate_logs, m)?)?;
     m.add_function(wrap_pyfunction!(_rust_run_seconds, m)?)?;
     Ok(())
 }

@@ -322,9 +322,20 @@ impl ScenarioFile {
                 return Err(file_error(&file).unwrap_or(e));
             }
         }
-        table
-            .try_into()
-            .map_err(|e| file_error(&file).unwrap_or_else(|| parse(e)))
+        table.clone().try_into().map_err(|e| {
+            file_error(&file).unwrap_or_else(|| {
+                // The file is fine; an override made the problem: named by path, each
+                // problem of the merged table at once.
+                let (problems, more) = crate::file_problems::problems::<ScenarioFile>(&table);
+                if problems.is_empty() {
+                    parse(e)
+                } else {
+                    ScenarioError::Parse {
+                        message: crate::file_problems::render(&problems, more, None),
+                    }
+                }
+            })
+        })
     }
 }
 

@@ -17,6 +17,7 @@ Functions and classes:
 * :func:`check` -- a scenario resolved, with its discrete-time margins (``amca check``).
 * :func:`tune` -- gains by the tuning rules that meet every safe margin (``amca tune``).
 * :func:`identify` -- the arm's base parameters θ from its logs (``amca identify``).
+* :func:`calibrate` -- the camera (α_λ, φ, O_C) from the frames of logs (``amca calibrate``).
 * :class:`Controller` -- the scenario's control law and desired path, one measurement at a
   time, to drive a real robot or another simulator from Python; ``step(t, q, qd, y,
   frame_time)`` returns a :class:`Step` (the volts to apply and every signal).
@@ -50,6 +51,7 @@ __all__ = [
     "ScenarioError",
     "Checked",
     "Tuned",
+    "calibrate",
     "check",
     "identify",
     "model",
@@ -358,6 +360,29 @@ def identify(
         specs,
         [os.fspath(p) for p in (validate or [])],
     )
+    return dict(json.loads(text))
+
+
+def calibrate(
+    logs: Union[str, "os.PathLike[str]", Sequence[Union[str, "os.PathLike[str]"]]],
+    scenario: ScenarioLike = None,
+    free_l2: bool = False,
+) -> Dict[str, Any]:
+    """The camera from the frames of logs (``amca calibrate``; spec 8).
+
+    ``logs``: CSVs with run.csv's t, q1, q2, y1, y2 and frame columns. ``scenario`` gives
+    the link lengths, the principal point and the camera latency (default: the reference
+    scenario); ``free_l2`` fits l2 too (l1 known). Returns the dict ``amca calibrate
+    --json`` prints: ``alpha_lambda`` (px/m), ``phi`` (rad), ``optical_center`` (m),
+    ``offset`` (px), ``l2``, ``std``, ``residual_rms_px``, ``frames``.
+
+    Raises
+    ------
+    ValueError
+        A log that cannot be used, or frames that do not see the arm move.
+    """
+    paths = [logs] if isinstance(logs, (str, os.PathLike)) else list(logs)
+    text = _amca.calibrate_logs([os.fspath(p) for p in paths], _scenario_arg(scenario), free_l2)
     return dict(json.loads(text))
 
 

@@ -65,6 +65,11 @@ class Tuned(Dict[str, Any]):
 
 def check(scenario: ScenarioLike = None, overrides: Overrides = None) -> Checked: ...
 def tune(scenario: ScenarioLike = None, overrides: Overrides = None) -> Tuned: ...
+def calibrate(
+    logs: Union[str, os.PathLike[str], Sequence[Union[str, os.PathLike[str]]]],
+    scenario: ScenarioLike = None,
+    free_l2: bool = False,
+) -> Dict[str, Any]: ...
 def identify(
     logs: Union[str, os.PathLike[str], Sequence[Union[str, os.PathLike[str]]]],
     scenario: ScenarioLike = None,
