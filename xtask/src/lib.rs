@@ -7,6 +7,7 @@
 //! rules (docs/tuning.md).
 
 pub mod bench;
+pub mod identification;
 pub mod reproduce;
 pub mod studies;
 pub mod suites;

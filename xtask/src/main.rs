@@ -24,6 +24,10 @@ tasks:
   vision [--out DIR]
       Centroid error of the vision crate's tracker against radius, read noise, bit depth and
       exposure (binary and intensity weights); writes vision.md and figures into DIR (default docs).
+  identification [--out DIR] [--seeds N]
+      The way from a log of your arm to a tuned scenario, and a study: the paper task's arm
+      identified (amca identify) and its camera calibrated (amca calibrate) from N seeded
+      noisy runs (default 200); writes identification.md and a figure into DIR (default docs).
   test [--install] [SUITE...]
       Every test suite: the Rust tests (cargo test --workspace), then tests/python,
       tests/slurm, tests/browser and tests/fuzz (their run.sh; fuzz: the cargo-fuzz
@@ -43,6 +47,7 @@ fn main() -> ExitCode {
         Some("studies") => studies_task(&args[1..], false),
         Some("tuning") => studies_task(&args[1..], true),
         Some("vision") => vision_task(&args[1..]),
+        Some("identification") => identification_task(&args[1..]),
         Some("test") => test_task(&args[1..]),
         Some("bench") => match xtask::bench::run(&reproduce::workspace_root()) {
             Ok(table) => {
@@ -188,6 +193,39 @@ fn studies_task(args: &[String], tuning: bool) -> ExitCode {
                 println!("wrote {}", f.display());
             }
             println!("({:.1} s)", start.elapsed().as_secs_f64());
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+fn identification_task(args: &[String]) -> ExitCode {
+    let mut out = reproduce::workspace_root().join("docs");
+    let mut seeds = 200usize;
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        let value = it.next();
+        match (a.as_str(), value) {
+            ("--out", Some(dir)) => out = PathBuf::from(dir),
+            ("--seeds", Some(n)) if n.parse::<usize>().is_ok_and(|n| n >= 2) => {
+                seeds = n.parse().unwrap_or(200);
+            }
+            _ => {
+                eprintln!(
+                    "error: usage: cargo xtask identification [--out DIR] [--seeds N (at least 2)]\n\n{TASKS}"
+                );
+                return ExitCode::from(2);
+            }
+        }
+    }
+    match xtask::identification::run(&out, seeds) {
+        Ok(files) => {
+            for f in files {
+                println!("wrote {}", f.display());
+            }
             ExitCode::SUCCESS
         }
         Err(e) => {

@@ -79,7 +79,10 @@ pub fn identify(args: &IdentifyArgs) -> Result<(), Failure> {
     let validations = args
         .validate
         .iter()
-        .map(|p| read_log(p, &columns).map(|l| identify::validate(&l, &opts, &got.theta)))
+        .map(|p| {
+            let l = read_log(p, &columns)?;
+            identify::validate(&l, &opts, &got.theta, got.rate_hz).map_err(Failure::input)
+        })
         .collect::<Result<Vec<_>, _>>()?;
     let theta_hat_end = logs.iter().rev().find_map(|l| l.theta_end.clone());
     if args.json {

@@ -32,13 +32,13 @@ pub struct FramePairs {
 /// `latency_frames` frames earlier (the camera's latency; y is held in between).
 pub fn frame_pairs(name: &str, bytes: &[u8], latency_frames: u32) -> Result<FramePairs, LogError> {
     let names = ["t", "q1", "q2", "y1", "y2", "frame"];
-    let (cols, _) = read_columns(
+    let (cols, _, lines) = read_columns(
         name,
         bytes,
         &names,
         "the frames are read by run.csv's column names",
     )?;
-    check_time(name, &cols[0], "t")?;
+    check_time(name, &cols[0], &lines, "t")?;
     let frames: Vec<usize> = (0..cols[0].len()).filter(|&k| cols[5][k] != 0.0).collect();
     let lag = latency_frames as usize;
     let mut pairs = FramePairs {

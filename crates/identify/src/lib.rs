@@ -19,7 +19,10 @@
 //! **The estimate.** Least squares on the column-scaled stacked regressor (QR), then
 //! weighted by each joint's residual RMS (two steps). Standard deviations are the
 //! weighted estimate's, scaled by √(f_s / 2 f_c) because filtered residuals are correlated
-//! over about f_s / 2 f_c samples. The condition number is that of the column-scaled
+//! over about f_s / 2 f_c samples: an approximation (for white noise on the torque side
+//! this filter's exact inflation is about 1.2 f_s / 2 f_c, so they are ~10 % low; for
+//! encoder noise they are conservative) that covers noise, not the bias of a poorly
+//! exciting path. The condition number is that of the column-scaled (then joint-weighted)
 //! regressor; above [`MAX_CONDITION`] the log does not determine θ, and the parameters of
 //! the weakest direction are named. θ is then checked for a physical arm
 //! ([`consistency`]).
@@ -116,7 +119,7 @@ pub enum Error {
     },
     /// The logs do not determine these parameters.
     #[error(
-        "the logs do not determine {}: {why}. Excite the arm more (`amca excite`-style periodic motion of both joints, gravity and friction both visible) or fix those parameters",
+        "the logs do not determine {}: {why}. Log more motion: both joints moving, at several speeds and accelerations and through a range of angles (periodic motion excites best)",
         .parameters.join(", ")
     )]
     NotIdentifiable {
@@ -220,25 +223,7 @@ pub fn identify(logs: &[Log], opts: &Options) -> Result<Identified, Error> {
         return Err(Error::Options("no log given".into()));
     };
     let rate = 1.0 / first.step;
-    for l in logs {
-        if ((1.0 / l.step) - rate).abs() > 1e-6 * rate {
-            return Err(Error::Options(format!(
-                "{} is sampled at {:.6} Hz, {} at {:.6} Hz: give logs of one rate",
-                l.name,
-                1.0 / l.step,
-                first.name,
-                rate
-            )));
-        }
-        if opts.cutoff_hz >= 0.45 * (1.0 / l.step) {
-            return Err(Error::Options(format!(
-                "--cutoff {} Hz is not below the Nyquist rate of {} ({:.1} Hz): lower it",
-                opts.cutoff_hz,
-                l.name,
-                0.5 / l.step
-            )));
-        }
-    }
+    check_logs(logs, opts, rate)?;
     if opts.form == Form::Torque && !opts.k_a.iter().all(|k| k.is_finite() && *k > 0.0) {
         return Err(Error::Options(format!(
             "the amplifier gains K̂_a = {:?} must be positive",
@@ -272,6 +257,11 @@ pub fn identify(logs: &[Log], opts: &Options) -> Result<Identified, Error> {
         .collect();
     // Unexcited columns first: they name themselves.
     let scale: Vec<f64> = (0..p).map(|j| a.column(j).norm()).collect();
+    if !scale.iter().all(|s| s.is_finite()) || !b.iter().all(|v| v.is_finite()) {
+        return Err(Error::Options(
+            "the regressor is not finite over the logs (angles or commands beyond any arm's range?)".into(),
+        ));
+    }
     let max_scale = scale.iter().cloned().fold(0.0, f64::max);
     let dead: Vec<String> = (0..p)
         // 10⁻⁸ of the largest column: a joint held still leaves rounding-level columns.
@@ -344,9 +334,23 @@ pub struct Validation {
     pub r2: [f64; 2],
 }
 
-/// θ (of `opts.form`) on `log`, which took no part in the estimate.
-pub fn validate(log: &Log, opts: &Options, theta: &[f64]) -> Validation {
-    let (a, b, _) = rows(log, opts);
+/// θ (of `opts.form`) on `log`, which took no part in the estimate: the same checks as
+/// [`identify`] (its rate against `rate_hz`, the cutoff, enough samples left).
+pub fn validate(
+    log: &Log,
+    opts: &Options,
+    theta: &[f64],
+    rate_hz: f64,
+) -> Result<Validation, Error> {
+    check_logs(std::slice::from_ref(log), opts, rate_hz)?;
+    let (a, b, samples) = rows(log, opts);
+    let needed = 10 * opts.form.parameters().len();
+    if samples < needed {
+        return Err(Error::TooShort {
+            rows: samples,
+            needed,
+        });
+    }
     let mut sse = [0.0; 2];
     let mut sum = [0.0; 2];
     let mut sum2 = [0.0; 2];
@@ -361,7 +365,7 @@ pub fn validate(log: &Log, opts: &Options, theta: &[f64]) -> Validation {
     }
     let per = |v: [f64; 2]| [0, 1].map(|i| v[i] / n[i].max(1) as f64);
     let (mse, mean, ms) = (per(sse), per(sum), per(sum2));
-    Validation {
+    Ok(Validation {
         name: log.name.clone(),
         residual_rms: mse.map(f64::sqrt),
         signal_rms: ms.map(f64::sqrt),
@@ -373,7 +377,7 @@ pub fn validate(log: &Log, opts: &Options, theta: &[f64]) -> Validation {
                 f64::NAN
             }
         }),
-    }
+    })
 }
 
 /// The result as `amca identify --json` prints it and Python's `amca.identify` returns
@@ -424,6 +428,42 @@ pub fn to_json(
     })
 }
 
+/// Most samples (per joint, over all logs) one estimate holds: 10⁶ (16.7 min at 1 kHz; the
+/// stacked regressor is then about 180 MB).
+pub const MAX_SAMPLES: usize = 1_000_000;
+
+/// The logs against the options and each other: one sample rate (`rate`), the cutoff below
+/// 0.45 of it, not more than [`MAX_SAMPLES`] in all.
+fn check_logs(logs: &[Log], opts: &Options, rate: f64) -> Result<(), Error> {
+    let first = &logs[0];
+    for l in logs {
+        if ((1.0 / l.step) - rate).abs() > 1e-6 * rate {
+            return Err(Error::Options(format!(
+                "{} is sampled at {:.6} Hz, {} at {:.6} Hz: give logs of one rate",
+                l.name,
+                1.0 / l.step,
+                first.name,
+                rate
+            )));
+        }
+        if opts.cutoff_hz >= 0.45 * (1.0 / l.step) {
+            return Err(Error::Options(format!(
+                "--cutoff {} Hz is not below 0.45 × the sample rate of {} ({:.1} Hz): lower it",
+                opts.cutoff_hz,
+                l.name,
+                0.45 / l.step
+            )));
+        }
+    }
+    let total: usize = logs.iter().map(Log::len).sum();
+    if total > MAX_SAMPLES {
+        return Err(Error::Options(format!(
+            "{total} samples in all: one estimate holds at most {MAX_SAMPLES}; give fewer or shorter logs"
+        )));
+    }
+    Ok(())
+}
+
 /// Per-joint RMS of a stacked residual (rows alternate joint 1, joint 2).
 fn joint_rms(r: &DVector<f64>) -> [f64; 2] {
     let mut s = [0.0; 2];
@@ -448,7 +488,7 @@ fn solve(
     let (m, p) = a.shape();
     let aw = DMatrix::from_fn(m, p, |r, c| a[(r, c)] * weights[r % 2] / scale[c]);
     let bw = DVector::from_fn(m, |r, _| b[r] * weights[r % 2]);
-    let qr = aw.clone().qr();
+    let qr = aw.qr();
     let rm = qr.r();
     let svd = rm.clone().svd(false, true);
     let sv = &svd.singular_values;
@@ -478,7 +518,9 @@ fn solve(
             ),
         });
     }
-    let qtb = qr.q().transpose() * &bw;
+    let mut qtb = bw;
+    qr.q_tr_mul(&mut qtb);
+    let qtb = qtb.rows(0, p).into_owned();
     let x = rm
         .solve_upper_triangular(&qtb)
         .ok_or_else(|| Error::NotIdentifiable {

@@ -153,7 +153,7 @@ impl Log {
     /// Reads a CSV log from `bytes`; `name` names it in messages.
     pub fn from_csv(name: &str, bytes: &[u8], columns: &Columns) -> Result<Self, LogError> {
         let names = columns.all();
-        let (cols, theta_end) = read_columns(
+        let (cols, theta_end, lines) = read_columns(
             name,
             bytes,
             &names,
@@ -165,7 +165,7 @@ impl Log {
             column: None,
             message: "internal: column count".into(),
         })?;
-        let step = check_time(name, &t, &columns.t)?;
+        let step = check_time(name, &t, &lines, &columns.t)?;
         Ok(Self {
             name: name.to_string(),
             t,
@@ -187,8 +187,9 @@ impl Log {
     }
 }
 
-/// The columns read (in the order asked) and θ̂ at the last row, if the log has it.
-pub type ReadColumns = (Vec<Vec<f64>>, Option<Vec<f64>>);
+/// The columns read (in the order asked), θ̂ at the last row (if the log has it) and each
+/// row's line in the file (a quoted field may span lines; blank lines are skipped).
+pub type ReadColumns = (Vec<Vec<f64>>, Option<Vec<f64>>, Vec<u64>);
 
 /// The columns `names` of a CSV (by header name; every value finite) and θ̂ at the last
 /// row (`theta1` …, if the header has them); at most [`MAX_ROWS`] rows. `hint` ends the
@@ -241,6 +242,7 @@ pub fn read_columns(
         .map_while(|k| index_of(&format!("theta{k}")))
         .collect();
     let mut cols: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
+    let mut lines: Vec<u64> = Vec::new();
     let mut theta_end = None;
     let mut record = csv::StringRecord::new();
     loop {
@@ -253,6 +255,7 @@ pub fn read_columns(
             }
         }
         let line = record.position().map_or(0, |p| p.line());
+        lines.push(line);
         if cols[0].len() == MAX_ROWS {
             return Err(err(
                 Some(line),
@@ -296,12 +299,13 @@ pub fn read_columns(
             format!("{n} rows: a log needs at least {MIN_ROWS} (the filter's edges are dropped)"),
         ));
     }
-    Ok((cols, theta_end))
+    Ok((cols, theta_end, lines))
 }
 
 /// Checks that `t` is strictly increasing at one step (no gaps); returns the step (the
-/// median difference), s.
-pub fn check_time(name: &str, t: &[f64], column: &str) -> Result<f64, LogError> {
+/// median difference), s. `lines` are the rows' lines in the file, for messages.
+pub fn check_time(name: &str, t: &[f64], lines: &[u64], column: &str) -> Result<f64, LogError> {
+    let line = |k: usize| lines.get(k).copied().unwrap_or(k as u64 + 2);
     let err = |row: u64, message: String| LogError {
         file: name.to_string(),
         row: Some(row),
@@ -317,7 +321,7 @@ pub fn check_time(name: &str, t: &[f64], column: &str) -> Result<f64, LogError> 
                 "goes back from"
             };
             return Err(err(
-                k as u64 + 2,
+                line(k),
                 format!(
                     "t = {} {what} the previous row's t = {}: the log must be sorted by time, one row per sample",
                     t[k],
@@ -336,7 +340,7 @@ pub fn check_time(name: &str, t: &[f64], column: &str) -> Result<f64, LogError> 
         let d = t[k] - t[k - 1];
         if d > 1.5 * step || d < 0.5 * step {
             return Err(err(
-                k as u64 + 2,
+                line(k),
                 format!(
                     "a gap: t steps by {d} s here, the log by {step} s; identification needs every sample (run.csv with record.decimation = 1)"
                 ),

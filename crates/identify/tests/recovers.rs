@@ -110,7 +110,7 @@ fn a_minute_of_multisine_gives_theta_within_a_percent_in_both_forms() {
         k_a: K_A,
         ..Options::default()
     };
-    let val = identify::validate(&other, &opts, &got.theta);
+    let val = identify::validate(&other, &opts, &got.theta, got.rate_hz).unwrap();
     assert!(val.r2.iter().all(|r| *r > 0.99), "{val:?}");
     // The voltage form: θ/k_ai per row, and k_a2/k_a1 from the shared parameters.
     let v = identify(
@@ -164,6 +164,18 @@ fn a_joint_that_never_moves_names_what_it_hides() {
     );
 }
 
+/// A held-out log gets identify's checks: too short once the edges go, another rate.
+#[test]
+fn validation_refuses_what_identification_would() {
+    let log = read(&log_csv(20.0, multisine));
+    let got = identify(std::slice::from_ref(&log), &Options::default()).unwrap();
+    let short = read(&log_csv(0.25, multisine));
+    let e = identify::validate(&short, &Options::default(), &got.theta, got.rate_hz).unwrap_err();
+    assert!(matches!(e, Error::TooShort { .. }), "{e}");
+    let e = identify::validate(&log, &Options::default(), &got.theta, 500.0).unwrap_err();
+    assert!(e.to_string().contains("give logs of one rate"), "{e}");
+}
+
 #[test]
 fn options_and_short_logs_are_refused_with_the_reason() {
     let log = read(&log_csv(0.3, multisine));
@@ -177,5 +189,5 @@ fn options_and_short_logs_are_refused_with_the_reason() {
         },
     )
     .unwrap_err();
-    assert!(e.to_string().contains("Nyquist"), "{e}");
+    assert!(e.to_string().contains("0.45 × the sample rate"), "{e}");
 }

@@ -541,16 +541,19 @@ fn identify_logs<'py>(
         let got = identify::identify(&logs, &opts).map_err(|e| e.to_string())?;
         let checks = validate
             .iter()
-            .map(|p| read(p).map(|l| identify::validate(&l, &opts, &got.theta)))
+            .map(|p| {
+                let l = read(p)?;
+                identify::validate(&l, &opts, &got.theta, got.rate_hz).map_err(|e| e.to_string())
+            })
             .collect::<Result<Vec<_>, _>>()?;
         let end = logs.iter().rev().find_map(|l| l.theta_end.clone());
         Ok(identify::to_json(&got, &opts, &checks, end.as_deref()).to_string())
     });
     json.map_err(|e| {
-        PyValueError::new_err(
-            e.replace("--cutoff", "cutoff")
-                .replace("--columns", "columns="),
-        )
+        PyValueError::new_err(e.replace("--cutoff", "cutoff").replace(
+            "name them with --columns t=…,q1=…,q2=…,u1=…,u2=…",
+            "name them with columns={\"t\": …, \"q1\": …, \"q2\": …, \"u1\": …, \"u2\": …}",
+        ))
     })
 }
 

@@ -43,11 +43,9 @@ pub fn from_str<T: DeserializeOwned>(text: &str) -> Result<T, crate::ScenarioErr
     crate::input::check_text(text)?;
     toml::from_str(text).map_err(|e| {
         let found = text.parse::<Table>().ok().map(|t| problems::<T>(&t));
-        match found {
-            Some((p, more)) if !p.is_empty() => crate::ScenarioError::Parse {
-                message: render(&p, more, Some(text)),
-            },
-            _ => crate::input::parse_error(e),
+        match found.and_then(|(p, more)| render(&p, more, Some(text))) {
+            Some(message) => crate::ScenarioError::Parse { message },
+            None => crate::input::parse_error(e),
         }
     })
 }
@@ -57,7 +55,10 @@ pub fn from_str<T: DeserializeOwned>(text: &str) -> Result<T, crate::ScenarioErr
 /// first error names no key that could be taken out (then the caller's own error stands).
 pub(crate) fn problems<T: DeserializeOwned>(user: &Table) -> (Vec<Problem>, bool) {
     let mut table = user.clone();
-    let mut out = Vec::new();
+    let mut out: Vec<Problem> = Vec::new();
+    // More than are shown, so that the first MAX_PROBLEMS in the file's order are among
+    // them (serde meets keys in its own order).
+    let collect = 4 * MAX_PROBLEMS;
     loop {
         let Err(e) = T::deserialize(Value::Table(table.clone())) else {
             return (out, false);
@@ -65,7 +66,11 @@ pub(crate) fn problems<T: DeserializeOwned>(user: &Table) -> (Vec<Problem>, bool
         let Some(p) = problem(&e) else {
             return (out, false);
         };
-        if out.len() == MAX_PROBLEMS {
+        // A required key taken out for its wrong type is not also missing.
+        if p.message.starts_with("missing field") {
+            return (out, false);
+        }
+        if out.len() == collect {
             return (out, true);
         }
         if !remove(&mut table, &p.path) {
@@ -211,14 +216,11 @@ pub(crate) fn edit_distance(a: &str, b: &str) -> usize {
 /// The problems as one message: with `text`, each at its line and column with the line
 /// quoted and a caret under the key or value (toml's own layout); without (a table built in
 /// code, a Python dict), each by its path.
-pub(crate) fn render(problems: &[Problem], more: bool, text: Option<&str>) -> String {
+/// With `text`, `None` when no problem can be placed in it (then toml's own spanned error,
+/// with its line, says more).
+pub(crate) fn render(problems: &[Problem], more: bool, text: Option<&str>) -> Option<String> {
     let doc = text.and_then(|t| DeTable::parse(t).ok().map(|d| (t, d)));
     let mut out = String::new();
-    let n = problems.len();
-    if n > 1 || more {
-        let plus = if more { " or more" } else { "" };
-        out.push_str(&format!("{n}{plus} problems in the file:\n"));
-    }
     // In the file's order (serde meets keys in its own), those it cannot place last.
     let mut placed: Vec<(Option<std::ops::Range<usize>>, &Problem)> = problems
         .iter()
@@ -230,6 +232,16 @@ pub(crate) fn render(problems: &[Problem], more: bool, text: Option<&str>) -> St
         })
         .collect();
     placed.sort_by_key(|(span, _)| span.as_ref().map_or(usize::MAX, |s| s.start));
+    if text.is_some() && placed.iter().all(|(span, _)| span.is_none()) {
+        return None;
+    }
+    let more = more || placed.len() > MAX_PROBLEMS;
+    placed.truncate(MAX_PROBLEMS);
+    let n = placed.len();
+    if n > 1 || more {
+        let plus = if more { " or more" } else { "" };
+        out.push_str(&format!("{n}{plus} problems in the file:\n"));
+    }
     for (i, (span, p)) in placed.into_iter().enumerate() {
         if i > 0 {
             out.push('\n');
@@ -242,8 +254,11 @@ pub(crate) fn render(problems: &[Problem], more: bool, text: Option<&str>) -> St
                 out.push_str(&format!("line {line}, column {col}: {path}: {message}\n"));
                 let width = line.to_string().len();
                 let quoted = crate::input::excerpt(quoted, crate::input::MESSAGE_EXCERPT_BYTES);
-                let carets = (span.end - span.start)
-                    .min(quoted.len().saturating_sub(col - 1))
+                let width_of = |s: &str| s.chars().count();
+                let carets = t
+                    .get(span.clone())
+                    .map_or(1, width_of)
+                    .min(width_of(&quoted).saturating_sub(col - 1))
                     .max(1);
                 out.push_str(&format!("{:width$} |\n", ""));
                 out.push_str(&format!("{line} | {quoted}\n"));
@@ -257,7 +272,7 @@ pub(crate) fn render(problems: &[Problem], more: bool, text: Option<&str>) -> St
             _ => out.push_str(&format!("{path}: {message}")),
         }
     }
-    out
+    Some(out)
 }
 
 /// The span of the key (or its value) at `path` in the parsed document.
@@ -349,7 +364,7 @@ mod tests {
         let user: Table = "[gains]\nkp = 1.0\n[task]\nq0 = \"x\"\n".parse().unwrap();
         let (p, more) = problems::<ScenarioFile>(&user);
         assert!(!more);
-        let m = render(&p, more, None);
+        let m = render(&p, more, None).unwrap();
         assert!(
             m.contains("gains.kp: unknown field `kp`, did you mean `k_p`?"),
             "{m}"
@@ -359,7 +374,7 @@ mod tests {
     }
 
     #[test]
-    fn a_flood_of_unknown_keys_is_bounded() {
+    fn a_flood_of_unknown_keys_is_bounded_and_the_first_in_the_file_are_shown() {
         let text: String = (0..100).map(|i| format!("x{i} = 1\n")).collect();
         let m = message(&text);
         assert!(
@@ -368,5 +383,38 @@ mod tests {
             &m[..80]
         );
         assert!(m.len() < 64 * 1024);
+        let text: String = (0..40).map(|i| format!("x{i} = 1\n")).collect();
+        let m = message(&text);
+        for line in 1..=32 {
+            assert!(
+                m.contains(&format!("line {line}, column 1: x{}:", line - 1)),
+                "{m}"
+            );
+        }
+    }
+
+    /// A problem inside an array of tables cannot be placed by key path: toml's own error,
+    /// with its line, stands (a sweep's `[[vary]]`).
+    #[test]
+    fn a_problem_inside_an_array_of_tables_keeps_tomls_line() {
+        #[derive(Debug, serde::Deserialize)]
+        #[serde(deny_unknown_fields)]
+        #[allow(dead_code)]
+        struct Vary {
+            path: String,
+        }
+        #[derive(Debug, serde::Deserialize)]
+        #[serde(deny_unknown_fields)]
+        #[allow(dead_code)]
+        struct Sweep {
+            vary: Vec<Vary>,
+        }
+        let e = from_str::<Sweep>("[[vary]]\npath = \"a\"\n[[vary]]\npath = 5\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("line 4, column 8"), "{e}");
+        // Unicode keys: one caret per character.
+        let m = message("[gains]\n\"ключ\" = 1\n");
+        assert!(m.contains("\n  | ^^^^^^"), "{m}");
     }
 }

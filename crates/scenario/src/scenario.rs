@@ -293,10 +293,10 @@ impl ScenarioFile {
         // merged over the defaults, deserialises in one pass otherwise).
         let file_error = |user: &toml::Table| {
             let (problems, more) = crate::file_problems::problems::<ScenarioFile>(user);
-            if !problems.is_empty() {
-                return Some(ScenarioError::Parse {
-                    message: crate::file_problems::render(&problems, more, text),
-                });
+            if let Some(message) =
+                crate::file_problems::render(&problems, more, text).filter(|_| !problems.is_empty())
+            {
+                return Some(ScenarioError::Parse { message });
             }
             match text {
                 Some(t) => toml::from_str::<ScenarioFile>(t).err().map(parse),
@@ -327,12 +327,9 @@ impl ScenarioFile {
                 // The file is fine; an override made the problem: named by path, each
                 // problem of the merged table at once.
                 let (problems, more) = crate::file_problems::problems::<ScenarioFile>(&table);
-                if problems.is_empty() {
-                    parse(e)
-                } else {
-                    ScenarioError::Parse {
-                        message: crate::file_problems::render(&problems, more, None),
-                    }
+                match crate::file_problems::render(&problems, more, None) {
+                    Some(message) if !problems.is_empty() => ScenarioError::Parse { message },
+                    _ => parse(e),
                 }
             })
         })
