@@ -1,4 +1,9 @@
-//! # trajectory: the quintic point-to-point path
+//! # trajectory: desired paths
+//!
+//! [`Path`] is the one interface of a desired path (y_d and its analytic derivatives);
+//! [`Quintic`] (the paper's), [`Fourier`] (periodic excitation) and [`Waypoints`] (quintic
+//! segments stopping at each via-point) implement it. The scenario and the law still use
+//! the quintic alone (issue #22 wires the others).
 //!
 //! The desired path of spec 1.3: a fifth-order polynomial from a start point to an end
 //! point over a duration t_f, with zero velocity and acceleration at both ends,
@@ -44,6 +49,24 @@ pub enum Error {
     },
     /// An endpoint coordinate is NaN or infinite.
     NonFiniteEndpoint,
+    /// A waypoint path needs 2 to [`MAX_WAYPOINTS`] points.
+    WaypointCount {
+        /// The number given.
+        given: usize,
+    },
+    /// Waypoint times must be finite and strictly increasing.
+    WaypointTime {
+        /// The index of the first time that is not.
+        index: usize,
+    },
+    /// A Fourier path has a positive, finite fundamental and at most [`MAX_HARMONICS`]
+    /// harmonics.
+    Harmonics {
+        /// The fundamental given, rad/s.
+        omega: f64,
+        /// The number of harmonics given.
+        given: usize,
+    },
 }
 
 impl fmt::Display for Error {
@@ -56,6 +79,18 @@ impl fmt::Display for Error {
                 )
             }
             Error::NonFiniteEndpoint => write!(f, "a path endpoint is not finite"),
+            Error::WaypointCount { given } => write!(
+                f,
+                "a waypoint path needs 2 to {MAX_WAYPOINTS} points, not {given}"
+            ),
+            Error::WaypointTime { index } => write!(
+                f,
+                "waypoint {index}: its time must be finite and after the previous one's"
+            ),
+            Error::Harmonics { omega, given } => write!(
+                f,
+                "a Fourier path needs a positive, finite fundamental (got {omega} rad/s) and at most {MAX_HARMONICS} harmonics (got {given})"
+            ),
         }
     }
 }
@@ -158,5 +193,170 @@ impl<const N: usize> Quintic<N> {
         // 10/√3, from p''(τ) = 60τ − 180τ² + 120τ³ at τ = 1/2 − √3/6.
         const TEN_OVER_SQRT3: f64 = 5.773_502_691_896_258;
         TEN_OVER_SQRT3 * self.delta.norm() / (self.t_f * self.t_f)
+    }
+}
+
+/// A desired path y_d(t) with its analytic derivatives: what a law follows (issue #22's
+/// one path interface; [`Quintic`], [`Fourier`] and [`Waypoints`] implement it).
+pub trait Path<const N: usize> {
+    /// y_d, ẏ_d, ÿ_d at time t, s.
+    fn sample(&self, t: f64) -> Sample<N>;
+    /// When the path has arrived (its last point is held after it), s; for a periodic
+    /// path, one period.
+    fn duration(&self) -> f64;
+}
+
+impl<const N: usize> Path<N> for Quintic<N> {
+    #[inline]
+    fn sample(&self, t: f64) -> Sample<N> {
+        Quintic::sample(self, t)
+    }
+    fn duration(&self) -> f64 {
+        self.t_f
+    }
+}
+
+/// Most harmonics of a [`Fourier`] path.
+pub const MAX_HARMONICS: usize = 16;
+
+/// The periodic excitation path identification uses:
+///
+/// ```text
+/// y_d(t) = y_c + Σ_{k=1..K} a_k sin(k ω t) + b_k cos(k ω t)
+/// ```
+///
+/// with analytic ẏ_d and ÿ_d, at most [`MAX_HARMONICS`] harmonics (no heap).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Fourier<const N: usize> {
+    centre: SVector<f64, N>,
+    omega: f64,
+    sin: [SVector<f64, N>; MAX_HARMONICS],
+    cos: [SVector<f64, N>; MAX_HARMONICS],
+    harmonics: usize,
+}
+
+impl<const N: usize> Fourier<N> {
+    /// The path about `centre` with fundamental `omega` rad/s and the coefficients
+    /// `(a_k, b_k)` of harmonics k = 1, 2, …; `omega` positive and finite, every value
+    /// finite, at most [`MAX_HARMONICS`] pairs.
+    pub fn new(
+        centre: SVector<f64, N>,
+        omega: f64,
+        coefficients: &[(SVector<f64, N>, SVector<f64, N>)],
+    ) -> Result<Self, Error> {
+        if !(omega.is_finite() && omega > 0.0) || coefficients.len() > MAX_HARMONICS {
+            return Err(Error::Harmonics {
+                omega,
+                given: coefficients.len(),
+            });
+        }
+        let finite = |v: &SVector<f64, N>| v.iter().all(|x| x.is_finite());
+        if !finite(&centre) || !coefficients.iter().all(|(a, b)| finite(a) && finite(b)) {
+            return Err(Error::NonFiniteEndpoint);
+        }
+        let zero = SVector::<f64, N>::zeros();
+        let mut sin = [zero; MAX_HARMONICS];
+        let mut cos = [zero; MAX_HARMONICS];
+        for (k, (a, b)) in coefficients.iter().enumerate() {
+            sin[k] = *a;
+            cos[k] = *b;
+        }
+        Ok(Self {
+            centre,
+            omega,
+            sin,
+            cos,
+            harmonics: coefficients.len(),
+        })
+    }
+}
+
+impl<const N: usize> Path<N> for Fourier<N> {
+    fn sample(&self, t: f64) -> Sample<N> {
+        let mut s = Sample {
+            position: self.centre,
+            velocity: SVector::zeros(),
+            acceleration: SVector::zeros(),
+        };
+        for k in 0..self.harmonics {
+            let w = (k + 1) as f64 * self.omega;
+            let (sn, cs) = (libm::sin(w * t), libm::cos(w * t));
+            let (a, b) = (&self.sin[k], &self.cos[k]);
+            s.position += a * sn + b * cs;
+            s.velocity += (a * cs - b * sn) * w;
+            s.acceleration -= (a * sn + b * cs) * (w * w);
+        }
+        s
+    }
+
+    fn duration(&self) -> f64 {
+        2.0 * core::f64::consts::PI / self.omega
+    }
+}
+
+/// Most points of a [`Waypoints`] path.
+pub const MAX_WAYPOINTS: usize = 64;
+
+/// Via-points (t_i, y_i) joined by quintic segments that stop at each point (zero velocity
+/// and acceleration there): C² everywhere, the arm at rest at every point. Before t_0 it
+/// holds y_0, after the last point its y. At most [`MAX_WAYPOINTS`] points (no heap).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Waypoints<const N: usize> {
+    times: [f64; MAX_WAYPOINTS],
+    points: [SVector<f64, N>; MAX_WAYPOINTS],
+    len: usize,
+}
+
+impl<const N: usize> Waypoints<N> {
+    /// The path through `points` (time s, position), at least two, times strictly
+    /// increasing and finite, positions finite.
+    pub fn new(points: &[(f64, SVector<f64, N>)]) -> Result<Self, Error> {
+        if points.len() < 2 || points.len() > MAX_WAYPOINTS {
+            return Err(Error::WaypointCount {
+                given: points.len(),
+            });
+        }
+        let mut times = [0.0; MAX_WAYPOINTS];
+        let mut ys = [SVector::<f64, N>::zeros(); MAX_WAYPOINTS];
+        for (i, (t, y)) in points.iter().enumerate() {
+            if !t.is_finite() || (i > 0 && *t <= points[i - 1].0) {
+                return Err(Error::WaypointTime { index: i });
+            }
+            if !y.iter().all(|v| v.is_finite()) {
+                return Err(Error::NonFiniteEndpoint);
+            }
+            times[i] = *t;
+            ys[i] = *y;
+        }
+        Ok(Self {
+            times,
+            points: ys,
+            len: points.len(),
+        })
+    }
+}
+
+impl<const N: usize> Path<N> for Waypoints<N> {
+    fn sample(&self, t: f64) -> Sample<N> {
+        let n = self.len;
+        // The segment [t_i, t_{i+1}) holding t (the first before t_0, the last after).
+        let i = match self.times[..n].iter().rposition(|&ti| ti <= t) {
+            None => 0,
+            Some(i) => i.min(n - 2),
+        };
+        let (t0, t1) = (self.times[i], self.times[i + 1]);
+        // A segment of positive duration between finite points: always constructible.
+        match Quintic::new(self.points[i], self.points[i + 1], t1 - t0) {
+            Ok(q) => q.sample(t - t0),
+            Err(_) => Sample {
+                position: self.points[i],
+                velocity: SVector::zeros(),
+                acceleration: SVector::zeros(),
+            },
+        }
+    }
+
+    fn duration(&self) -> f64 {
+        self.times[self.len - 1]
     }
 }
