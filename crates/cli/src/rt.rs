@@ -340,7 +340,8 @@ pub fn drive(a: &DriveArgs) -> Result<(), Failure> {
     let interrupt = ::rt::signals::install()
         .map_err(|e| Failure::input(format!("cannot install the signal handlers: {e}")))?;
     let mut hw = UdpRobot::connect(addr, key)
-        .map_err(|e| Failure::input(format!("cannot open a UDP socket to {addr}: {e}")))?;
+        .map_err(|e| Failure::input(format!("cannot open a UDP socket to {addr}: {e}")))?
+        .expecting_period(l.scenario.period());
     let mut servo = l
         .scenario
         .servo()

@@ -55,6 +55,10 @@ pub struct UdpRobot {
     t0: Instant,
     last_retry: Option<Instant>,
     latched: bool,
+    /// The control period this controller runs at, s, when known ([`UdpRobot::expecting_period`]).
+    period: Option<f64>,
+    /// A welcome whose period was not ours: the robot's period, s.
+    period_mismatch: Option<f64>,
 }
 
 impl UdpRobot {
@@ -86,6 +90,8 @@ impl UdpRobot {
             latest: None,
             faults: FaultCounters::default(),
             t0: Instant::now(),
+            period: None,
+            period_mismatch: None,
             last_retry: None,
             latched: false,
         })
@@ -94,6 +100,14 @@ impl UdpRobot {
     /// The local address (for tests).
     pub fn local_addr(&self) -> std::io::Result<SocketAddr> {
         self.socket.local_addr()
+    }
+
+    /// Refuse a robot whose welcome announces another control period than `h` s (relative
+    /// difference above 10⁻⁹): its states would come at the wrong rate for this law. The
+    /// next poll then fails with both periods named.
+    pub fn expecting_period(mut self, h: f64) -> Self {
+        self.period = Some(h);
+        self
     }
 
     /// The session number, once the robot welcomed us.
@@ -122,6 +136,16 @@ impl UdpRobot {
         let Some(s) = &mut self.session else {
             // Handshake: only a welcome to our own nonce.
             match WelcomeMsg::decode(bytes, self.key.mac()) {
+                Ok(w)
+                    if w.client == self.nonce
+                        && w.session != 0
+                        && self
+                            .period
+                            .is_some_and(|h| (w.period - h).abs() > 1e-9 * h.abs()) =>
+                {
+                    self.faults.wrong_session += 1;
+                    self.period_mismatch = Some(w.period);
+                }
                 Ok(w) if w.client == self.nonce && w.session != 0 => {
                     self.session = Some(Session {
                         id: w.session,
@@ -163,6 +187,11 @@ impl UdpRobot {
 
 impl Hardware for UdpRobot {
     fn poll(&mut self) -> Result<bool, HardwareError> {
+        if let (Some(theirs), Some(ours)) = (self.period_mismatch, self.period) {
+            return Err(HardwareError(format!(
+                "the robot runs at a control period of {theirs} s, this controller at {ours} s: no session opened (set rates.control_period alike on both sides)"
+            )));
+        }
         // Before the welcome: a hello every 20 ms; before the first state: the session's
         // first command again.
         if self.latest.is_none() && self.last_retry.is_none_or(|t| t.elapsed() > RETRY) {

@@ -287,6 +287,11 @@ pub enum RobotError {
     /// Socket trouble.
     #[error("socket: {0}")]
     Io(#[from] std::io::Error),
+    /// The all-zero loopback key on a socket others can reach.
+    #[error(
+        "listening on {0} with no key: a robot reachable from off this machine needs a shared key (`amca keygen FILE`, then `--key FILE` on both sides)"
+    )]
+    NeedsKey(std::net::SocketAddr),
     /// No controller came.
     #[error("no session opened within {0:?}")]
     NoController(Duration),
@@ -680,6 +685,15 @@ impl crate::Hardware for Lockstep<'_> {
     }
 }
 
+/// A robot may serve without a key ([`Key::LOOPBACK`]) on a loopback address only: the
+/// library refuses it as the CLI does.
+pub fn check_listen(key: &Key, local: &std::net::SocketAddr) -> Result<(), RobotError> {
+    if key.is_loopback_only() && !crate::udp::allowed_without_key(local) {
+        return Err(RobotError::NeedsKey(*local));
+    }
+    Ok(())
+}
+
 /// Serves `scenario` on `socket`: waits for a session (an authenticated hello answered by a
 /// welcome, then the session's first command), then every control period h of its own clock
 /// (absolute deadlines) sends the state (q, q̇ at t_j, the latest delivered frame), takes the
@@ -696,6 +710,7 @@ pub fn serve(
     pipeline: Box<dyn FramePipeline>,
     config: &RobotConfig,
 ) -> Result<RobotReport, RobotError> {
+    check_listen(&config.key, &socket.local_addr()?)?;
     let f = &config.faults;
     let h = scenario.period();
     let period = Duration::from_secs_f64(h);

@@ -385,3 +385,55 @@ fn forged_far_ahead_and_replayed_states_do_not_stall_the_controller() {
     assert_eq!(f.lost, 0, "the forged numbers left no gap: {f:?}");
     assert_eq!(hw.joints().map(|j| j.q), Some([0.5, 1.3]));
 }
+
+/// The controller refuses a robot whose welcome announces another control period (the
+/// #23 review's L4): no session, and the poll says both periods.
+#[test]
+fn a_robot_at_another_control_period_opens_no_session() {
+    use rt::Hardware;
+    let robot = UdpSocket::bind("127.0.0.1:0").expect("bind");
+    robot
+        .set_read_timeout(Some(Duration::from_secs(2)))
+        .expect("timeout");
+    let k = Key::LOOPBACK;
+    let mut hw = UdpRobot::connect(robot.local_addr().unwrap(), k.clone())
+        .expect("connect")
+        .expecting_period(0.001);
+    let mut buf = [0u8; MAX_LEN + 1];
+    hw.poll().expect("poll"); // sends the hello
+    let (n, controller) = robot.recv_from(&mut buf).expect("a hello");
+    let hello = HelloMsg::decode(&buf[..n], k.mac()).expect("an authentic hello");
+    let w = WelcomeMsg {
+        session: 9,
+        client: hello.nonce,
+        robot: [1; 16],
+        period: 0.002,
+    };
+    robot.send_to(&w.encode(k.mac()), controller).unwrap();
+    let mut refused = None;
+    for _ in 0..10_000_000 {
+        match hw.poll() {
+            Err(e) => {
+                refused = Some(e.0);
+                break;
+            }
+            Ok(_) => std::thread::yield_now(),
+        }
+    }
+    let e = refused.expect("the poll fails");
+    assert!(e.contains("0.002 s") && e.contains("0.001 s"), "{e}");
+    assert_eq!(hw.session(), None);
+}
+
+/// The library's `serve` refuses the all-zero key off loopback, as the CLI does (L1).
+#[test]
+fn serving_without_a_key_is_for_loopback_only() {
+    use rt::virtual_robot::check_listen;
+    let open: std::net::SocketAddr = "0.0.0.0:7000".parse().unwrap();
+    let lo: std::net::SocketAddr = "127.0.0.1:7000".parse().unwrap();
+    let e = check_listen(&Key::LOOPBACK, &open).unwrap_err().to_string();
+    assert!(e.contains("needs a shared key"), "{e}");
+    assert!(check_listen(&Key::LOOPBACK, &lo).is_ok());
+    let key = Key::generate().expect("a key");
+    assert!(check_listen(&key, &open).is_ok());
+}
