@@ -221,18 +221,7 @@ fn identification_task(args: &[String]) -> ExitCode {
             }
         }
     }
-    match xtask::identification::run(&out, seeds) {
-        Ok(files) => {
-            for f in files {
-                println!("wrote {}", f.display());
-            }
-            ExitCode::SUCCESS
-        }
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::from(1)
-        }
-    }
+    wrote(xtask::identification::run(&out, seeds))
 }
 
 fn vision_task(args: &[String]) -> ExitCode {
@@ -244,7 +233,12 @@ fn vision_task(args: &[String]) -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    match xtask::vision::run(&out) {
+    wrote(xtask::vision::run(&out))
+}
+
+/// A task's files, one "wrote" line each, or its error (exit 1).
+fn wrote(result: Result<Vec<PathBuf>, String>) -> ExitCode {
+    match result {
         Ok(files) => {
             for f in files {
                 println!("wrote {}", f.display());

@@ -200,18 +200,13 @@ pub struct CalibrateArgs {
 
 /// Runs `amca calibrate`.
 pub fn calibrate(args: &CalibrateArgs) -> Result<(), Failure> {
-    use identify::camera::{CameraOptions, calibrate, frame_pairs};
+    use identify::camera::{CameraOptions, calibrate, read_frame_pairs};
     let (file, sc) = crate::load(&args.scenario, &[])?;
     let g = sc.geometry();
     let pairs = args
         .logs
         .iter()
-        .map(|p| {
-            let name = p.display().to_string();
-            let bytes =
-                std::fs::read(p).map_err(|e| Failure::input(format!("cannot read {name}: {e}")))?;
-            frame_pairs(&name, &bytes, sc.latency_frames()).map_err(Failure::input)
-        })
+        .map(|p| read_frame_pairs(p, sc.latency_frames()).map_err(Failure::input))
         .collect::<Result<Vec<_>, _>>()?;
     let cam = file.camera.params;
     let fit = calibrate(

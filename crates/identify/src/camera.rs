@@ -54,6 +54,15 @@ pub fn frame_pairs(name: &str, bytes: &[u8], latency_frames: u32) -> Result<Fram
     Ok(pairs)
 }
 
+/// [`frame_pairs`] of the log file at `path` (read by [`crate::log::read_bounded`]).
+pub fn read_frame_pairs(
+    path: &std::path::Path,
+    latency_frames: u32,
+) -> Result<FramePairs, LogError> {
+    let bytes = crate::log::read_bounded(path)?;
+    frame_pairs(&path.display().to_string(), &bytes, latency_frames)
+}
+
 /// What the fit knows.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CameraOptions {

@@ -121,33 +121,8 @@ impl Log {
     /// Reads the CSV log at `path` (at most [`MAX_LOG_BYTES`], checked before it is held);
     /// a directory is named as one (with the run.csv inside, when there is one).
     pub fn read(path: &std::path::Path, columns: &Columns) -> Result<Self, LogError> {
-        use std::io::Read;
-        let name = path.display().to_string();
-        let err = |message: String| LogError {
-            file: name.clone(),
-            row: None,
-            column: None,
-            message,
-        };
-        if path.is_dir() {
-            let inside = path.join("run.csv");
-            return Err(err(if inside.is_file() {
-                format!("is a directory: its log is {}", inside.display())
-            } else {
-                "is a directory, not a log (CSV)".to_string()
-            }));
-        }
-        let file = std::fs::File::open(path).map_err(|e| err(format!("cannot read it: {e}")))?;
-        let mut bytes = Vec::new();
-        file.take(MAX_LOG_BYTES + 1)
-            .read_to_end(&mut bytes)
-            .map_err(|e| err(format!("cannot read it: {e}")))?;
-        if bytes.len() as u64 > MAX_LOG_BYTES {
-            return Err(err(format!(
-                "more than {MAX_LOG_BYTES} bytes (2 GiB): split the log"
-            )));
-        }
-        Self::from_csv(&name, &bytes, columns)
+        let bytes = read_bounded(path)?;
+        Self::from_csv(&path.display().to_string(), &bytes, columns)
     }
 
     /// Reads a CSV log from `bytes`; `name` names it in messages.
@@ -185,6 +160,38 @@ impl Log {
     pub fn is_empty(&self) -> bool {
         self.t.is_empty()
     }
+}
+
+/// The bytes of the log file at `path`, at most [`MAX_LOG_BYTES`] (checked before they are
+/// held); a directory is named as one (with the run.csv inside, when there is one). The one
+/// reader of log files (`amca identify`, `amca calibrate`, Python).
+pub fn read_bounded(path: &std::path::Path) -> Result<Vec<u8>, LogError> {
+    use std::io::Read;
+    let err = |message: String| LogError {
+        file: path.display().to_string(),
+        row: None,
+        column: None,
+        message,
+    };
+    if path.is_dir() {
+        let inside = path.join("run.csv");
+        return Err(err(if inside.is_file() {
+            format!("is a directory: its log is {}", inside.display())
+        } else {
+            "is a directory, not a log (CSV)".to_string()
+        }));
+    }
+    let file = std::fs::File::open(path).map_err(|e| err(format!("cannot read it: {e}")))?;
+    let mut bytes = Vec::new();
+    file.take(MAX_LOG_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| err(format!("cannot read it: {e}")))?;
+    if bytes.len() as u64 > MAX_LOG_BYTES {
+        return Err(err(format!(
+            "more than {MAX_LOG_BYTES} bytes (2 GiB): split the log"
+        )));
+    }
+    Ok(bytes)
 }
 
 /// The columns read (in the order asked), θ̂ at the last row (if the log has it) and each

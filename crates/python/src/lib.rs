@@ -567,7 +567,7 @@ fn calibrate_logs<'py>(
     scenario: Option<&Bound<'py, PyAny>>,
     free_l2: bool,
 ) -> PyResult<String> {
-    use identify::camera::{CameraOptions, calibrate, frame_pairs};
+    use identify::camera::{CameraOptions, calibrate, read_frame_pairs};
     let (file, sc) = load_scenario(py, scenario, None)?;
     let g = sc.geometry();
     let latency = sc.latency_frames();
@@ -579,11 +579,7 @@ fn calibrate_logs<'py>(
     py.detach(|| -> Result<String, String> {
         let pairs = logs
             .iter()
-            .map(|p| {
-                let name = p.display().to_string();
-                let bytes = std::fs::read(p).map_err(|e| format!("cannot read {name}: {e}"))?;
-                frame_pairs(&name, &bytes, latency).map_err(|e| e.to_string())
-            })
+            .map(|p| read_frame_pairs(p, latency).map_err(|e| e.to_string()))
             .collect::<Result<Vec<_>, _>>()?;
         let fit = calibrate(&pairs, &opts).map_err(|e| e.to_string())?;
         Ok(identify::camera::to_json(&fit).to_string())
