@@ -1,9 +1,11 @@
 //! # trajectory: desired paths
 //!
 //! [`Path`] is the one interface of a desired path (y_d and its analytic derivatives);
-//! [`Quintic`] (the paper's), [`Fourier`] (periodic excitation) and [`Waypoints`] (quintic
-//! segments stopping at each via-point) implement it. The scenario and the law still use
-//! the quintic alone (issue #22 wires the others).
+//! [`Quintic`] (the paper's), [`Fourier`] (periodic excitation), [`Waypoints`] (quintic
+//! segments stopping at each via-point) and [`Spline`] (a C² spline through sampled points,
+//! with the `alloc` feature) implement it. [`PathSpec`] is what a task asks for, before the
+//! first image feature y(0) is known; [`PathSpec::start`] anchors it there and gives the
+//! [`TaskPath`] the law follows (`[task] path` of a scenario).
 //!
 //! The desired path of spec 1.3: a fifth-order polynomial from a start point to an end
 //! point over a duration t_f, with zero velocity and acceleration at both ends,
@@ -35,8 +37,18 @@
 //! ```
 #![cfg_attr(not(feature = "std"), no_std)]
 
+#[cfg(feature = "alloc")]
+extern crate alloc;
+
+#[cfg(feature = "alloc")]
+mod spline;
+mod task_path;
+
 use core::fmt;
 use nalgebra::SVector;
+#[cfg(feature = "alloc")]
+pub use spline::{MAX_SPLINE_POINTS, Spline};
+pub use task_path::{PathSpec, TaskPath};
 
 /// Invalid path parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -67,6 +79,11 @@ pub enum Error {
         /// The number of harmonics given.
         given: usize,
     },
+    /// A spline needs 2 to `MAX_SPLINE_POINTS` points.
+    SplinePoints {
+        /// The number given.
+        given: usize,
+    },
 }
 
 impl fmt::Display for Error {
@@ -91,6 +108,9 @@ impl fmt::Display for Error {
                 f,
                 "a Fourier path needs a positive, finite fundamental (got {omega} rad/s) and at most {MAX_HARMONICS} harmonics (got {given})"
             ),
+            Error::SplinePoints { given } => {
+                write!(f, "a spline path needs 2 to 1000000 points, not {given}")
+            }
         }
     }
 }
@@ -269,6 +289,38 @@ impl<const N: usize> Fourier<N> {
             harmonics: coefficients.len(),
         })
     }
+
+    /// y_c.
+    pub fn centre(&self) -> SVector<f64, N> {
+        self.centre
+    }
+
+    /// ω, rad/s.
+    pub fn omega(&self) -> f64 {
+        self.omega
+    }
+
+    /// The number of harmonics K.
+    pub fn harmonics(&self) -> usize {
+        self.harmonics
+    }
+
+    /// (a_k, b_k) of harmonic k = 1..=K (index k − 1).
+    pub fn coefficients(&self, index: usize) -> Option<(SVector<f64, N>, SVector<f64, N>)> {
+        (index < self.harmonics).then(|| (self.sin[index], self.cos[index]))
+    }
+
+    /// The same path with its centre moved so that y_d(0) = `y0`: y_c = y0 − Σ b_k.
+    pub fn through_at_zero(&self, y0: &SVector<f64, N>) -> Result<Self, Error> {
+        let mut centre = *y0;
+        for b in &self.cos[..self.harmonics] {
+            centre -= b;
+        }
+        if !centre.iter().all(|v| v.is_finite()) {
+            return Err(Error::NonFiniteEndpoint);
+        }
+        Ok(Self { centre, ..*self })
+    }
 }
 
 impl<const N: usize> Path<N> for Fourier<N> {
@@ -333,6 +385,22 @@ impl<const N: usize> Waypoints<N> {
             points: ys,
             len: points.len(),
         })
+    }
+
+    /// The number of points.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Always false: a waypoint path has at least two points.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
+    /// Point i as (t_i, y_i); `i` below [`len`](Self::len).
+    pub fn point(&self, i: usize) -> (f64, SVector<f64, N>) {
+        let i = i.min(self.len - 1);
+        (self.times[i], self.points[i])
     }
 }
 
