@@ -7,7 +7,7 @@
 
 use crate::Error;
 use nalgebra::Vector2;
-use trajectory::Quintic;
+use trajectory::{Path as _, PathSpec, TaskPath};
 
 /// What the controller reads at one control instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -206,47 +206,46 @@ impl<L: Law> Controller<L> {
     }
 }
 
-/// The task of spec 1.3 seen from the controller: the quintic from the first image feature
-/// received to the target y_f over t_f, started at the first call.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// The task seen from the controller: the desired path ([`PathSpec`]: by default the
+/// quintic of spec 1.3 from the first image feature received to the target y_f over t_f),
+/// started at the first call at the feature it receives.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Task {
-    target: Vector2<f64>,
-    t_f: f64,
-    path: Option<Quintic<2>>,
+    spec: PathSpec<2>,
+    path: Option<TaskPath<2>>,
 }
 
 impl Task {
-    /// A task to `target` (px) in `t_f` s.
+    /// The paper's task: the quintic to `target` (px) in `t_f` s.
     pub fn new(target: Vector2<f64>, t_f: f64) -> Self {
-        Self {
-            target,
-            t_f,
-            path: None,
-        }
+        Self::following(PathSpec::Quintic { target, t_f })
+    }
+
+    /// A task following `spec`, started at the first feature received.
+    pub fn following(spec: PathSpec<2>) -> Self {
+        Self { spec, path: None }
     }
 
     /// The reference at `t`; the first call starts the path at `y`.
     #[inline]
     pub fn reference(&mut self, t: f64, y: &Vector2<f64>) -> Result<Reference, Error> {
-        let path = match self.path {
-            Some(p) => p,
-            None => {
-                let p = Quintic::new(*y, self.target, self.t_f).map_err(|_| Error::Path { t })?;
-                self.path = Some(p);
-                p
-            }
-        };
-        Ok(path.sample(t).into())
+        if self.path.is_none() {
+            self.path = Some(self.spec.start(y).map_err(|_| Error::Path { t })?);
+        }
+        match &self.path {
+            Some(p) => Ok(p.sample(t).into()),
+            None => Err(Error::Path { t }),
+        }
     }
 
     /// The path, once started.
-    pub fn path(&self) -> Option<&Quintic<2>> {
+    pub fn path(&self) -> Option<&TaskPath<2>> {
         self.path.as_ref()
     }
 
-    /// The target y_f, px.
-    pub fn target(&self) -> Vector2<f64> {
-        self.target
+    /// What the task asks for.
+    pub fn spec(&self) -> &PathSpec<2> {
+        &self.spec
     }
 
     /// Forgets the path (it restarts at the next call).

@@ -16,6 +16,7 @@ macro_rules! say {
 }
 
 mod compare;
+mod excite;
 mod exit;
 mod frame_tables;
 mod identify;
@@ -91,6 +92,10 @@ enum Command {
     /// zero-phase filtered least squares with standard deviations, the condition number,
     /// residuals and a physical-consistency check (spec 8).
     Identify(identify::IdentifyArgs),
+    /// Design a Fourier path that excites the arm for identification (the condition
+    /// number of the stacked regressor minimised within the sensor, speed and voltage
+    /// limits) and write the scenario that follows it.
+    Excite(excite::ExciteArgs),
     /// Calibrate the camera (α_λ, φ, optical centre) from (q, y) at the frames of logs,
     /// with the scenario's link lengths and principal point (spec 8).
     Calibrate(identify::CalibrateArgs),
@@ -202,6 +207,7 @@ fn main() -> ExitCode {
         Command::Scenario => out(scenario::DEFAULT_SCENARIO_TOML),
         Command::Identify(args) => identify::identify(&args),
         Command::Calibrate(args) => identify::calibrate(&args),
+        Command::Excite(args) => excite::excite(&args),
         Command::Model(args) => model::model(&args),
         Command::Sweep(args) => sweep::sweep(&args),
         Command::Merge(args) => sweep::merge(&args),
@@ -401,6 +407,9 @@ fn check(path: &Path, set: &[String]) -> Result<(), Failure> {
         theta.join(", ")
     ))?;
     tune::print_margins(&scenario);
+    for w in scenario.path_warnings() {
+        eprintln!("warning: task.path: {w}");
+    }
     Ok(())
 }
 

@@ -56,14 +56,18 @@ fn rows<const R: usize, const C: usize>(m: &nalgebra::SMatrix<f64, R, C>) -> Vec
 }
 
 pub fn model(args: &ModelArgs) -> Result<(), Failure> {
-    let params = match &args.scenario {
-        Some(path) => scenario::Scenario::load(path, &[])
-            .map_err(Failure::input)?
-            .physical_params()
-            .to_owned(),
-        None => PhysicalParams::default(),
+    let (theta, geometry) = match &args.scenario {
+        Some(path) => {
+            let sc = scenario::Scenario::load(path, &[]).map_err(Failure::input)?;
+            (*sc.theta(), sc.geometry())
+        }
+        None => {
+            let p = PhysicalParams::default();
+            (p.base_parameters(), p.geometry())
+        }
     };
-    let m = robot_model::ModelAt::evaluate(&params, args.q, args.qd, args.v, args.a);
+    let m =
+        robot_model::ModelAt::evaluate_theta(&theta, &geometry, args.q, args.qd, args.v, args.a);
     let robot_model::ModelAt {
         q,
         qd,

@@ -282,6 +282,7 @@ fn drive_summary<'a>(
         ..sc.verdict_context()
     };
     let mut acc = sim::SummaryAccumulator::new(sc.t_f(), [target[0], target[1]])
+        .tracking(sc.tracking())
         .with_verdict(*sc.verdict_criteria(), context);
     for s in &r.records {
         acc.add(s);

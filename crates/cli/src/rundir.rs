@@ -48,12 +48,12 @@ impl Meta {
     /// place that knows `scenario::Scenario`'s shape).
     fn from_scenario(f: &scenario::ScenarioFile, sc: &scenario::Scenario, from_file: bool) -> Self {
         let cam = &f.camera;
-        let p = sc.physical_params();
+        let geometry = sc.geometry();
         let target = sc.target();
         Self {
             from_file,
             v_max: sc.v_max(),
-            lengths: [p.l1, p.l2],
+            lengths: [geometry.l1, geometry.l2],
             alpha_lambda: cam.alpha_lambda(),
             phi: cam.phi,
             optical_center: cam.optical_center,

@@ -337,7 +337,7 @@ fn messages_name_one_path_a_line_and_print_once() {
     std::fs::write(&f, "seed = 1\n[robot]\nl9 = 1.0\n").unwrap();
     let e = stderr(&amca(&["check", f.to_str().unwrap()]));
     assert!(
-        e.contains("line 3") && e.contains("`g0`, `payload`)"),
+        e.contains("line 3") && e.contains("`payload`, `theta`)"),
         "{e}"
     );
     std::fs::write(&f, "[gains]\n\nkp = 1.0\n").unwrap();

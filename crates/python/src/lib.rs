@@ -353,14 +353,17 @@ fn model<'py>(
         .filter(|x| !x.is_none())
         .map(|x| pair(x, "a"))
         .transpose()?;
-    let params = match scenario.filter(|s| !s.is_none()) {
-        Some(s) => load_scenario(py, Some(s), None)?
-            .1
-            .physical_params()
-            .to_owned(),
-        None => robot_model::PhysicalParams::default(),
+    let (theta, geometry) = match scenario.filter(|s| !s.is_none()) {
+        Some(s) => {
+            let sc = load_scenario(py, Some(s), None)?.1;
+            (*sc.theta(), sc.geometry())
+        }
+        None => {
+            let p = robot_model::PhysicalParams::default();
+            (p.base_parameters(), p.geometry())
+        }
     };
-    let m = robot_model::ModelAt::evaluate(&params, q, qd, v, a);
+    let m = robot_model::ModelAt::evaluate_theta(&theta, &geometry, q, qd, v, a);
     let vec = |x: &[f64]| PyArray1::from_slice(py, x).into_any();
     let d = PyDict::new(py);
     d.set_item("q", vec(m.q.as_slice()))?;

@@ -94,7 +94,9 @@ pub use regressor::{
     N_THETA_VOLTAGE, Regressor, VOLTAGE_ROW1_COLUMNS, VOLTAGE_ROW2_COLUMNS, VoltageRegressor,
     VoltageTheta, regressor, regressor_trig, voltage_parameters, voltage_regressor,
 };
-pub use theta::{N_THETA, Theta};
+#[cfg(feature = "std")]
+pub use theta::consistency;
+pub use theta::{N_THETA, Theta, theta_with_payload};
 
 /// Re-export of nalgebra 0.35, the version this crate's types (and those of `camera-model`,
 /// `trajectory`, `amca` and `sim`) come from: `use robot_model::nalgebra::Vector2;` names

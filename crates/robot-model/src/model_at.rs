@@ -56,7 +56,19 @@ impl ModelAt {
         v: Option<Vector2<f64>>,
         a: Option<Vector2<f64>>,
     ) -> ModelAt {
-        let theta = params.base_parameters();
+        Self::evaluate_theta(&params.base_parameters(), &params.geometry(), q, qd, v, a)
+    }
+
+    /// [`evaluate`](Self::evaluate) of an arm given by its base parameters θ and lengths.
+    pub fn evaluate_theta(
+        theta: &Theta,
+        geometry: &crate::Geometry,
+        q: Vector2<f64>,
+        qd: Vector2<f64>,
+        v: Option<Vector2<f64>>,
+        a: Option<Vector2<f64>>,
+    ) -> ModelAt {
+        let theta = *theta;
         let v = v.unwrap_or(qd);
         let a = a.unwrap_or_else(Vector2::zeros);
         let y = regressor(&q, &qd, &v, &a);
@@ -70,7 +82,7 @@ impl ModelAt {
             g: gravity_torque(&theta, &q),
             d: friction_matrix(&theta),
             h_dot: mass_matrix_dot(&theta, &q, &qd),
-            j: params.geometry().jacobian(&q),
+            j: geometry.jacobian(&q),
             y_theta: y * theta,
             theta,
             y,

@@ -16,9 +16,7 @@ use amca::{
 };
 use camera_model::ImageScaling;
 use nalgebra::{SVector, Vector2};
-use robot_model::{
-    ArmModel, Geometry, PhysicalParams, Theta, TwoLinkArm, TwoLinkCoulombArm, TwoLinkVoltageArm,
-};
+use robot_model::{ArmModel, Geometry, Theta, TwoLinkArm, TwoLinkCoulombArm, TwoLinkVoltageArm};
 use serde::{Deserialize, Serialize};
 use sim::{LoopLaw, TruePlant, WithLaw};
 
@@ -237,7 +235,10 @@ pub(crate) struct LawSections<'a> {
 /// Everything a law knows besides its own section: the nominal arm (for fixed estimates),
 /// the camera belief, the amplifier belief and limit, the control period.
 pub(crate) struct LawContext {
-    pub nominal: PhysicalParams,
+    /// θ of the nominal arm (without payload), torque form.
+    pub nominal_theta: Theta,
+    /// Its link lengths.
+    pub geometry: Geometry,
     pub camera: ImageScaling,
     pub k_a_hat: [f64; 2],
     pub v_max: f64,
@@ -322,7 +323,7 @@ impl LawSpec {
                 nominal_parameters(
                     c.model,
                     c.mode,
-                    &(cx.nominal.base_parameters() * (1.0 + c.theta_error)),
+                    &(cx.nominal_theta * (1.0 + c.theta_error)),
                     &Vector2::from(cx.k_a_hat),
                 )
             }
@@ -348,11 +349,11 @@ impl LawSpec {
                 "the fixed estimate θ_nominal (1 + theta_error) is not finite",
             );
         }
-        (r.count() == before).then(|| LawSpec {
+        (r.count() == before).then_some(LawSpec {
             kind: c.kind,
             model: c.model,
             mode: c.mode,
-            geometry: cx.nominal.geometry(),
+            geometry: cx.geometry,
             config,
             pd: *f.pd_gains,
             ibvs: *f.ibvs_gains,
@@ -479,7 +480,7 @@ impl LawSpec {
     }
 }
 
-fn model_name(m: ArmModelKind) -> &'static str {
+pub(crate) fn model_name(m: ArmModelKind) -> &'static str {
     match m {
         ArmModelKind::TwoLink => "two-link",
         ArmModelKind::TwoLinkCoulomb => "two-link-coulomb",

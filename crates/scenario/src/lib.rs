@@ -25,6 +25,7 @@
 //! ```
 
 mod error;
+pub mod excite;
 pub mod file_problems;
 pub mod input;
 mod laws;
@@ -34,6 +35,7 @@ pub mod resolved;
 mod run;
 mod runtime;
 mod scenario;
+pub mod task_path;
 mod tuning_design;
 mod vision_sections;
 

@@ -3,11 +3,12 @@
 
 use crate::error::ScenarioError;
 use crate::laws::{
-    ControllerKind, ControllerSection, DynServo, IbvsGains, LawContext, LawSections, LawSpec, Mode,
-    PdGains, ServoBuilder,
+    ArmModelKind, ControllerKind, ControllerSection, DynServo, IbvsGains, LawContext, LawSections,
+    LawSpec, Mode, PdGains, ServoBuilder,
 };
 use crate::report::{Issue, Report};
 use crate::runtime::RuntimeSection;
+use crate::task_path::{FourierSection, PathKind};
 use crate::vision_sections::{
     CameraSection, ImageSection, ImageSettings, PipelineKind, TargetSection, build_image_settings,
 };
@@ -36,8 +37,7 @@ pub const MIN_CONTROL_PERIOD: f64 = 1e-5;
 /// The most control steps one run may take (10⁹: 11.6 days at 1 kHz).
 pub const MAX_STEPS: f64 = 1e9;
 
-/// Margin on |sin q2| under which q(0) or the target counts as near-singular (≈ 2.9°).
-pub const NEAR_SINGULAR_SIN_Q2: f64 = 0.05;
+pub use crate::task_path::NEAR_SINGULAR_SIN_Q2;
 
 /// Plant integrator.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -55,20 +55,30 @@ pub enum Integrator {
     CoupledRk4,
 }
 
-/// `[robot]`: the true plant's physical parameters (the fields of [`PhysicalParams`],
-/// written flat in the table) plus `payload`.
+/// `[robot]`: the true arm, by its physical parameters (the fields of [`PhysicalParams`],
+/// written flat in the table) or by its base parameters `theta` in the parameterisation of
+/// `controller.model` (with `l1`, `l2` and optionally `g0`, which only a payload uses), plus
+/// `payload`.
 ///
-/// Read through a TOML table: `payload` is taken out and the rest deserialized as
-/// [`PhysicalParams`], which rejects unknown keys (serde cannot `flatten` under
-/// `deny_unknown_fields`).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+/// Read through a TOML table: `payload` and `theta` are taken out and the rest deserialized
+/// as [`PhysicalParams`], which rejects unknown keys (serde cannot `flatten` under
+/// `deny_unknown_fields`). `theta` beside a mass, inertia or friction key is an error
+/// naming both.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(try_from = "toml::Table", into = "toml::Table")]
 pub struct RobotSection {
-    /// The arm without payload.
+    /// The arm without payload (with `theta`, only its l1, l2 and g0 are the arm's).
     pub params: PhysicalParams,
     /// Point mass at the target centroid, kg (true plant only).
     pub payload: f64,
+    /// The base parameters θ of the arm without payload, instead of its masses.
+    pub theta: Option<Vec<f64>>,
 }
+
+/// The `[robot]` keys that `theta` replaces (every physical parameter but l1, l2, g0).
+pub const ROBOT_MASS_KEYS: [&str; 10] = [
+    "lc1", "lc2", "m1", "m2", "i1", "i2", "jm1", "jm2", "d1", "d2",
+];
 
 impl TryFrom<toml::Table> for RobotSection {
     type Error = String;
@@ -85,15 +95,64 @@ impl TryFrom<toml::Table> for RobotSection {
                 ));
             }
         };
+        let theta = match table.remove("theta") {
+            None => None,
+            Some(toml::Value::Array(values)) => {
+                let mut theta = Vec::with_capacity(values.len().min(64));
+                for (i, v) in values.iter().enumerate() {
+                    match v {
+                        toml::Value::Float(x) => theta.push(*x),
+                        toml::Value::Integer(x) => theta.push(*x as f64),
+                        other => {
+                            return Err(format!(
+                                "robot.theta[{i}]: expected a number, found {}",
+                                other.type_str()
+                            ));
+                        }
+                    }
+                }
+                let masses: Vec<&str> = ROBOT_MASS_KEYS
+                    .iter()
+                    .copied()
+                    .filter(|k| table.contains_key(*k))
+                    .collect();
+                if !masses.is_empty() {
+                    return Err(format!(
+                        "robot.theta and robot.{} are given together: give the arm by its base parameters θ (with l1, l2) or by its masses and inertias, not both",
+                        masses.join(", robot.")
+                    ));
+                }
+                Some(theta)
+            }
+            Some(other) => {
+                return Err(format!(
+                    "robot.theta: expected an array of numbers, found {}",
+                    other.type_str()
+                ));
+            }
+        };
         let params = PhysicalParams::deserialize(toml::Value::Table(table))
-            .map_err(|e| crate::input::section_error("robot", &e, &["payload"]))?;
-        Ok(Self { params, payload })
+            .map_err(|e| crate::input::section_error("robot", &e, &["payload", "theta"]))?;
+        Ok(Self {
+            params,
+            payload,
+            theta,
+        })
     }
 }
 
 impl From<RobotSection> for toml::Table {
     fn from(r: RobotSection) -> Self {
         let mut table = toml::Table::try_from(r.params).unwrap_or_default();
+        if let Some(theta) = r.theta {
+            for k in ROBOT_MASS_KEYS {
+                table.remove(k);
+            }
+            table.insert(
+                "theta".into(),
+                toml::Value::Array(theta.into_iter().map(toml::Value::Float).collect()),
+            );
+        }
         table.insert("payload".into(), toml::Value::Float(r.payload));
         table
     }
@@ -138,10 +197,23 @@ pub struct TaskSection {
     /// Target as an absolute pixel.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub target: Option<[f64; 2]>,
-    /// Duration of the quintic, s.
+    /// Duration of the quintic, s (the quintic's only).
     pub t_f: f64,
     /// Simulated time, s.
     pub duration: f64,
+    /// The desired path: `quintic` (the paper's, from y(0) to the target over t_f),
+    /// `waypoints`, `fourier` or `file`.
+    pub path: PathKind,
+    /// `path = "waypoints"`: [t, u, v] per point (s, px, px), t > 0 increasing; the path
+    /// starts at y(0) at t = 0 and stops at each point.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub waypoints: Option<Vec<[f64; 3]>>,
+    /// `path = "fourier"`: its coefficients.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fourier: Option<FourierSection>,
+    /// `path = "file"`: a CSV `t,y1,y2` (s, px, px), relative to the scenario file's folder.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub file: Option<String>,
 }
 
 impl Default for TaskSection {
@@ -154,6 +226,10 @@ impl Default for TaskSection {
             target: None,
             t_f: 3.0,
             duration: 10.0,
+            path: PathKind::Quintic,
+            waypoints: None,
+            fourier: None,
+            file: None,
         }
     }
 }
@@ -253,6 +329,22 @@ pub struct ScenarioFile {
 }
 
 impl ScenarioFile {
+    /// Makes the files the scenario names (`task.file`) absolute, a relative one taken from
+    /// `folder` (the scenario file's): the resolved scenario of a run then names them
+    /// wherever it is read.
+    pub fn resolve_paths(&mut self, folder: &Path) {
+        if let Some(f) = &mut self.task.file {
+            let p = Path::new(f.as_str());
+            let joined = if p.is_absolute() {
+                p.to_path_buf()
+            } else {
+                folder.join(p)
+            };
+            let abs = std::path::absolute(&joined).unwrap_or(joined);
+            *f = abs.to_string_lossy().into_owned();
+        }
+    }
+
     /// The default scenario as a TOML table (with the spec's `task.target_offset` written
     /// out, so that it can be indexed by an override).
     pub fn default_table() -> toml::Table {
@@ -315,6 +407,18 @@ impl ScenarioFile {
         {
             task.remove("target_offset");
         }
+        // A file that gives the arm by θ drops the default masses (θ and masses given
+        // together by the file are an error that names both).
+        if user
+            .get("robot")
+            .and_then(|t| t.as_table())
+            .is_some_and(|t| t.contains_key("theta"))
+            && let Some(robot) = table.get_mut("robot").and_then(|t| t.as_table_mut())
+        {
+            for k in ROBOT_MASS_KEYS {
+                robot.remove(k);
+            }
+        }
         let file = user.clone();
         crate::overrides::merge(&mut table, user);
         for o in overrides {
@@ -341,7 +445,7 @@ impl ScenarioFile {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scenario {
     seed: u64,
-    physical: PhysicalParams,
+    physical: Option<PhysicalParams>,
     payload: f64,
     /// The loop's part: plant, camera, clocks, start, task, limits, true θ.
     setup: LoopSetup,
@@ -356,6 +460,8 @@ pub struct Scenario {
     decimation: u32,
     verdict: VerdictCriteria,
     runtime: RuntimeSection,
+    path_kind: PathKind,
+    path_warnings: Vec<String>,
 }
 
 impl Scenario {
@@ -371,7 +477,8 @@ impl Scenario {
         overrides: &[String],
     ) -> Result<(ScenarioFile, Self), ScenarioError> {
         let text = crate::input::read_file(path)?;
-        let file = ScenarioFile::from_toml_with(&text, overrides)?;
+        let mut file = ScenarioFile::from_toml_with(&text, overrides)?;
+        file.resolve_paths(path.parent().unwrap_or(Path::new("")));
         let sc = Self::build(&file)?;
         Ok((file, sc))
     }
@@ -410,9 +517,11 @@ impl Scenario {
         self.seed
     }
 
-    /// The true arm's physical parameters, payload included.
-    pub fn physical_params(&self) -> &PhysicalParams {
-        &self.physical
+    /// The true arm's physical parameters, payload included; `None` when `[robot]` gives
+    /// the arm by its base parameters θ (then [`theta`](Self::theta) and
+    /// [`geometry`](Self::geometry) are all there is).
+    pub fn physical_params(&self) -> Option<&PhysicalParams> {
+        self.physical.as_ref()
     }
 
     /// The payload at the target centroid, kg (true plant only).
@@ -560,14 +669,38 @@ impl Scenario {
         self.y0
     }
 
-    /// The target pixel y_f.
+    /// The target pixel y_f: where the path ends (the quintic's target; the last point of
+    /// waypoints or a file; a Fourier path's y_d at the run's end).
     pub fn target(&self) -> Vector2<f64> {
         self.setup.target
     }
 
-    /// Duration of the quintic, s.
+    /// When the path ends, s: the quintic's t_f, the last point's time, or one period of a
+    /// Fourier path.
     pub fn t_f(&self) -> f64 {
         self.setup.t_f
+    }
+
+    /// Which path the task follows (`[task] path`).
+    pub fn path_kind(&self) -> PathKind {
+        self.path_kind
+    }
+
+    /// The path the task asks for, before it is anchored at y(0).
+    pub fn path_spec(&self) -> &trajectory::PathSpec<2> {
+        &self.setup.path
+    }
+
+    /// Whether the task tracks a path (any but the quintic): the verdict then judges the
+    /// tracking error ‖y_true − y_d‖ (`sim::VerdictContext::tracking`).
+    pub fn tracking(&self) -> bool {
+        self.path_kind != PathKind::Quintic
+    }
+
+    /// What following the path may cost that does not stop the run: each peak feedforward
+    /// voltage above V_max, with its time (`amca check` prints them).
+    pub fn path_warnings(&self) -> &[String] {
+        &self.path_warnings
     }
 
     /// Simulated time, s.
@@ -614,6 +747,7 @@ impl Scenario {
             theta_norm: norm(&self.true_parameters()),
             theta_hat0_norm: norm(self.theta_hat0()),
             measured_position: false,
+            tracking: self.tracking(),
         }
     }
 
@@ -621,7 +755,7 @@ impl Scenario {
     /// real-time runner): its law, state and desired path to the target.
     pub fn servo(&self) -> Result<Box<dyn DynServo>, amca::Error> {
         self.law.dispatch(ServoBuilder {
-            task: amca::Task::new(self.setup.target, self.setup.t_f),
+            task: amca::Task::following(self.setup.path.clone()),
         })
     }
 
@@ -665,6 +799,7 @@ impl Scenario {
     pub fn summary_accumulator(&self) -> SummaryAccumulator {
         let target = self.target();
         SummaryAccumulator::new(self.t_f(), [target[0], target[1]])
+            .tracking(self.tracking())
             .with_verdict(self.verdict, self.verdict_context())
     }
 
@@ -725,16 +860,67 @@ impl TryFrom<ScenarioFile> for Scenario {
 /// Upper bound on pixel noise, as a fraction of the sensor's smaller side.
 const MAX_PIXEL_SIGMA_FRACTION: f64 = 0.05;
 
+/// `robot.theta`: as many values as `controller.model` has torque-form parameters, finite,
+/// and of a physical arm ([`robot_model::consistency`]); each problem reported.
+fn check_robot_theta(theta: &[f64], model: ArmModelKind, rr: &mut Report<'_>) -> bool {
+    if model != ArmModelKind::TwoLink {
+        rr.bad(
+            "theta",
+            format_args!(
+                "is read for controller.model = \"two-link\" only; for \"{}\" give the arm by its masses",
+                crate::laws::model_name(model)
+            ),
+        );
+        return false;
+    }
+    if theta.len() != robot_model::N_THETA {
+        rr.bad(
+            "theta",
+            format_args!(
+                "has {} values; the two-link model has {} base parameters θ1…θ8 (`amca check` lists them)",
+                theta.len(),
+                robot_model::N_THETA
+            ),
+        );
+        return false;
+    }
+    let why = robot_model::consistency(&Theta::from_column_slice(theta));
+    for w in &why {
+        rr.bad("theta", format_args!("no physical arm has this θ: {w}"));
+    }
+    why.is_empty()
+}
+
 /// Validates and builds; `None` when a part could not be built.
 fn build(f: &ScenarioFile, r: &mut Report) -> Option<Scenario> {
     // [robot]
     let base = f.robot.params;
-    let robot_ok = {
+    let payload = f.robot.payload.max(0.0);
+    let (robot_ok, nominal_theta, true_theta) = {
         let mut rr = r.section("robot");
         let n = base.check(rr.forward());
-        rr.non_negative("payload", f.robot.payload) && n == 0
+        let payload_ok = rr.non_negative("payload", f.robot.payload);
+        match &f.robot.theta {
+            None => (
+                payload_ok && n == 0,
+                base.base_parameters(),
+                base.with_payload(payload).base_parameters(),
+            ),
+            Some(theta) => {
+                let ok = check_robot_theta(theta, f.controller.model, &mut rr);
+                let nominal = if ok {
+                    Theta::from_column_slice(theta)
+                } else {
+                    base.base_parameters()
+                };
+                let with =
+                    robot_model::theta_with_payload(&nominal, base.l1, base.l2, payload, base.g0);
+                (ok && payload_ok && n == 0, nominal, with)
+            }
+        }
     };
-    let physical = base.with_payload(f.robot.payload.max(0.0));
+    let physical = base.with_payload(payload);
+    let physical_given = f.robot.theta.is_none().then_some(physical);
 
     // [camera], [calibration]: the true camera and the controller's belief of it.
     let camera_ok = f.camera.check(r.section("camera").forward()) == 0;
@@ -867,7 +1053,8 @@ fn build(f: &ScenarioFile, r: &mut Report) -> Option<Scenario> {
             theta_hat0: &f.task.theta_hat0,
         },
         &LawContext {
-            nominal: base,
+            nominal_theta,
+            geometry: base.geometry(),
             camera: belief,
             k_a_hat: amp.k_a_hat,
             v_max: amp.v_max,
@@ -1039,13 +1226,16 @@ fn build(f: &ScenarioFile, r: &mut Report) -> Option<Scenario> {
                 ),
             );
         }
+        let quintic = t.path == PathKind::Quintic;
         let (key, yf) = match (t.target, t.target_offset) {
             (Some(abs), _) => ("target", Vector2::from(abs)),
             (None, Some(off)) => ("target_offset", y0 + Vector2::from(off)),
             (None, None) => ("target_offset", y0 + Vector2::from(DEFAULT_TARGET_OFFSET)),
         };
         target = yf;
-        if !yf.iter().all(|v| v.is_finite()) {
+        if !quintic {
+            // Another path: the quintic's target (and t_f) are not used.
+        } else if !yf.iter().all(|v| v.is_finite()) {
             rt.bad(key, "must be finite");
         } else {
             if !cam.contains(&yf) {
@@ -1080,18 +1270,58 @@ fn build(f: &ScenarioFile, r: &mut Report) -> Option<Scenario> {
         }
     }
 
+    // [task] path: the path asked for, then what following it takes.
+    let spec = {
+        let inside = camera
+            .as_ref()
+            .map(|c| move |y: &Vector2<f64>| c.contains(y));
+        crate::task_path::build_spec(
+            &crate::task_path::PathFields {
+                kind: t.path,
+                waypoints: t.waypoints.as_deref(),
+                fourier: t.fourier.as_ref(),
+                file: t.file.as_deref(),
+            },
+            (target, t.t_f),
+            inside.as_ref().map(|f| f as &dyn Fn(&Vector2<f64>) -> bool),
+            &mut r.section("task"),
+        )
+    };
     let camera = camera?;
     let law = law?;
+    let spec = spec?;
+    let started = spec.start(&y0).ok()?;
+    let (target, t_f) = crate::task_path::path_end(&started, t.duration);
+    let mut path_warnings = Vec::new();
+    if geometry_ok && t.duration.is_finite() && t.duration > 0.0 {
+        let (errors, warnings) = crate::task_path::check_path(
+            &started,
+            &crate::task_path::Feasibility {
+                camera: &camera,
+                geometry: physical.geometry(),
+                theta: true_theta,
+                k_a: amp.k_a,
+                v_max: amp.v_max,
+                max_joint_speed: f.limits.max_joint_speed,
+                q0,
+                duration: t.duration,
+                near_singular: NEAR_SINGULAR_SIN_Q2,
+            },
+        );
+        let mut rt = r.section("task");
+        for e in errors {
+            rt.bad("path", e);
+        }
+        path_warnings = warnings;
+    }
     let plant = TruePlant::new(
-        TwoLinkPlant {
-            theta: physical.base_parameters(),
-        },
+        TwoLinkPlant { theta: true_theta },
         Vector2::from(amp.k_a),
         f.disturbance,
     );
     let sc = Scenario {
         seed: f.seed,
-        physical,
+        physical: physical_given,
         payload: f.robot.payload,
         setup: LoopSetup {
             true_theta: law.true_parameters(&plant),
@@ -1110,10 +1340,13 @@ fn build(f: &ScenarioFile, r: &mut Report) -> Option<Scenario> {
             encoder_resolution: f.noise.encoder_resolution,
             q0,
             qd0,
+            path: spec,
             target,
-            t_f: t.t_f,
+            t_f,
             max_joint_speed: f.limits.max_joint_speed,
         },
+        path_kind: t.path,
+        path_warnings,
         law,
         pixel_sigma: f.noise.pixel_sigma,
         pixel_quantization: f.noise.pixel_quantization,

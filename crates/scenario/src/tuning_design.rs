@@ -50,6 +50,12 @@ impl Scenario {
                 kind.as_str()
             ));
         }
+        if self.tracking() {
+            return Err(format!(
+                "the margins are derived along the quintic task; path = \"{}\" is checked against the sensor, the reach, the joint-speed limit and V_max only",
+                self.path_kind().as_str()
+            ));
+        }
         tuning::margins(&self.design()).map_err(|e| e.to_string())
     }
 }

@@ -167,7 +167,7 @@ fn virtual_clock_step_and_run_until() {
     sim.run_until(100.0, &mut series).unwrap();
     assert!(sim.is_done());
     assert_eq!(sim.steps_taken(), 10_000);
-    let e = sim.path().unwrap().end() - sc.target();
+    let e = sim.path().unwrap().as_quintic().unwrap().end() - sc.target();
     assert_eq!(e.norm(), 0.0);
 }
 

@@ -11,7 +11,7 @@ use amca::baselines::PdGravity;
 use amca::ibvs::Ibvs;
 use amca::{Amca, ContinuousLaw, Integrable, Law, Measurement, Reference};
 use nalgebra::Vector2;
-use trajectory::Quintic;
+use trajectory::{Path as _, TaskPath};
 
 /// A consumer of the law a dispatch builds (the scenario's `LawSpec::dispatch`).
 pub trait WithLaw {
@@ -182,7 +182,7 @@ pub trait LawInLoop: Send + std::fmt::Debug {
         x: &mut JointState,
         cmd: &Command,
         m: &Measurement,
-        path: &Quintic<2>,
+        path: &TaskPath<2>,
         t0: f64,
         h: f64,
         substeps: u32,
@@ -225,7 +225,7 @@ impl<L: LoopLaw> LawInLoop for Discrete<L> {
         x: &mut JointState,
         cmd: &Command,
         _: &Measurement,
-        _: &Quintic<2>,
+        _: &TaskPath<2>,
         t0: f64,
         h: f64,
         substeps: u32,
@@ -300,7 +300,7 @@ impl<L: ContinuousLaw + LoopLaw> LawInLoop for Coupled<L> {
         x: &mut JointState,
         _: &Command,
         m: &Measurement,
-        path: &Quintic<2>,
+        path: &TaskPath<2>,
         t0: f64,
         h: f64,
         substeps: u32,

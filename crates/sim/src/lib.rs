@@ -51,6 +51,7 @@
 //!     encoder_resolution: 0.0,
 //!     q0,
 //!     qd0: Vector2::zeros(),
+//!     path: trajectory::PathSpec::Quintic { target: y0 + Vector2::new(-50.0, 80.0), t_f: 3.0 },
 //!     target: y0 + Vector2::new(-50.0, 80.0),
 //!     t_f: 3.0,
 //!     max_joint_speed: 100.0,

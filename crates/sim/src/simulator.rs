@@ -12,7 +12,7 @@ use camera_model::Camera;
 use nalgebra::Vector2;
 use robot_model::Geometry;
 use std::time::Instant;
-use trajectory::Quintic;
+use trajectory::{PathSpec, TaskPath};
 
 /// What the closed loop runs besides its law and camera pipeline: the true plant and
 /// camera, the clocks, the initial state, the task and the stop limit. A scenario builds it
@@ -43,9 +43,13 @@ pub struct LoopSetup {
     pub q0: Vector2<f64>,
     /// Initial joint velocities, rad/s.
     pub qd0: Vector2<f64>,
-    /// The target y_f, px.
+    /// The desired path ([`PathSpec::start`] anchors it at the first frame received).
+    pub path: PathSpec<2>,
+    /// Where the path ends, px (the quintic's target y_f; the last point of waypoints and
+    /// splines; a Fourier path's y_d at the run's end), for the summary and the verdict.
     pub target: Vector2<f64>,
-    /// The time of the move to the target, s.
+    /// When the path ends, s (t_f of the quintic, the last point's time, one period of a
+    /// Fourier path).
     pub t_f: f64,
     /// The run stops when a joint is faster, rad/s.
     pub max_joint_speed: f64,
@@ -89,7 +93,7 @@ impl<'a> Simulation<'a> {
                 qd: setup.qd0,
             },
             law,
-            task: Task::new(setup.target, setup.t_f),
+            task: Task::following(setup.path.clone()),
             camera: CameraClock::new(setup.frame_rate, setup.latency_frames, pipeline),
             record: StepRecord::default(),
         }
@@ -122,7 +126,7 @@ impl<'a> Simulation<'a> {
     }
 
     /// The desired path (known after the first step).
-    pub fn path(&self) -> Option<&Quintic<2>> {
+    pub fn path(&self) -> Option<&TaskPath<2>> {
         self.task.path()
     }
 
@@ -195,7 +199,7 @@ impl<'a> Simulation<'a> {
         };
         let cmd = self.law.command(&m, &reference, &truth, &mut self.record)?;
         // 5. The plant over [t_k, t_k + h] with V held.
-        let path = self.task.path().copied().ok_or(SimError::Unsupported {
+        let path = self.task.path().ok_or(SimError::Unsupported {
             what: "the desired path was not started",
         })?;
         self.law.integrate(
@@ -203,7 +207,7 @@ impl<'a> Simulation<'a> {
             &mut self.x,
             &cmd,
             &m,
-            &path,
+            path,
             t,
             h,
             sc.substeps,

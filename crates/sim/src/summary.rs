@@ -117,8 +117,10 @@ pub struct SummaryAccumulator {
     t_f: f64,
     target: [f64; 2],
     steps: u64,
-    /// e, y_true of the last step (None before any).
+    /// e, y_true − the end point of the last step (None before any).
     last: Option<([f64; 2], [f64; 2])>,
+    /// The final position error is to y_d of the last step, not to `target`.
+    tracking: bool,
     /// θ̂ of the last step (its buffer reused: no allocation per step).
     last_theta: Vec<f64>,
     max_abs_error: [f64; 2],
@@ -138,6 +140,7 @@ impl SummaryAccumulator {
             target,
             steps: 0,
             last: None,
+            tracking: false,
             last_theta: Vec::new(),
             max_abs_error: [0.0; 2],
             max_abs_error_after_tf: [0.0; 2],
@@ -146,6 +149,13 @@ impl SummaryAccumulator {
             saturated_steps: 0,
             verdict: None,
         }
+    }
+
+    /// A run along a tracking path (not the quintic): the final position error is
+    /// |y_true − y_d| at the last step instead of the distance to `target`.
+    pub fn tracking(mut self, tracking: bool) -> Self {
+        self.tracking = tracking;
+        self
     }
 
     /// Also judges the run by `criteria` (the [`crate::Verdict`] of the summary).
@@ -174,7 +184,8 @@ impl SummaryAccumulator {
             self.saturated_steps += 1;
         }
         self.steps += 1;
-        self.last = Some((s.e, s.y_true));
+        let end = if self.tracking { s.y_d } else { self.target };
+        self.last = Some((s.e, [s.y_true[0] - end[0], s.y_true[1] - end[1]]));
         self.last_theta.clear();
         self.last_theta.extend_from_slice(s.theta());
         if let Some(v) = &mut self.verdict {
@@ -213,12 +224,7 @@ impl SummaryAccumulator {
             final_abs_error: last.map_or([f64::NAN; 2], |(e, _)| [e[0].abs(), e[1].abs()]),
             rms_error: (self.sum_sq / n).sqrt(),
             max_abs_error_after_tf: self.max_abs_error_after_tf,
-            final_position_error: last.map_or([f64::NAN; 2], |(_, y_true)| {
-                [
-                    (y_true[0] - self.target[0]).abs(),
-                    (y_true[1] - self.target[1]).abs(),
-                ]
-            }),
+            final_position_error: last.map_or([f64::NAN; 2], |(_, d)| [d[0].abs(), d[1].abs()]),
             max_abs_volts: self.max_abs_volts,
             saturated_fraction: self.saturated_steps as f64 / n,
             final_theta_hat: if last.is_some() {

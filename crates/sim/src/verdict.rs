@@ -17,6 +17,11 @@
 //! | `timing` | no control step, or the run ends before t_f | — |
 //! | `finished` | the run stopped before its duration | — |
 //!
+//! Along a tracking path (`[task] path` other than the quintic: waypoints, Fourier, a file),
+//! y_f is y_d(t) at each step — `reached` and `settled` judge the tracking error
+//! ‖y_true − y_d‖, t_f is when the path ends (one period of a Fourier path) — and the
+//! overshoot is not judged ([`VerdictContext::tracking`]).
+//!
 //! Each criterion judged is a [`Check`]: the [`Criterion`], the value measured, the
 //! threshold and whether it holds; [`Verdict::failed`] lists the failed ones. The
 //! thresholds are the scenario's `[verdict]` section ([`VerdictCriteria`]). A criterion is
@@ -263,6 +268,9 @@ pub struct VerdictContext {
     /// Judge the distance to the target on the measured feature y instead of the true
     /// projection y_true (a robot run, where the truth is not seen).
     pub measured_position: bool,
+    /// A tracking path (any but the quintic): the distance judged is to y_d(t) at each step
+    /// (reached, settled: the tracking error), and the overshoot is not judged.
+    pub tracking: bool,
 }
 
 /// The task verdict of one run (`summary.json` → `verdict`).
@@ -365,8 +373,13 @@ impl VerdictAccumulator {
         } else {
             s.y_true
         };
-        let d0 = y[0] - self.ctx.target[0];
-        let d1 = y[1] - self.ctx.target[1];
+        let end = if self.ctx.tracking {
+            s.y_d
+        } else {
+            self.ctx.target
+        };
+        let d0 = y[0] - end[0];
+        let d1 = y[1] - end[1];
         let dist = (d0 * d0 + d1 * d1).sqrt();
         // NaN counts as outside.
         if dist.is_nan() || dist > self.criteria.tolerance {
@@ -442,7 +455,7 @@ impl VerdictAccumulator {
                 check(Criterion::Settled, held, hold, held >= hold - 1e-9);
             }
         }
-        if steps > 0 {
+        if steps > 0 && !ctx.tracking {
             let o = self.overshoot;
             check(
                 Criterion::Overshoot,
@@ -528,6 +541,7 @@ mod tests {
             theta_norm: 1.0,
             theta_hat0_norm: 0.0,
             measured_position: false,
+            tracking: false,
         }
     }
 
