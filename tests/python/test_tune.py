@@ -78,6 +78,18 @@ def test_identify_gives_the_arm_of_a_run_back_as_the_cli_does(cli, root, tmp_pat
     assert got["parameters"][0]["name"] == "θ1"
     with pytest.raises(ValueError, match="no column `time`"):
         amca.identify(out / "run.csv", columns={"t": "time"})
+    # The refinement: instrumental variables by default, the LS estimate beside it.
+    assert got["refine"] == "iv" and got["refinement"]["method"] == "iv"
+    ls = amca.identify(out / "run.csv", refine="none")
+    assert ls["refinement"] is None
+    assert ls["theta"] == got["refinement"]["theta_ls"]
+    oe = amca.identify(out / "run.csv", refine="oe", horizon=0.25, max_iterations=30)
+    assert oe["refinement"]["method"] == "oe"
+    assert abs(oe["refinement"]["horizon_s"] - 0.25) < 1e-9
+    with pytest.raises(ValueError, match="refine: `ls` is not one of none, iv, oe"):
+        amca.identify(out / "run.csv", refine="ls")
+    with pytest.raises(ValueError, match="horizon 0"):
+        amca.identify(out / "run.csv", horizon=0.0)
 
 
 def test_calibrate_is_the_clis(cli, root, tmp_path):
@@ -101,3 +113,8 @@ def test_calibrate_is_the_clis(cli, root, tmp_path):
     )
     assert got == json.loads(cli_json.stdout)
     assert abs(got["alpha_lambda"] - 67567.0 * 0.0085 / 1.0085) < 0.0005 * 569.5
+    # One radial-distortion coefficient when asked: near 0 for the simulator's camera.
+    assert got["k1"] is None
+    dist = amca.calibrate(out / "run.csv", scen, distortion=True)
+    assert abs(dist["k1"]) < 5 * dist["std"]["k1"]
+    assert abs(dist["alpha_lambda"] - got["alpha_lambda"]) < 2e-4 * got["alpha_lambda"]

@@ -5,7 +5,7 @@
 use crate::write_figure;
 use figures::{Figure, Legend, Line, Panel, Stroke, colors};
 use identify::camera::{CameraOptions, FramePairs};
-use identify::{Log, Options};
+use identify::{Log, Options, Refinement};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -14,10 +14,50 @@ const COUNTS_PER_TURN: f64 = 262_144.0;
 /// Pixel noise of the study's runs, px (σ).
 const PIXEL_SIGMA: f64 = 0.1;
 
+/// The identification methods the study compares: least squares and its refinements.
+const METHODS: [Refinement; 3] = [
+    Refinement::None,
+    Refinement::InstrumentalVariables,
+    Refinement::OutputError,
+];
+
+/// What the study calls each method.
+fn method_name(m: Refinement) -> &'static str {
+    match m {
+        Refinement::None => "least squares",
+        Refinement::InstrumentalVariables => "instrumental variables",
+        Refinement::OutputError => "output error",
+    }
+}
+
+/// A path the arm's logs follow: the scenario file and the overrides that make it.
+struct StudyPath {
+    /// Its name in tables and file names.
+    name: &'static str,
+    /// What it is, as the page says it.
+    what: &'static str,
+    /// The scenario, from the workspace root.
+    scenario: &'static str,
+    /// Overrides on top of it (beyond the seed and the noise).
+    overrides: &'static [&'static str],
+}
+
+/// The paths of the study; each is identified from the same seeds by every method.
+const PATHS: [StudyPath; 1] = [StudyPath {
+    name: "quintic",
+    what: "`scenarios/paper.toml` (10 s, the quintic move)",
+    scenario: "scenarios/paper.toml",
+    overrides: &[],
+}];
+
 /// One seed's results.
 struct Seed {
-    /// |θ̂_i − θ_i| / |θ_i| of the identified θ.
-    theta_rel: Vec<f64>,
+    /// |θ̂_i − θ_i| / |θ_i| of the identified θ, per method (in the order of [`METHODS`]).
+    theta_rel: [Vec<f64>; 3],
+    /// Iterations of each method (0 for least squares).
+    iterations: [usize; 3],
+    /// Whether each method converged (least squares always).
+    converged: [bool; 3],
     /// The same of the adaptive θ̂ at the end of the run.
     adaptive_rel: Vec<f64>,
     condition: f64,
@@ -35,41 +75,52 @@ fn quantile(v: &mut [f64], p: f64) -> f64 {
     v[k]
 }
 
-fn one(text: &str, seed: usize) -> Result<Seed, String> {
+fn one(text: &str, path: &StudyPath, seed: usize) -> Result<Seed, String> {
     let resolution = 2.0 * std::f64::consts::PI / COUNTS_PER_TURN;
-    let sc = scenario::Scenario::from_toml_with(
-        text,
-        &[
-            format!("seed={seed}"),
-            format!("noise.pixel_sigma={PIXEL_SIGMA}"),
-            format!("noise.encoder_resolution={resolution}"),
-        ],
-    )
-    .map_err(|e| e.to_string())?;
+    let mut overrides = vec![
+        format!("seed={seed}"),
+        format!("noise.pixel_sigma={PIXEL_SIGMA}"),
+        format!("noise.encoder_resolution={resolution}"),
+    ];
+    overrides.extend(path.overrides.iter().map(|s| s.to_string()));
+    let sc = scenario::Scenario::from_toml_with(text, &overrides).map_err(|e| e.to_string())?;
     let mut series = sim::Series::new(1, sc.steps() as usize);
     let outcome = scenario::run(&sc, &mut series);
     if let Some(e) = outcome.error {
-        return Err(format!("seed {seed}: {e}"));
+        return Err(format!("{} seed {seed}: {e}", path.name));
     }
     let rows = &series.rows;
     // The log as the arm's own encoders would give it.
     let enc = |v: f64| (v / resolution).round() * resolution;
     let log = Log {
-        name: format!("seed {seed}"),
+        name: format!("{} seed {seed}", path.name),
         t: rows.iter().map(|r| r.t).collect(),
         q: [0, 1].map(|i| rows.iter().map(|r| enc(r.q[i])).collect()),
         u: [0, 1].map(|i| rows.iter().map(|r| r.u[i]).collect()),
         step: sc.period(),
         theta_end: None,
     };
-    let opts = Options {
-        k_a: sc.controller_config().k_a_hat,
-        ..Options::default()
-    };
-    let got = identify::identify(std::slice::from_ref(&log), &opts).map_err(|e| e.to_string())?;
     let truth = sc.theta();
     let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
-    let theta_rel = (0..8).map(|j| rel(got.theta[j], truth[j])).collect();
+    let mut theta_rel: [Vec<f64>; 3] = Default::default();
+    let mut iterations = [0; 3];
+    let mut converged = [true; 3];
+    let mut condition = f64::NAN;
+    for (m, method) in METHODS.iter().enumerate() {
+        let opts = Options {
+            k_a: sc.controller_config().k_a_hat,
+            refine: *method,
+            ..Options::default()
+        };
+        let got = identify::identify(std::slice::from_ref(&log), &opts)
+            .map_err(|e| format!("{}: {e}", log.name))?;
+        if let Some(r) = &got.refinement {
+            iterations[m] = r.iterations;
+            converged[m] = r.converged;
+        }
+        theta_rel[m] = (0..8).map(|j| rel(got.theta[j], truth[j])).collect();
+        condition = got.condition_number;
+    }
     let last = rows.last().ok_or("no rows")?;
     let adaptive_rel = (0..8)
         .map(|j| rel(last.theta_hat.as_slice()[j], truth[j]))
@@ -95,6 +146,7 @@ fn one(text: &str, seed: usize) -> Result<Seed, String> {
             lengths: [g.l1, g.l2],
             principal_point: [cam.principal_point[0], cam.principal_point[1]],
             free_l2: false,
+            distortion: false,
         },
     )
     .map_err(|e| e.to_string())?;
@@ -103,8 +155,10 @@ fn one(text: &str, seed: usize) -> Result<Seed, String> {
     let o = cam.optical_center;
     Ok(Seed {
         theta_rel,
+        iterations,
+        converged,
         adaptive_rel,
-        condition: got.condition_number,
+        condition,
         alpha_lambda_rel: rel(fit.alpha_lambda, al),
         phi_deg: (fit.phi - phi).abs().to_degrees(),
         optical_center_mm: 1e3
@@ -131,9 +185,12 @@ judge gains. This page is the way from logs of the arm to them, and how well it 
 amca run scenarios/paper.toml --out runs/mine
 # 2. The camera: α_λ, φ and the optical centre from (q, y) at the frames (the scenario's
 #    link lengths, principal point and latency are known); a scenario with that camera.
+#    --distortion fits one radial-distortion coefficient k1 too (a real lens; the
+#    simulator's camera has none).
 amca calibrate runs/mine/run.csv --scenario runs/mine/scenario.toml --out calibrated.toml
 # 3. The arm: θ from the same log (torque form, K̂_a from the scenario), each parameter with
-#    its standard deviation, the condition number and a physical-consistency check.
+#    its standard deviation, the condition number and a physical-consistency check;
+#    least squares refined by instrumental variables (--refine iv, the default; oe, none).
 amca identify runs/mine/run.csv --scenario calibrated.toml
 # 4. Gains for that arm and camera, then run and drive.
 amca tune calibrated.toml --out tuned.toml
@@ -144,21 +201,87 @@ Not yet: step 3 cannot write its θ into a scenario (`[robot] theta = …` is no
 field yet), so `tune` still judges the arm of `[robot]`; an exciting path (`amca excite`)
 and paths other than the quintic are not built (issue #22 stays open for them).
 
+## Least squares and its refinement against closed-loop bias
+
+`amca identify` first solves the inverse dynamic model by weighted least squares (IDIM-LS):
+τ_k = Y(q, q̇, q̈)_k θ with q̇, q̈ from the filtered encoders. The encoders' noise,
+differentiated twice, is then *in the regressor*, and in closed loop the controller feeds
+the same noise into the command: least squares is biased (errors in variables; the
+inertias come out small). Two refinements start from the LS θ and use a simulation of the
+identified model, which carries no measurement noise (crate `identify`, module `refine`):
+
+- **Instrumental variables** (`--refine iv`, the default): IDIM-IV as in Janot,
+  Vandanjon and Gautier, *A generic instrumental variable approach for industrial robot
+  identification*, IEEE TCST 22(1), 2014 (BIRDy's `IDIM_IV_identification` implements it):
+  the instruments are the regressor evaluated on the simulated trajectory and low-passed
+  like the regressor; θ = (Zᵀ W A)⁻¹ Zᵀ W b with the least squares' joint weights; simulate
+  again with the new θ until it moves by less than 10⁻⁶ (relative).
+- **Output error** (`--refine oe`): θ minimises the weighted squared difference between the
+  simulated and the measured joint angles, by Levenberg–Marquardt from the LS θ, each
+  horizon's initial state fitted beside θ (multiple shooting: four more unknowns per
+  horizon, eliminated in each step by a Schur complement).
+
+The log carries no controller, so both simulate the model *open loop* under the logged
+commands, on horizons of 0.2 s (`--horizon`) each started from the filtered measured state:
+an arm under gravity is open-loop unstable, so a horizon must stay short. Their standard
+deviations are clustered sandwich estimates, one cluster per horizon.
+
+Instrumental variables is the default: an iteration is one simulation and one linear solve
+(3–4 iterations below), it uses the simulation only as instruments (a simulation that
+drifts from the log still gives instruments uncorrelated with the noise), and on the
+closed-loop test log of `crates/identify/tests/refine.rs` (coarse encoders read by the
+feedback, velocity included) it is the more accurate of the two. Output error needs
+P + 5 simulations per step and a model whose open-loop simulation stays near the log; on
+the quintic study below it has the lower p95, so `--refine oe` is worth running beside the
+default on such a log. Neither has been measured yet on an arm with torques the model
+lacks (Coulomb friction, say).
+
 ## How well, on the paper task
 
 ";
 
-/// Writes docs/identification.md and its figure; returns the files written.
+/// Writes docs/identification.md and its figures; returns the files written.
 pub fn run(out: &Path, seeds: usize) -> Result<Vec<PathBuf>, String> {
     let start = std::time::Instant::now();
     let root = crate::reproduce::workspace_root();
-    let text = std::fs::read_to_string(root.join("scenarios/paper.toml"))
-        .map_err(|e| format!("scenarios/paper.toml: {e}"))?;
-    let results = (0..seeds)
-        .map(|s| one(&text, s))
-        .collect::<Result<Vec<_>, _>>()?;
     let fig_dir = out.join("figures");
     std::fs::create_dir_all(&fig_dir).map_err(|e| e.to_string())?;
+    let mut md = WORKFLOW.to_string();
+    let mut written = Vec::new();
+    for path in &PATHS {
+        let text = std::fs::read_to_string(root.join(path.scenario))
+            .map_err(|e| format!("{}: {e}", path.scenario))?;
+        let results = (0..seeds)
+            .map(|s| one(&text, path, s))
+            .collect::<Result<Vec<_>, _>>()?;
+        written.push(section(&mut md, path, &results, &fig_dir)?);
+    }
+    md.push_str(
+        "\nWhat this page does not show yet: other arms (the tuning family) and an exciting \
+         path (`amca excite`, not built) against the quintic one.\n",
+    );
+    let _ = writeln!(
+        md,
+        "\n(Study wall time {:.0} s: {} path{} × {seeds} seeds, each log identified by {} methods and calibrated.)",
+        start.elapsed().as_secs_f64(),
+        PATHS.len(),
+        if PATHS.len() == 1 { "" } else { "s" },
+        METHODS.len()
+    );
+    let path = out.join("identification.md");
+    records::write_atomic(&path, md.as_bytes()).map_err(|e| e.to_string())?;
+    written.insert(0, path);
+    Ok(written)
+}
+
+/// One path's section of the page (its tables and figure); returns the figure's SVG.
+fn section(
+    md: &mut String,
+    path: &StudyPath,
+    results: &[Seed],
+    fig_dir: &Path,
+) -> Result<PathBuf, String> {
+    let seeds = results.len();
     let names: Vec<&str> = robot_model::THETA_PARAMETERS
         .iter()
         .map(|p| p.name)
@@ -167,46 +290,108 @@ pub fn run(out: &Path, seeds: usize) -> Result<Vec<PathBuf>, String> {
         let mut v: Vec<f64> = results.iter().map(f).collect();
         quantile(&mut v, p)
     };
-    let mut md = WORKFLOW.to_string();
     let _ = writeln!(
         md,
-        "{seeds} runs of `scenarios/paper.toml` (10 s, the quintic move), seeds 0–{}, with \
+        "### Path: {}\n\n{seeds} runs of {}, seeds 0–{}, with \
          {PIXEL_SIGMA} px pixel noise; their logs hold q as encoders of 2¹⁸ counts per turn \
          (2.4·10⁻⁵ rad) and the commanded volts. Each log is identified alone (torque form, \
-         20 Hz zero-phase filter) and its frames calibrate the camera. The adaptive θ̂ at the \
-         end of each run stands beside the identified θ: the law needs θ̂ only to make the \
-         tracking work, so the two need not agree.\n",
+         20 Hz zero-phase filter) by each method and its frames calibrate the camera. The \
+         adaptive θ̂ at the end of each run stands beside the identified θ: the law needs θ̂ \
+         only to make the tracking work, so the two need not agree.\n",
+        path.name,
+        path.what,
         seeds - 1
     );
-    md += "| parameter | what | identified: median \\|error\\| | p95 | adaptive θ̂ at the end: median \\|error\\| |\n|---|---|---|---|---|\n";
-    let mut medians = Vec::new();
-    let mut p95s = Vec::new();
-    let mut adaptive = Vec::new();
+    // Per parameter and method: median and p95 of the relative error.
+    let stats: Vec<Vec<(f64, f64)>> = (0..METHODS.len())
+        .map(|m| {
+            (0..8)
+                .map(|j| {
+                    (
+                        per(&|s: &Seed| s.theta_rel[m][j], 0.5),
+                        per(&|s: &Seed| s.theta_rel[m][j], 0.95),
+                    )
+                })
+                .collect()
+        })
+        .collect();
+    let adaptive: Vec<f64> = (0..8)
+        .map(|j| per(&|s: &Seed| s.adaptive_rel[j], 0.5))
+        .collect();
+    md.push_str("| parameter | what |");
+    for m in METHODS {
+        let _ = write!(md, " {}: median \\|error\\| | p95 |", method_name(m));
+    }
+    md.push_str(" adaptive θ̂ at the end: median \\|error\\| |\n|---|---|");
+    for _ in METHODS {
+        md.push_str("---|---|");
+    }
+    md.push_str("---|\n");
     for (j, name) in names.iter().enumerate() {
-        let m = per(&|s: &Seed| s.theta_rel[j], 0.5);
-        let p = per(&|s: &Seed| s.theta_rel[j], 0.95);
-        let a = per(&|s: &Seed| s.adaptive_rel[j], 0.5);
-        medians.push(m);
-        p95s.push(p);
-        adaptive.push(a);
+        let _ = write!(md, "| {name} | {} |", robot_model::THETA_PARAMETERS[j].what);
+        for st in &stats {
+            let _ = write!(md, " {:.4} % | {:.4} % |", 100.0 * st[j].0, 100.0 * st[j].1);
+        }
+        let _ = writeln!(md, " {:.1} % |", 100.0 * adaptive[j]);
+    }
+    // Over all θ_i together, per method; and what each refinement took.
+    let overall: Vec<(f64, f64)> = (0..METHODS.len())
+        .map(|m| {
+            let mut v: Vec<f64> = results
+                .iter()
+                .flat_map(|s| s.theta_rel[m].clone())
+                .collect();
+            (quantile(&mut v, 0.5), quantile(&mut v, 0.95))
+        })
+        .collect();
+    let _ = writeln!(
+        md,
+        "\nCondition number of the stacked regressor: median {:.1}, p95 {:.1}.\n\n\
+         | method | median relative error over θ | p95 | iterations: median | max | converged |\n\
+         |---|---|---|---|---|---|",
+        per(&|s: &Seed| s.condition, 0.5),
+        per(&|s: &Seed| s.condition, 0.95),
+    );
+    for (m, method) in METHODS.iter().enumerate() {
+        let mut it: Vec<f64> = results.iter().map(|s| s.iterations[m] as f64).collect();
+        let conv = results.iter().filter(|s| s.converged[m]).count();
+        let (med_it, max_it) = if *method == Refinement::None {
+            ("—".to_string(), "—".to_string())
+        } else {
+            (
+                format!("{:.0}", quantile(&mut it, 0.5)),
+                format!("{:.0}", quantile(&mut it, 1.0)),
+            )
+        };
         let _ = writeln!(
             md,
-            "| {name} | {} | {:.4} % | {:.4} % | {:.1} % |",
-            robot_model::THETA_PARAMETERS[j].what,
-            100.0 * m,
-            100.0 * p,
-            100.0 * a
+            "| {}{} | {:.4} % | {:.4} % | {med_it} | {max_it} | {conv} of {seeds} |",
+            method_name(*method),
+            if *method == Options::default().refine {
+                " (the default)"
+            } else {
+                ""
+            },
+            100.0 * overall[m].0,
+            100.0 * overall[m].1,
         );
     }
-    let all_median = {
-        let mut v: Vec<f64> = results.iter().flat_map(|s| s.theta_rel.clone()).collect();
-        quantile(&mut v, 0.5)
-    };
-    let all_p95 = {
-        let mut v: Vec<f64> = results.iter().flat_map(|s| s.theta_rel.clone()).collect();
-        quantile(&mut v, 0.95)
-    };
     let pass = |ok: bool| if ok { "**PASS**" } else { "**FAIL**" };
+    let d = METHODS
+        .iter()
+        .position(|m| *m == Options::default().refine)
+        .unwrap_or(0);
+    let _ = writeln!(
+        md,
+        "\n| target (issue #22) | measured ({}, the default) | |\n|---|---|---|\n\
+         | median relative error over θ ≤ 1 % | {:.4} % | {} |\n\
+         | p95 relative error over θ ≤ 3 % | {:.4} % | {} |",
+        method_name(METHODS[d]),
+        100.0 * overall[d].0,
+        pass(overall[d].0 <= 0.01),
+        100.0 * overall[d].1,
+        pass(overall[d].1 <= 0.03),
+    );
     let cal = [
         (
             "α_λ, relative",
@@ -230,19 +415,6 @@ pub fn run(out: &Path, seeds: usize) -> Result<Vec<PathBuf>, String> {
             0.5,
         ),
     ];
-    let _ = writeln!(
-        md,
-        "\nCondition number of the stacked regressor: median {:.1}, p95 {:.1}.\n\n\
-         | target (issue #22) | measured | |\n|---|---|---|\n\
-         | median relative error over θ ≤ 1 % | {:.4} % | {} |\n\
-         | p95 relative error over θ ≤ 3 % | {:.4} % | {} |",
-        per(&|s: &Seed| s.condition, 0.5),
-        per(&|s: &Seed| s.condition, 0.95),
-        100.0 * all_median,
-        pass(all_median <= 0.01),
-        100.0 * all_p95,
-        pass(all_p95 <= 0.03),
-    );
     for (what, m, p, unit, target) in cal {
         let _ = writeln!(
             md,
@@ -250,42 +422,41 @@ pub fn run(out: &Path, seeds: usize) -> Result<Vec<PathBuf>, String> {
             pass(p <= target)
         );
     }
-    let lines = vec![
-        Line::new(
-            "identified θ, median",
-            medians
-                .iter()
-                .enumerate()
-                .map(|(j, v)| ((j + 1) as f64, 100.0 * v))
-                .collect(),
-            colors::BLUE,
+    let colors = [colors::BLUE, colors::GREEN, colors::ORANGE];
+    let points = |v: &mut dyn Iterator<Item = f64>| -> Vec<(f64, f64)> {
+        v.enumerate()
+            .map(|(j, x)| ((j + 1) as f64, 100.0 * x))
+            .collect()
+    };
+    let mut lines = Vec::new();
+    for (m, method) in METHODS.iter().enumerate() {
+        lines.push(Line::new(
+            format!("{}, median", method_name(*method)),
+            points(&mut stats[m].iter().map(|s| s.0)),
+            colors[m],
             Stroke::Solid,
             2,
-        ),
-        Line::new(
-            "identified θ, p95",
-            p95s.iter()
-                .enumerate()
-                .map(|(j, v)| ((j + 1) as f64, 100.0 * v))
-                .collect(),
-            colors::BLUE,
+        ));
+        lines.push(Line::new(
+            format!("{}, p95", method_name(*method)),
+            points(&mut stats[m].iter().map(|s| s.1)),
+            colors[m],
             Stroke::Dashed,
             2,
-        ),
-        Line::new(
-            "adaptive estimate at the end, median",
-            adaptive
-                .iter()
-                .enumerate()
-                .map(|(j, v)| ((j + 1) as f64, 100.0 * v))
-                .collect(),
-            colors::VERMILLION,
-            Stroke::Solid,
-            2,
-        ),
-    ];
+        ));
+    }
+    lines.push(Line::new(
+        "adaptive estimate at the end, median",
+        points(&mut adaptive.iter().copied()),
+        colors::VERMILLION,
+        Stroke::Dotted,
+        2,
+    ));
     let mut panel = Panel::new(
-        format!("relative error of each θ_i over {seeds} noisy paper runs"),
+        format!(
+            "relative error of each θ_i over {seeds} noisy runs of the {} path",
+            path.name
+        ),
         "parameter i of θ (1 … 8)",
         "|error| / |θ_i| (%)",
     );
@@ -293,39 +464,59 @@ pub fn run(out: &Path, seeds: usize) -> Result<Vec<PathBuf>, String> {
     panel.hlines = vec![(1.0, "1 %".into())];
     panel.log_y = true;
     panel.legend = Legend::Outside;
+    let name = format!("identification-errors-{}", path.name);
     write_figure(
         &Figure {
-            name: "identification-errors".into(),
+            name: name.clone(),
             panels: vec![panel],
-            size: (1000, 500),
+            size: (1100, 520),
         },
-        &fig_dir,
+        fig_dir,
     )?;
-    md += "\n![Relative errors](figures/identification-errors.svg)\n\n*The identified θ's \
-           relative error per parameter (median solid, p95 dashed) against the adaptive θ̂ at \
-           the end of the same runs (log scale).* ([PNG](figures/identification-errors.png))\n";
-    // The weakest parameter, said as measured.
-    let (worst, worst_p95) =
-        p95s.iter().enumerate().fold(
-            (0, 0.0f64),
-            |(k, m), (j, v)| if *v > m { (j, *v) } else { (k, m) },
-        );
     let _ = writeln!(
         md,
-        "\nOn one quintic move the gravity and friction terms are well determined; the inertias \
-         (θ1–θ4) are the weak ones, {} worst (p95 {:.2} %): the move accelerates little, so \
-         the encoders' quantisation, differentiated twice, is a large share of q̈. The issue's \
-         targets are for a 60 s excited log; with the paper's path the p95 target is {}. \
-         What this page does not show yet: other arms (the tuning family), an exciting path \
-         (`amca excite`, not built) against the quintic one, and a refinement against \
-         closed-loop bias (instrumental variables or output error).\n\n\
-         (Study wall time {:.0} s.)",
-        names[worst],
-        100.0 * worst_p95,
-        if all_p95 <= 0.03 { "met" } else { "missed" },
-        start.elapsed().as_secs_f64()
+        "\n![Relative errors, {0} path](figures/{name}.svg)\n\n*Each method's relative error per \
+         parameter (median solid, p95 dashed) against the adaptive θ̂ at the end of the same \
+         runs (dotted; log scale).* ([PNG](figures/{name}.png))",
+        path.name
     );
-    let path = out.join("identification.md");
-    records::write_atomic(&path, md.as_bytes()).map_err(|e| e.to_string())?;
-    Ok(vec![path, fig_dir.join("identification-errors.svg")])
+    // What the numbers say, as measured.
+    let worst = |m: usize| {
+        stats[m].iter().enumerate().fold(
+            (0, 0.0f64),
+            |(k, w), (j, s)| if s.1 > w { (j, s.1) } else { (k, w) },
+        )
+    };
+    let (wl, wl_p) = worst(0);
+    let (wd, wd_p) = worst(d);
+    let best = (0..METHODS.len())
+        .min_by(|&a, &b| overall[a].1.total_cmp(&overall[b].1))
+        .unwrap_or(0);
+    let _ = writeln!(
+        md,
+        "\nWith least squares the gravity and friction terms are well determined and the \
+         inertias (θ1–θ4) are the weak ones, {} worst (p95 {:.2} %): the move accelerates \
+         little, so the encoders' quantisation, differentiated twice, is a large share of q̈ \
+         and pulls the inertias. With {} the worst is {} (p95 {:.2} %); over all θ_i the p95 \
+         goes from {:.2} % (least squares) to {:.2} % ({}) and {:.2} % ({}); the lowest p95 is \
+         {}'s. The issue's targets are for a 60 s excited log; on this path the p95 target is \
+         {} by the default method.",
+        names[wl],
+        100.0 * wl_p,
+        method_name(METHODS[d]),
+        names[wd],
+        100.0 * wd_p,
+        100.0 * overall[0].1,
+        100.0 * overall[1].1,
+        method_name(METHODS[1]),
+        100.0 * overall[2].1,
+        method_name(METHODS[2]),
+        method_name(METHODS[best]),
+        if overall[d].1 <= 0.03 {
+            "met"
+        } else {
+            "missed"
+        },
+    );
+    Ok(fig_dir.join(format!("{name}.svg")))
 }

@@ -1,7 +1,7 @@
 //! `amca identify LOG...`: the arm's base parameters from its logs (crate `identify`).
 
 use crate::Failure;
-use identify::{Columns, Form, Identified, Log, Options, Validation};
+use identify::{Columns, Form, Identified, Log, Options, Refinement, Validation};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `amca identify`.
@@ -24,6 +24,24 @@ pub struct IdentifyArgs {
     /// The zero-phase low-pass filter's cutoff for q, q̇, q̈ and the command, Hz.
     #[arg(long, value_name = "HZ", default_value_t = identify::DEFAULT_CUTOFF_HZ)]
     cutoff: f64,
+    /// After least squares: iv (instrumental variables, IDIM-IV: the regressor evaluated on
+    /// the model's simulation as instruments, iterated), oe (output error: the simulated
+    /// joint angles fitted to the measured ones by Levenberg–Marquardt, each horizon's
+    /// initial state fitted too) or none (the weighted least-squares θ). Both simulate the
+    /// model open loop under the logged commands over short horizons started from the
+    /// filtered measured state, against the bias that the encoders' noise (differentiated
+    /// twice, and fed back by the controller) puts into least squares. iv is the default:
+    /// a few simulations and linear solves, and the simulation serves only as instruments;
+    /// docs/identification.md compares the three (oe had the lower p95 on the paper task).
+    #[arg(long, value_enum, default_value = "iv")]
+    refine: RefineArg,
+    /// The refinement's simulation horizon, s: short enough that the open-loop arm stays
+    /// near the log (an arm under gravity is unstable), long enough that inertia shows.
+    #[arg(long, value_name = "S", default_value_t = identify::refine::DEFAULT_HORIZON_S)]
+    horizon: f64,
+    /// The refinement's cap on iterations (IV: simulations; oe: Levenberg–Marquardt steps).
+    #[arg(long, value_name = "N", default_value_t = identify::refine::DEFAULT_MAX_ITERATIONS)]
+    max_iterations: usize,
     /// Column names when they are not run.csv's: --columns t=time,q1=pos1,q2=pos2,u1=v1,u2=v2.
     #[arg(long, value_name = "NAME=COLUMN,...")]
     columns: Vec<String>,
@@ -31,9 +49,20 @@ pub struct IdentifyArgs {
     #[arg(long, value_name = "LOG")]
     validate: Vec<PathBuf>,
     /// Print the result as JSON (form, parameters, theta, theta_std, condition_number,
-    /// residual_rms, ...).
+    /// residual_rms, ..., refine, refinement with theta_ls and iterations).
     #[arg(long)]
     json: bool,
+}
+
+/// `--refine`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum RefineArg {
+    /// The weighted least-squares θ.
+    None,
+    /// Instrumental variables (IDIM-IV).
+    Iv,
+    /// Output error.
+    Oe,
 }
 
 /// `--form`.
@@ -69,6 +98,13 @@ pub fn identify(args: &IdentifyArgs) -> Result<(), Failure> {
         },
         cutoff_hz: args.cutoff,
         k_a,
+        refine: match args.refine {
+            RefineArg::None => Refinement::None,
+            RefineArg::Iv => Refinement::InstrumentalVariables,
+            RefineArg::Oe => Refinement::OutputError,
+        },
+        horizon_s: args.horizon,
+        max_iterations: args.max_iterations,
     };
     let logs = args
         .logs
@@ -92,6 +128,9 @@ pub fn identify(args: &IdentifyArgs) -> Result<(), Failure> {
     crate::out(&table(&got, &opts, &validations, theta_hat_end.as_deref()))?;
     for w in &got.inconsistencies {
         eprintln!("warning: not a physical arm: {w}");
+    }
+    if let Some(note) = got.refinement.as_ref().and_then(|r| r.note.as_ref()) {
+        eprintln!("warning: refinement {}: {note}", opts.refine.as_str());
     }
     Ok(())
 }
@@ -120,13 +159,15 @@ fn table(
         }
     );
     let end = theta_hat_end.filter(|e| e.len() == got.theta.len());
+    let ls = got.refinement.as_ref().map(|r| &r.theta_ls);
     t += &format!(
-        "{:<6} {:>12} {:>11} {:>8}  {:<10}{}  what\n",
+        "{:<6} {:>12} {:>11} {:>8}  {:<10}{}{}  what\n",
         "",
         "value",
         "std",
         "std %",
         "unit",
+        if ls.is_some() { "  least squares" } else { "" },
         if end.is_some() {
             "  θ̂ at end of log"
         } else {
@@ -142,13 +183,39 @@ fn table(
             f64::NAN
         };
         let hat = end.map_or(String::new(), |e| format!("  {:>16.6}", e[j]));
+        let l = ls.map_or(String::new(), |l| format!("  {:>13.6}", l[j]));
         t += &format!(
-            "{:<6} {:>12.6} {:>11.3e} {:>8.3}  {:<10}{hat}  {}\n",
+            "{:<6} {:>12.6} {:>11.3e} {:>8.3}  {:<10}{l}{hat}  {}\n",
             p.name, v, s, rel, p.unit, p.what
         );
     }
+    match &got.refinement {
+        Some(r) => {
+            t += &format!(
+                "\nrefinement       {} from least squares: {} iteration{}{}, {} horizons of {:.3} s; simulated-angle RMS {:.2e}, {:.2e} rad (least squares) → {:.2e}, {:.2e} rad\n",
+                match r.method {
+                    Refinement::OutputError => "output error",
+                    _ => "instrumental variables",
+                },
+                r.iterations,
+                if r.iterations == 1 { "" } else { "s" },
+                if r.converged {
+                    " (converged)"
+                } else {
+                    " (not converged)"
+                },
+                r.horizons,
+                r.horizon_s,
+                r.fit_rms_rad[0][0],
+                r.fit_rms_rad[0][1],
+                r.fit_rms_rad[1][0],
+                r.fit_rms_rad[1][1],
+            );
+        }
+        None => t += "\nrefinement       none (weighted least squares)\n",
+    }
     t += &format!(
-        "\ncondition number {:.2} (column-scaled stacked regressor)\nresidual RMS     {:.4} and {:.4} {unit} (joints 1, 2)\n",
+        "condition number {:.2} (column-scaled stacked regressor)\nresidual RMS     {:.4} and {:.4} {unit} (joints 1, 2)\n",
         got.condition_number, got.residual_rms[0], got.residual_rms[1]
     );
     if let Some(r) = got.gain_ratio {
@@ -188,11 +255,16 @@ pub struct CalibrateArgs {
     /// Keep l1 and find l2 too (α_λ and the lengths trade a common scale: one must be known).
     #[arg(long)]
     free_l2: bool,
+    /// Fit one radial-distortion coefficient k1 too: y = c + (1 + k1 r²)(ỹ − c) with ỹ the
+    /// ideal projection and r = |ỹ − c| in px from the principal point c (k1 in px⁻²). Off
+    /// by default; the scenario's camera (and --out) cannot carry k1, it is reported only.
+    #[arg(long)]
+    distortion: bool,
     /// Write the scenario with its [camera] replaced (z from α_λ with α and λ kept, φ,
     /// optical_center) here.
     #[arg(long, value_name = "FILE")]
     out: Option<PathBuf>,
-    /// Print the result as JSON (alpha_lambda, phi, optical_center, offset, l2, std,
+    /// Print the result as JSON (alpha_lambda, phi, optical_center, offset, l2, k1, std,
     /// residual_rms_px, frames).
     #[arg(long)]
     json: bool,
@@ -215,6 +287,7 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<(), Failure> {
             lengths: [g.l1, g.l2],
             principal_point: cam.principal_point,
             free_l2: args.free_l2,
+            distortion: args.distortion,
         },
     )
     .map_err(Failure::input)?;
@@ -278,6 +351,11 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<(), Failure> {
     );
     if args.free_l2 {
         t += &format!("l2               {:.5} ± {:.1e} m\n", fit.l2, fit.std[4]);
+    }
+    if let (Some(k1), Some(s)) = (fit.k1, fit.k1_std) {
+        t += &format!(
+            "k1               {k1:.4e} ± {s:.1e} px⁻² (radial distortion, r in px from the principal point; not written into a scenario)\n"
+        );
     }
     t += &format!(
         "residual RMS     {:.4} and {:.4} px\n",

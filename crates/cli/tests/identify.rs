@@ -105,6 +105,66 @@ fn the_paper_run_gives_its_arm_back_in_both_forms() {
     assert!(o.status.success(), "{}", stderr(&o));
     let t = String::from_utf8_lossy(&o.stdout);
     assert!(t.contains("θ8") && t.contains("condition number"), "{t}");
+    assert!(t.contains("refinement       instrumental variables"), "{t}");
+    assert!(t.contains("least squares"), "{t}");
+}
+
+/// `--refine`: iv by default, with the LS estimate beside it; none is that LS estimate; oe
+/// runs; bad refinement options exit 2 naming the option.
+#[test]
+fn the_refinement_is_chosen_reported_and_checked() {
+    let truth = scenario::Scenario::load(Path::new(&scenario("paper.toml")), &[]).unwrap();
+    let theta = truth.theta();
+    let log = paper_log().to_str().unwrap();
+    let iv = json(&amca(&["identify", log, "--json"]));
+    assert_eq!(iv["refine"], "iv");
+    let r = &iv["refinement"];
+    assert_eq!(r["method"], "iv");
+    assert!(r["iterations"].as_u64().unwrap() >= 1, "{r}");
+    assert_eq!(r["converged"], true, "{r}");
+    assert!((r["horizon_s"].as_f64().unwrap() - 0.2).abs() < 1e-9, "{r}");
+    let ls = json(&amca(&["identify", log, "--refine", "none", "--json"]));
+    assert_eq!(ls["refine"], "none");
+    assert!(ls["refinement"].is_null());
+    assert_eq!(
+        r["theta_ls"], ls["theta"],
+        "the LS estimate beside the refined one"
+    );
+    assert_eq!(r["theta_ls_std"], ls["theta_std"]);
+    // On the paper's run (quantised encoders: none here, so LS is close already) the
+    // refined θ stays within 1 % too, and so does output error.
+    let oe = json(&amca(&[
+        "identify",
+        log,
+        "--refine",
+        "oe",
+        "--horizon",
+        "0.25",
+        "--json",
+    ]));
+    assert_eq!(oe["refinement"]["method"], "oe");
+    for got in [&iv, &oe] {
+        for k in 0..8 {
+            let v = got["theta"][k].as_f64().unwrap();
+            assert!(
+                (v - theta[k]).abs() < 0.01 * theta[k].abs(),
+                "θ{}: {v}",
+                k + 1
+            );
+        }
+    }
+    for (args, what) in [
+        (vec!["--horizon", "0"], "--horizon 0"),
+        (vec!["--horizon", "0.002"], "at least 5"),
+        (vec!["--max-iterations", "0"], "--max-iterations 0"),
+        (vec!["--refine", "ls"], "invalid value 'ls'"),
+    ] {
+        let mut a = vec!["identify", log];
+        a.extend(args);
+        let o = amca(&a);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains(what), "{}", stderr(&o));
+    }
 }
 
 #[test]
@@ -216,6 +276,24 @@ fn calibrate_finds_the_camera_of_a_noisy_late_run() {
         assert!((o - cam.optical_center[i]).abs() < 5e-4, "{j}");
     }
     assert!(j["residual_rms_px"][0].as_f64().unwrap() < 0.2, "{j}");
+    assert!(j["k1"].is_null(), "{j}");
+    // --distortion on a camera without any: k1 within a few standard deviations of 0 and the
+    // camera as without it.
+    let dist = json(&amca(&[
+        "calibrate",
+        log.to_str().unwrap(),
+        "--scenario",
+        scen.to_str().unwrap(),
+        "--distortion",
+        "--json",
+    ]));
+    let (k1, k1_std) = (
+        dist["k1"].as_f64().unwrap(),
+        dist["std"]["k1"].as_f64().unwrap(),
+    );
+    assert!(k1.abs() < 5.0 * k1_std && k1_std > 0.0, "{dist}");
+    let got_d = dist["alpha_lambda"].as_f64().unwrap();
+    assert!((got_d - got).abs() < 2e-4 * got, "{got_d} against {got}");
     // Without the latency the pairs are wrong and the residual says so.
     let calibrated = d.join("calibrated.toml");
     let o = amca(&[

@@ -1,5 +1,6 @@
 //! `amca identify`'s cost on a 60 s log at 1 kHz (60 000 rows): reading the CSV, and the
-//! estimate (filtering, the stacked regressor, two QR solves). Target (issue #22): ≤ 1 s.
+//! estimate (filtering, the stacked regressor, two QR solves, the default IV refinement).
+//! Target (issue #22): ≤ 1 s.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use identify::{Columns, Log, Options};

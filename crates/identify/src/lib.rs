@@ -24,22 +24,31 @@
 //! encoder noise they are conservative) that covers noise, not the bias of a poorly
 //! exciting path. The condition number is that of the column-scaled (then joint-weighted)
 //! regressor; above [`MAX_CONDITION`] the log does not determine θ, and the parameters of
-//! the weakest direction are named. θ is then checked for a physical arm
-//! ([`consistency`]).
+//! the weakest direction are named.
+//!
+//! **The refinement** ([`refine`], [`Options::refine`]): least squares is biased when the
+//! encoders' noise is in the regressor (and, in closed loop, in the command too); by
+//! default θ is refined by instrumental variables (IDIM-IV: instruments from the model
+//! simulated under the logged commands over short horizons restarted from the filtered
+//! state), or by output error, or not at all. [`Identified::refinement`] keeps the LS
+//! estimate beside the refined one. θ is then checked for a physical arm ([`consistency`]).
 //!
 //! ```
-//! # use identify::{Form, Options};
+//! # use identify::{Form, Options, Refinement};
 //! let o = Options::default();
 //! assert_eq!(o.form, Form::Torque);
 //! assert_eq!(o.cutoff_hz, identify::DEFAULT_CUTOFF_HZ);
+//! assert_eq!(o.refine, Refinement::InstrumentalVariables);
 //! ```
 
 pub mod camera;
 pub mod filter;
 pub mod log;
+pub mod refine;
 
 pub use log::{Columns, Log, LogError};
 use nalgebra::{DMatrix, DVector, Vector2};
+pub use refine::{Refined, Refinement};
 use robot_model::{Parameter, THETA_PARAMETERS, VOLTAGE_PARAMETERS};
 
 /// The zero-phase filter's default cutoff, Hz (well above a servo task's motion, well
@@ -85,15 +94,25 @@ pub struct Options {
     pub cutoff_hz: f64,
     /// K̂_a, N·m/V (torque form).
     pub k_a: [f64; 2],
+    /// The refinement after least squares ([`refine`]).
+    pub refine: Refinement,
+    /// The refinement's simulation horizon, s.
+    pub horizon_s: f64,
+    /// The refinement's cap on iterations.
+    pub max_iterations: usize,
 }
 
 impl Default for Options {
-    /// Torque form at [`DEFAULT_CUTOFF_HZ`] with the spec's amplifier gains.
+    /// Torque form at [`DEFAULT_CUTOFF_HZ`], unit amplifier gains, refined by instrumental
+    /// variables over [`refine::DEFAULT_HORIZON_S`] horizons.
     fn default() -> Self {
         Self {
             form: Form::Torque,
             cutoff_hz: DEFAULT_CUTOFF_HZ,
             k_a: [1.0, 1.0],
+            refine: Refinement::InstrumentalVariables,
+            horizon_s: refine::DEFAULT_HORIZON_S,
+            max_iterations: refine::DEFAULT_MAX_ITERATIONS,
         }
     }
 }
@@ -154,11 +173,14 @@ pub struct Identified {
     /// The voltage form's estimates of k_a2 / k_a1, from each parameter the two rows share
     /// (θ2, θ3, θ6): they agree when the model fits.
     pub gain_ratio: Option<[f64; 3]>,
+    /// The refinement that produced `theta` from the least-squares estimate (`None` when
+    /// [`Refinement::None`] was asked: `theta` is then the LS estimate).
+    pub refinement: Option<Refined>,
 }
 
 /// The regression's rows of one log: the regressor (2 rows per sample) and the
 /// measured side, both filtered alike.
-fn rows(log: &Log, opts: &Options) -> (Vec<[f64; 11]>, Vec<f64>, usize) {
+fn rows(log: &Log, opts: &Options) -> (Vec<[f64; 11]>, Vec<f64>, usize, refine::Signals) {
     let rate = 1.0 / log.step;
     let h = log.step;
     let n = log.len();
@@ -207,7 +229,17 @@ fn rows(log: &Log, opts: &Options) -> (Vec<[f64; 11]>, Vec<f64>, usize) {
         }
     }
     let samples = a.len() / 2;
-    (a, b, samples)
+    let [d0, d1] = d;
+    let signals = refine::Signals {
+        q: filtered,
+        qd: [d0.0, d1.0],
+        q_meas: log.q.clone(),
+        u: log.u.clone(),
+        start: edge,
+        end: edge + samples,
+        step: h,
+    };
+    (a, b, samples, signals)
 }
 
 /// θ from `logs` (stacked), as [`Options`] say.
@@ -230,14 +262,20 @@ pub fn identify(logs: &[Log], opts: &Options) -> Result<Identified, Error> {
             opts.k_a
         )));
     }
+    let horizon = match opts.refine {
+        Refinement::None => 0,
+        _ => refine::check(opts.horizon_s, opts.max_iterations, first.step)?,
+    };
     let mut a_rows = Vec::new();
     let mut b = Vec::new();
     let mut samples = 0;
+    let mut signals = Vec::with_capacity(logs.len());
     for l in logs {
-        let (a, bl, s) = rows(l, opts);
+        let (a, bl, s, sig) = rows(l, opts);
         a_rows.extend(a);
         b.extend(bl);
         samples += s;
+        signals.push(sig);
     }
     let needed = 10 * p;
     if samples < needed {
@@ -294,7 +332,58 @@ pub fn identify(logs: &[Log], opts: &Options) -> Result<Identified, Error> {
     let theta_std: Vec<f64> = (0..p)
         .map(|j| (cov_unit[(j, j)] * wr2 * correlation).sqrt())
         .collect();
-    let theta: Vec<f64> = theta.iter().copied().collect();
+    let mut theta: Vec<f64> = theta.iter().copied().collect();
+    let mut theta_std = theta_std;
+    let mut rms = rms;
+    let refinement = if opts.refine == Refinement::None {
+        None
+    } else {
+        let prob = refine::Problem {
+            form: opts.form,
+            k_a: opts.k_a,
+            signals: &signals,
+            a: &a,
+            b: &b,
+            scale: &scale,
+            weights,
+            cutoff_hz: opts.cutoff_hz,
+            horizon,
+        };
+        let run = match opts.refine {
+            Refinement::OutputError => refine::output_error(&prob, &theta, opts.max_iterations),
+            _ => refine::instrumental_variables(&prob, &theta, opts.max_iterations),
+        };
+        let ls = theta.clone();
+        let ls_std = theta_std.clone();
+        let (iterations, converged, note) = match run {
+            Ok(out) => {
+                theta = out.theta;
+                theta_std = out.theta_std;
+                (out.iterations, out.converged, out.note)
+            }
+            Err(e) => (
+                0,
+                false,
+                Some(format!(
+                    "the least-squares model cannot be simulated (at t = {:.3} s: not a physical arm, or a horizon too long for it); θ is the least-squares estimate",
+                    e.t
+                )),
+            ),
+        };
+        let th = DVector::from_column_slice(&theta);
+        rms = joint_rms(&(&b - &a * &th));
+        Some(Refined {
+            method: opts.refine,
+            iterations,
+            converged,
+            fit_rms_rad: refine::fits(&prob, &ls, &theta),
+            theta_ls: ls,
+            theta_ls_std: ls_std,
+            horizon_s: horizon as f64 * first.step,
+            horizons: refine::horizon_count(&prob),
+            note,
+        })
+    };
     let (inconsistencies, gain_ratio) = match opts.form {
         Form::Torque => (consistency(&theta), None),
         Form::Voltage => (
@@ -317,6 +406,7 @@ pub fn identify(logs: &[Log], opts: &Options) -> Result<Identified, Error> {
         cutoff_hz: opts.cutoff_hz,
         inconsistencies,
         gain_ratio,
+        refinement,
     })
 }
 
@@ -343,7 +433,7 @@ pub fn validate(
     rate_hz: f64,
 ) -> Result<Validation, Error> {
     check_logs(std::slice::from_ref(log), opts, rate_hz)?;
-    let (a, b, samples) = rows(log, opts);
+    let (a, b, samples, _) = rows(log, opts);
     let needed = 10 * opts.form.parameters().len();
     if samples < needed {
         return Err(Error::TooShort {
@@ -383,7 +473,11 @@ pub fn validate(
 /// The result as `amca identify --json` prints it and Python's `amca.identify` returns
 /// it: `form`, `parameters` (name, unit, what, value, std), `theta`, `theta_std`,
 /// `condition_number`, `residual_rms`, `samples`, `rate_hz`, `cutoff_hz`, `k_a_hat`,
-/// `inconsistencies`, `gain_ratio_k_a2_over_k_a1`, `theta_hat_end`, `validation`.
+/// `inconsistencies`, `gain_ratio_k_a2_over_k_a1`, `theta_hat_end`, `validation`, `refine`
+/// (`none` | `iv` | `oe`) and `refinement` (null without one; else `method`, `iterations`,
+/// `converged`, `horizon_s`, `horizons`, `theta_ls`, `theta_ls_std`, `fit_rms_rad` with
+/// `least_squares` and `refined`, `note`): `theta` is the refined estimate, `theta_ls` the
+/// least-squares one it started from.
 pub fn to_json(
     got: &Identified,
     opts: &Options,
@@ -419,6 +513,21 @@ pub fn to_json(
         "inconsistencies": got.inconsistencies,
         "gain_ratio_k_a2_over_k_a1": got.gain_ratio,
         "theta_hat_end": theta_hat_end,
+        "refine": opts.refine.as_str(),
+        "refinement": got.refinement.as_ref().map(|r| serde_json::json!({
+            "method": r.method.as_str(),
+            "iterations": r.iterations,
+            "converged": r.converged,
+            "horizon_s": r.horizon_s,
+            "horizons": r.horizons,
+            "theta_ls": r.theta_ls,
+            "theta_ls_std": r.theta_ls_std,
+            "fit_rms_rad": {
+                "least_squares": r.fit_rms_rad[0],
+                "refined": r.fit_rms_rad[1],
+            },
+            "note": r.note,
+        })),
         "validation": validations.iter().map(|v| serde_json::json!({
             "log": v.name,
             "residual_rms": v.residual_rms,

@@ -504,7 +504,8 @@ fn tune<'py>(
 
 /// `amca identify`: θ from logs, as the CLI's `--json` (`identify::to_json`), as JSON text.
 #[pyfunction]
-#[pyo3(signature = (logs, scenario=None, form="torque", cutoff=identify::DEFAULT_CUTOFF_HZ, columns=None, validate=None))]
+#[pyo3(signature = (logs, scenario=None, form="torque", cutoff=identify::DEFAULT_CUTOFF_HZ, columns=None, validate=None, refine="iv", horizon=identify::refine::DEFAULT_HORIZON_S, max_iterations=identify::refine::DEFAULT_MAX_ITERATIONS))]
+#[allow(clippy::too_many_arguments)]
 fn identify_logs<'py>(
     py: Python<'py>,
     logs: Vec<PathBuf>,
@@ -513,7 +514,11 @@ fn identify_logs<'py>(
     cutoff: f64,
     columns: Option<Vec<String>>,
     validate: Option<Vec<PathBuf>>,
+    refine: &str,
+    horizon: f64,
+    max_iterations: usize,
 ) -> PyResult<String> {
+    let refine = identify::Refinement::parse(refine).map_err(PyValueError::new_err)?;
     let form = match form {
         "torque" => identify::Form::Torque,
         "voltage" => identify::Form::Voltage,
@@ -533,6 +538,9 @@ fn identify_logs<'py>(
         form,
         cutoff_hz: cutoff,
         k_a,
+        refine,
+        horizon_s: horizon,
+        max_iterations,
     };
     let validate = validate.unwrap_or_default();
     let json = py.detach(|| -> Result<String, String> {
@@ -550,22 +558,28 @@ fn identify_logs<'py>(
         Ok(identify::to_json(&got, &opts, &checks, end.as_deref()).to_string())
     });
     json.map_err(|e| {
-        PyValueError::new_err(e.replace("--cutoff", "cutoff").replace(
-            "name them with --columns t=…,q1=…,q2=…,u1=…,u2=…",
-            "name them with columns={\"t\": …, \"q1\": …, \"q2\": …, \"u1\": …, \"u2\": …}",
-        ))
+        PyValueError::new_err(
+            e.replace("--cutoff", "cutoff")
+                .replace("--horizon", "horizon")
+                .replace("--max-iterations", "max_iterations")
+                .replace(
+                    "name them with --columns t=…,q1=…,q2=…,u1=…,u2=…",
+                    "name them with columns={\"t\": …, \"q1\": …, \"q2\": …, \"u1\": …, \"u2\": …}",
+                ),
+        )
     })
 }
 
 /// `amca calibrate`: the camera from (q, y) at the frames of logs, with the scenario's
 /// link lengths, principal point and latency, as the CLI's `--json`, as JSON text.
 #[pyfunction]
-#[pyo3(signature = (logs, scenario=None, free_l2=false))]
+#[pyo3(signature = (logs, scenario=None, free_l2=false, distortion=false))]
 fn calibrate_logs<'py>(
     py: Python<'py>,
     logs: Vec<PathBuf>,
     scenario: Option<&Bound<'py, PyAny>>,
     free_l2: bool,
+    distortion: bool,
 ) -> PyResult<String> {
     use identify::camera::{CameraOptions, calibrate, read_frame_pairs};
     let (file, sc) = load_scenario(py, scenario, None)?;
@@ -575,6 +589,7 @@ fn calibrate_logs<'py>(
         lengths: [g.l1, g.l2],
         principal_point: file.camera.params.principal_point,
         free_l2,
+        distortion,
     };
     py.detach(|| -> Result<String, String> {
         let pairs = logs

@@ -331,6 +331,9 @@ def identify(
     cutoff: float = 20.0,
     columns: Optional[Mapping[str, str]] = None,
     validate: Optional[Sequence[Union[str, "os.PathLike[str]"]]] = None,
+    refine: str = "iv",
+    horizon: float = 0.2,
+    max_iterations: int = 20,
 ) -> Dict[str, Any]:
     """The arm's base parameters from logs (``amca identify``; spec 8).
 
@@ -338,11 +341,15 @@ def identify(
     named through ``columns={"t": "time", "q1": ...}``), stacked into one estimate.
     ``scenario`` gives the believed amplifier gains K̂_a (torque form; default the
     reference scenario's); ``form`` is ``"torque"`` (θ, 8 parameters) or ``"voltage"``
-    (θ_v, 11); ``cutoff`` the zero-phase filter's, Hz; ``validate``: held-out logs.
+    (θ_v, 11); ``cutoff`` the zero-phase filter's, Hz; ``validate``: held-out logs;
+    ``refine`` the refinement after least squares (``"iv"``: instrumental variables, the
+    default; ``"oe"``: output error; ``"none"``), simulating over ``horizon`` s with at most
+    ``max_iterations`` iterations (``amca identify --refine --horizon --max-iterations``).
 
     Returns the dict ``amca identify --json`` prints: ``form``, ``parameters`` (name,
     unit, what, value, std), ``theta``, ``theta_std``, ``condition_number``,
-    ``residual_rms``, ``inconsistencies``, ``theta_hat_end``, ``validation``, ...
+    ``residual_rms``, ``inconsistencies``, ``theta_hat_end``, ``validation``, ``refine``,
+    ``refinement`` (``method``, ``iterations``, ``theta_ls``, ...), ...
 
     Raises
     ------
@@ -359,6 +366,9 @@ def identify(
         float(cutoff),
         specs,
         [os.fspath(p) for p in (validate or [])],
+        refine,
+        float(horizon),
+        int(max_iterations),
     )
     return dict(json.loads(text))
 
@@ -367,14 +377,17 @@ def calibrate(
     logs: Union[str, "os.PathLike[str]", Sequence[Union[str, "os.PathLike[str]"]]],
     scenario: ScenarioLike = None,
     free_l2: bool = False,
+    distortion: bool = False,
 ) -> Dict[str, Any]:
     """The camera from the frames of logs (``amca calibrate``; spec 8).
 
     ``logs``: CSVs with run.csv's t, q1, q2, y1, y2 and frame columns. ``scenario`` gives
     the link lengths, the principal point and the camera latency (default: the reference
-    scenario); ``free_l2`` fits l2 too (l1 known). Returns the dict ``amca calibrate
-    --json`` prints: ``alpha_lambda`` (px/m), ``phi`` (rad), ``optical_center`` (m),
-    ``offset`` (px), ``l2``, ``std``, ``residual_rms_px``, ``frames``.
+    scenario); ``free_l2`` fits l2 too (l1 known); ``distortion`` one radial-distortion
+    coefficient k1 (px⁻², r from the principal point in px; ``amca calibrate
+    --distortion``). Returns the dict ``amca calibrate --json`` prints: ``alpha_lambda``
+    (px/m), ``phi`` (rad), ``optical_center`` (m), ``offset`` (px), ``l2``, ``k1`` (None
+    unless fitted), ``std``, ``residual_rms_px``, ``frames``.
 
     Raises
     ------
@@ -382,7 +395,9 @@ def calibrate(
         A log that cannot be used, or frames that do not see the arm move.
     """
     paths = [logs] if isinstance(logs, (str, os.PathLike)) else list(logs)
-    text = _amca.calibrate_logs([os.fspath(p) for p in paths], _scenario_arg(scenario), free_l2)
+    text = _amca.calibrate_logs(
+        [os.fspath(p) for p in paths], _scenario_arg(scenario), free_l2, distortion
+    )
     return dict(json.loads(text))
 
 

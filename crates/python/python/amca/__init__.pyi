@@ -69,6 +69,7 @@ def calibrate(
     logs: Union[str, os.PathLike[str], Sequence[Union[str, os.PathLike[str]]]],
     scenario: ScenarioLike = None,
     free_l2: bool = False,
+    distortion: bool = False,
 ) -> Dict[str, Any]: ...
 def identify(
     logs: Union[str, os.PathLike[str], Sequence[Union[str, os.PathLike[str]]]],
@@ -77,6 +78,9 @@ def identify(
     cutoff: float = 20.0,
     columns: Optional[Mapping[str, str]] = None,
     validate: Optional[Sequence[Union[str, os.PathLike[str]]]] = None,
+    refine: str = "iv",
+    horizon: float = 0.2,
+    max_iterations: int = 20,
 ) -> Dict[str, Any]: ...
 def model(
     q: Vec2,
