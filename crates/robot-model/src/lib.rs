@@ -25,6 +25,7 @@
 //! | Y(q, q̇, v, a) | [`regressor`] | (19) |
 //! | Y_v, θ_v (voltage mode) | [`voltage_regressor`], [`voltage_parameters`] | spec 2.1 |
 //! | λ_h, λ_H | [`inertia_bounds`] | Property 1 |
+//! | θ ∈ R¹¹, H, C, g, Y ∈ R^{2×11} with general centres of mass | [`PhysicalParams::general_parameters`], [`general_mass_matrix`], [`general_coriolis_matrix`], [`general_gravity_torque`], [`general_regressor`] | spec 7 |
 //!
 //! Two traits keep what the controller knows apart from what the world is:
 //!
@@ -32,9 +33,11 @@
 //!   regressor, never the true parameters, and the unit of its output
 //!   ([`Torque`] or [`Voltage`]). [`TwoLinkArm`] is its torque-mode implementation (P = 8),
 //!   [`TwoLinkVoltageArm`] the voltage-mode one (P = 11), [`TwoLinkCoulombArm`] the
-//!   torque-mode arm with learnable Coulomb friction (P = 10).
+//!   torque-mode arm with learnable Coulomb friction (P = 10), [`TwoLinkGeneralArm`] the
+//!   torque-mode arm with general centres of mass (P = 11, spec 7).
 //! - [`Plant`] is the true dynamics a simulator integrates, q̈ from (q, q̇, τ);
-//!   [`TwoLinkPlant`] holds the true θ.
+//!   [`TwoLinkPlant`] holds the true θ, [`TwoLinkGeneralPlant`] the true θ ∈ R¹¹ of an
+//!   arm whose centres of mass lie off the link axes.
 //!
 //! Angles: q1 is the shoulder angle from the base frame's horizontal x-axis, q2 the elbow
 //! angle relative to link 1; gravity acts along −y.
@@ -64,6 +67,7 @@ mod arm;
 mod coulomb;
 mod dynamics;
 mod error;
+mod general;
 mod kinematics;
 mod model_at;
 mod parameters;
@@ -85,9 +89,19 @@ pub use dynamics::{
     kinetic_energy, mass_matrix, mass_matrix_dot, mass_matrix_trig, potential_energy,
 };
 pub use error::Error;
+pub use general::{
+    GeneralRegressor, N_THETA_GENERAL, ThetaGeneral, TwoLinkGeneralArm, TwoLinkGeneralPlant,
+    general_coriolis_matrix, general_coriolis_matrix_trig, general_forward_dynamics,
+    general_forward_dynamics_trig, general_friction_matrix, general_from_theta,
+    general_gravity_torque, general_gravity_torque_trig, general_inertia_bounds,
+    general_inverse_dynamics, general_kinetic_energy, general_mass_matrix, general_mass_matrix_dot,
+    general_mass_matrix_trig, general_potential_energy, general_regressor, general_regressor_trig,
+};
 pub use kinematics::{Geometry, SINGULARITY_THRESHOLD, Trig, inverse_2x2_checked};
 pub use model_at::ModelAt;
-pub use parameters::{COULOMB_PARAMETERS, Parameter, THETA_PARAMETERS, VOLTAGE_PARAMETERS};
+pub use parameters::{
+    COULOMB_PARAMETERS, GENERAL_PARAMETERS, Parameter, THETA_PARAMETERS, VOLTAGE_PARAMETERS,
+};
 pub use params::PhysicalParams;
 pub use plant::{Plant, TwoLinkPlant};
 pub use regressor::{

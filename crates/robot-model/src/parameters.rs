@@ -9,7 +9,8 @@ pub struct Parameter {
     pub name: &'static str,
     /// Its unit.
     pub unit: &'static str,
-    /// What it is, in the physical parameters (spec 1.1: m, l, lc, I, Jm, d, g0, k_a, F_c).
+    /// What it is, in the physical parameters (spec 1.1: m, l, lc, I, Jm, d, g0, k_a, F_c;
+    /// spec 7: b).
     pub what: &'static str,
 }
 
@@ -43,6 +44,26 @@ pub const VOLTAGE_PARAMETERS: [Parameter; 11] = [
     p("θv9", "V·s²/rad", "θ4 / k_a2"),
     p("θv10", "V", "θ6 / k_a2"),
     p("θv11", "V·s/rad", "θ8 / k_a2"),
+];
+
+/// θ of the two-link arm with general centres of mass (spec 7, torque mode): link i's
+/// centre of mass at lci along the link and bi across it (positive at +90° from the axis).
+pub const GENERAL_PARAMETERS: [Parameter; 11] = [
+    p(
+        "θ1",
+        "kg·m²",
+        "m1 (lc1² + b1²) + m2 (l1² + lc2² + b2²) + I1 + I2 + Jm1",
+    ),
+    THETA_PARAMETERS[1],
+    p("θ3", "kg·m²", "m2 (lc2² + b2²) + I2"),
+    THETA_PARAMETERS[3],
+    THETA_PARAMETERS[4],
+    THETA_PARAMETERS[5],
+    THETA_PARAMETERS[6],
+    THETA_PARAMETERS[7],
+    p("θ9", "kg·m²", "m2 l1 b2"),
+    p("θ10", "N·m", "m1 b1 g0"),
+    p("θ11", "N·m", "m2 b2 g0"),
 ];
 
 /// θ_c of the two-link arm with Coulomb friction (torque mode): θ ++ [F_c1, F_c2].
@@ -84,6 +105,45 @@ mod tests {
         ];
         assert_eq!(theta.as_slice(), &want[..]);
         assert_eq!(THETA_PARAMETERS.len(), N_THETA);
+        // θ of spec 7: the meaning column is general_parameters' formula, on an arm with
+        // both centres of mass off their axes (one of each sign).
+        let b = PhysicalParams {
+            b1: -0.03,
+            b2: 0.05,
+            ..a
+        };
+        let tg = b.general_parameters();
+        let want_g = [
+            b.m1 * (b.lc1 * b.lc1 + b.b1 * b.b1)
+                + b.m2 * (b.l1 * b.l1 + b.lc2 * b.lc2 + b.b2 * b.b2)
+                + b.i1
+                + b.i2
+                + b.jm1,
+            b.m2 * b.l1 * b.lc2,
+            b.m2 * (b.lc2 * b.lc2 + b.b2 * b.b2) + b.i2,
+            b.jm2,
+            (b.m1 * b.lc1 + b.m2 * b.l1) * b.g0,
+            b.m2 * b.lc2 * b.g0,
+            b.d1,
+            b.d2,
+            b.m2 * b.l1 * b.b2,
+            b.m1 * b.b1 * b.g0,
+            b.m2 * b.b2 * b.g0,
+        ];
+        for (k, (got, want)) in tg.iter().zip(want_g).enumerate() {
+            assert!(
+                (got - want).abs() <= 1e-14 * want.abs().max(1.0),
+                "θ{}",
+                k + 1
+            );
+        }
+        assert_eq!(GENERAL_PARAMETERS.len(), crate::N_THETA_GENERAL);
+        for (k, p) in GENERAL_PARAMETERS.iter().enumerate() {
+            assert_eq!(p.name, format!("θ{}", k + 1));
+            if k < 8 {
+                assert_eq!(p.unit, THETA_PARAMETERS[k].unit);
+            }
+        }
         // θ_v: "θk / k_ai" names exactly the columns voltage_parameters divides.
         let k_a = Vector2::new(4.0, 2.5);
         let tv = voltage_parameters(&theta, &k_a);

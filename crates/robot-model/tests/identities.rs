@@ -25,6 +25,8 @@ fn params_strategy() -> impl Strategy<Value = PhysicalParams> {
                 l2,
                 lc1: f1 * l1,
                 lc2: f2 * l2,
+                b1: 0.0,
+                b2: 0.0,
                 m1,
                 m2,
                 i1,
