@@ -14,7 +14,7 @@ use crate::vision_sections::{
 use amca::Gains;
 use camera_model::{Calibration, Camera};
 use nalgebra::Vector2;
-use robot_model::{PhysicalParams, Theta, TwoLinkPlant};
+use robot_model::{PhysicalParams, Theta};
 use serde::{Deserialize, Serialize};
 use sim::{
     DisturbanceSection, FramePipeline, GeometricPipeline, ImagePipeline, LawInLoop, LoopBuilder,
@@ -1083,9 +1083,7 @@ fn build(f: &ScenarioFile, r: &mut Report) -> Option<Scenario> {
     let camera = camera?;
     let law = law?;
     let plant = TruePlant::new(
-        TwoLinkPlant {
-            theta: physical.base_parameters(),
-        },
+        sim::TrueArm::of(&physical),
         Vector2::from(amp.k_a),
         f.disturbance,
     );

@@ -67,7 +67,7 @@ where
             return;
         }
         let s_r = out.signals.s_r;
-        let h = robot_model::mass_matrix_trig(truth.plant.theta(), &truth.trig);
+        let h = truth.plant.mass_matrix_trig(&truth.trig);
         let tilde: f64 = r
             .theta()
             .iter()

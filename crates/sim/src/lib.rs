@@ -87,7 +87,7 @@ pub use image_pipeline::ImagePipeline;
 pub use law_loop::{
     Command, Coupled, Discrete, LawInLoop, LoopBuilder, LoopLaw, OutputKind, Truth, WithLaw,
 };
-pub use plant::{DisturbanceSection, JointState, Scheme, TruePlant, rk4};
+pub use plant::{DisturbanceSection, JointState, Scheme, TrueArm, TruePlant, rk4};
 pub use random::stream;
 pub use record::{
     CsvRecorder, INLINE_THETA, RUN_COLUMNS, Recorder, RunColumn, Series, Span, StepRecord,

@@ -4,7 +4,9 @@
 use crate::SimError;
 use amca::Integrable;
 use nalgebra::Vector2;
-use robot_model::{Plant, TwoLinkPlant};
+use robot_model::{
+    PhysicalParams, Plant, Theta, ThetaGeneral, Trig, TwoLinkGeneralPlant, TwoLinkPlant,
+};
 use serde::{Deserialize, Serialize};
 
 /// The joint state (q, q̇) of the true arm.
@@ -78,20 +80,84 @@ pub fn rk4<X: Integrable, R: StageRate<X>>(
 
 /// The plant's rate under a held command, from a step's base state (a type, not a closure,
 /// so that its four stages inline: as a closure it was left out of line, costing 28 % more
-/// instructions per run).
-struct PlantStage<'a> {
+/// instructions per run). Generic over the arm's dynamics, chosen once per control period.
+struct PlantStage<'a, P> {
     plant: &'a TruePlant,
+    arm: &'a P,
     base: JointState,
-    at_base: <TwoLinkPlant as Plant>::Configuration,
+    at_base: Trig,
     volts: &'a Vector2<f64>,
 }
 
-impl StageRate<JointState> for PlantStage<'_> {
+impl<P: Plant<Configuration = Trig>> StageRate<JointState> for PlantStage<'_, P> {
     type Error = SimError;
     #[inline(always)]
     fn rate(&mut self, t: f64, delta: Option<&JointState>) -> Result<JointState, SimError> {
         self.plant
-            .stage_rate(&self.base, &self.at_base, delta, self.volts, t)
+            .stage_rate_of(self.arm, &self.base, &self.at_base, delta, self.volts, t)
+    }
+}
+
+/// The true arm's dynamics: spec 1.1's two-link arm, or spec 7's with its centres of mass
+/// off the link axes. Both configure by [`Trig`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TrueArm {
+    /// Centres of mass on the link axes (spec 1.1, θ ∈ R⁸).
+    TwoLink(TwoLinkPlant),
+    /// General centres of mass (spec 7, θ ∈ R¹¹).
+    General(TwoLinkGeneralPlant),
+}
+
+impl From<TwoLinkPlant> for TrueArm {
+    fn from(p: TwoLinkPlant) -> Self {
+        TrueArm::TwoLink(p)
+    }
+}
+
+impl From<TwoLinkGeneralPlant> for TrueArm {
+    fn from(p: TwoLinkGeneralPlant) -> Self {
+        TrueArm::General(p)
+    }
+}
+
+impl TrueArm {
+    /// The dynamics of the arm `p`: spec 1.1's when both centres of mass lie on their link
+    /// axes (b1 = b2 = 0: such an arm integrates exactly as it always has), spec 7's
+    /// otherwise.
+    pub fn of(p: &PhysicalParams) -> Self {
+        if p.has_across_offsets() {
+            TrueArm::General(TwoLinkGeneralPlant {
+                theta: p.general_parameters(),
+            })
+        } else {
+            TrueArm::TwoLink(TwoLinkPlant {
+                theta: p.base_parameters(),
+            })
+        }
+    }
+
+    /// θ ∈ R¹¹ of spec 7 (θ9 … θ11 = 0 for spec 1.1's arm).
+    pub fn general_theta(&self) -> ThetaGeneral {
+        match self {
+            TrueArm::TwoLink(a) => robot_model::general_from_theta(&a.theta, &Default::default()),
+            TrueArm::General(a) => a.theta,
+        }
+    }
+
+    /// θ1 … θ8 (of spec 7 with general centres of mass).
+    pub fn theta(&self) -> Theta {
+        match self {
+            TrueArm::TwoLink(a) => a.theta,
+            TrueArm::General(a) => a.theta.fixed_rows::<8>(0).into_owned(),
+        }
+    }
+
+    /// H(q) of the true arm from the sines and cosines of q, kg·m².
+    pub fn mass_matrix_trig(&self, t: &Trig) -> nalgebra::Matrix2<f64> {
+        match self {
+            TrueArm::TwoLink(a) => robot_model::mass_matrix_trig(&a.theta, t),
+            TrueArm::General(a) => robot_model::general_mass_matrix_trig(&a.theta, t),
+        }
     }
 }
 
@@ -121,24 +187,50 @@ pub struct DisturbanceSection {
 /// The true plant of a scenario.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TruePlant {
-    arm: TwoLinkPlant,
+    arm: TrueArm,
+    /// θ1 … θ8 of the arm (kept for [`theta`](Self::theta)'s reference).
+    theta: Theta,
     k_a: Vector2<f64>,
     disturbance: DisturbanceSection,
 }
 
 impl TruePlant {
-    /// The arm with true θ, true amplifier gains K_a and disturbances.
-    pub fn new(arm: TwoLinkPlant, k_a: Vector2<f64>, disturbance: DisturbanceSection) -> Self {
+    /// The arm with true θ (a [`TwoLinkPlant`], a [`TwoLinkGeneralPlant`] or a [`TrueArm`]),
+    /// true amplifier gains K_a and disturbances.
+    pub fn new(
+        arm: impl Into<TrueArm>,
+        k_a: Vector2<f64>,
+        disturbance: DisturbanceSection,
+    ) -> Self {
+        let arm = arm.into();
         Self {
+            theta: arm.theta(),
             arm,
             k_a,
             disturbance,
         }
     }
 
-    /// The true base parameters θ.
+    /// The true base parameters θ1 … θ8 (of spec 7 when the arm's centres of mass lie off
+    /// the link axes: then [`general_theta`](Self::general_theta) has the rest).
     pub fn theta(&self) -> &robot_model::Theta {
-        &self.arm.theta
+        &self.theta
+    }
+
+    /// The true base parameters θ ∈ R¹¹ of spec 7 (θ9 … θ11 = 0 on the link axes).
+    pub fn general_theta(&self) -> ThetaGeneral {
+        self.arm.general_theta()
+    }
+
+    /// The true arm's dynamics.
+    pub fn arm(&self) -> &TrueArm {
+        &self.arm
+    }
+
+    /// The true H(q) from the sines and cosines of q, kg·m².
+    #[inline]
+    pub fn mass_matrix_trig(&self, t: &Trig) -> nalgebra::Matrix2<f64> {
+        self.arm.mass_matrix_trig(t)
     }
 
     /// The true amplifier gains K_a, N·m/V.
@@ -169,18 +261,22 @@ impl TruePlant {
         tau
     }
 
-    /// The plant's precomputation at q (sines and cosines).
+    /// The plant's precomputation at q (sines and cosines; the same for either arm).
     #[inline(always)]
-    pub(crate) fn configure(&self, q: &Vector2<f64>) -> <TwoLinkPlant as Plant>::Configuration {
-        self.arm.configure(q)
+    pub(crate) fn configure(&self, q: &Vector2<f64>) -> Trig {
+        match &self.arm {
+            TrueArm::TwoLink(a) => a.configure(q),
+            TrueArm::General(a) => a.configure(q),
+        }
     }
 
-    /// q̈ at a stage: the applied torque, then the dynamics; the first non-finite quantity
-    /// is named.
+    /// q̈ at a stage of the arm `arm` (this plant's): the applied torque, then the
+    /// dynamics; the first non-finite quantity is named.
     #[inline(always)]
-    pub(crate) fn acceleration(
+    fn acceleration_of<P: Plant<Configuration = Trig>>(
         &self,
-        configuration: &<TwoLinkPlant as Plant>::Configuration,
+        arm: &P,
+        configuration: &Trig,
         volts: &Vector2<f64>,
         t: f64,
         qd: &Vector2<f64>,
@@ -193,8 +289,7 @@ impl TruePlant {
                 value: [tau[0], tau[1]],
             });
         }
-        let qdd = self
-            .arm
+        let qdd = arm
             .acceleration(configuration, qd, &tau)
             .map_err(|source| SimError::Plant { t, source })?;
         if !(qdd[0].is_finite() && qdd[1].is_finite()) {
@@ -213,16 +308,33 @@ impl TruePlant {
     pub(crate) fn stage_rate(
         &self,
         base: &JointState,
-        at_base: &<TwoLinkPlant as Plant>::Configuration,
+        at_base: &Trig,
+        delta: Option<&JointState>,
+        volts: &Vector2<f64>,
+        t: f64,
+    ) -> Result<JointState, SimError> {
+        match &self.arm {
+            TrueArm::TwoLink(a) => self.stage_rate_of(a, base, at_base, delta, volts, t),
+            TrueArm::General(a) => self.stage_rate_of(a, base, at_base, delta, volts, t),
+        }
+    }
+
+    /// [`stage_rate`](Self::stage_rate) with this plant's arm `arm`.
+    #[inline(always)]
+    fn stage_rate_of<P: Plant<Configuration = Trig>>(
+        &self,
+        arm: &P,
+        base: &JointState,
+        at_base: &Trig,
         delta: Option<&JointState>,
         volts: &Vector2<f64>,
         t: f64,
     ) -> Result<JointState, SimError> {
         let (configuration, qd) = match delta {
             None => (*at_base, base.qd),
-            Some(d) => (self.arm.shifted(at_base, &base.q, &d.q), base.qd + d.qd),
+            Some(d) => (arm.shifted(at_base, &base.q, &d.q), base.qd + d.qd),
         };
-        let qdd = self.acceleration(&configuration, volts, t, &qd)?;
+        let qdd = self.acceleration_of(arm, &configuration, volts, t, &qd)?;
         Ok(JointState { q: qd, qd: qdd })
     }
 
@@ -237,6 +349,26 @@ impl TruePlant {
         substeps: u32,
         scheme: Scheme,
     ) -> Result<(), SimError> {
+        // The arm is chosen once per period; each has its own inlined stages.
+        match &self.arm {
+            TrueArm::TwoLink(a) => self.integrate_of(a, x, volts, t0, h, substeps, scheme),
+            TrueArm::General(a) => self.integrate_of(a, x, volts, t0, h, substeps, scheme),
+        }
+    }
+
+    /// [`integrate`](Self::integrate) with this plant's arm `arm`.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn integrate_of<P: Plant<Configuration = Trig>>(
+        &self,
+        arm: &P,
+        x: &mut JointState,
+        volts: &Vector2<f64>,
+        t0: f64,
+        h: f64,
+        substeps: u32,
+        scheme: Scheme,
+    ) -> Result<(), SimError> {
         let n = substeps.max(1);
         let dt = h / f64::from(n);
         for i in 0..n {
@@ -244,8 +376,9 @@ impl TruePlant {
             let base = *x;
             let mut stage = PlantStage {
                 plant: self,
+                arm,
                 base,
-                at_base: self.arm.configure(&base.q),
+                at_base: arm.configure(&base.q),
                 volts,
             };
             *x = match scheme {
