@@ -17,7 +17,8 @@ use amca::{
 use camera_model::ImageScaling;
 use nalgebra::{SVector, Vector2};
 use robot_model::{
-    ArmModel, Geometry, PhysicalParams, Theta, TwoLinkArm, TwoLinkCoulombArm, TwoLinkVoltageArm,
+    ArmModel, Geometry, PhysicalParams, ThetaGeneral, TwoLinkArm, TwoLinkCoulombArm,
+    TwoLinkGeneralArm, TwoLinkVoltageArm,
 };
 use serde::{Deserialize, Serialize};
 use sim::{LoopLaw, TruePlant, WithLaw};
@@ -118,6 +119,9 @@ pub enum ArmModelKind {
     /// The two-link arm with learnable Coulomb friction F_c tanh(v/ε) at each joint
     /// (θ ∈ R¹⁰, torque mode; ε = `robot_model::COULOMB_SIGN_WIDTH`).
     TwoLinkCoulomb,
+    /// The two-link arm with general centres of mass, each link's anywhere in the plane
+    /// (spec 7: θ ∈ R¹¹, the across-link terms θ9 … θ11; torque mode).
+    TwoLinkGeneral,
 }
 
 /// Torque or voltage output (spec 2.1).
@@ -267,6 +271,12 @@ impl LawSpec {
                     "the two-link-coulomb model has no voltage form (use mode = \"torque\")",
                 );
             }
+            if c.model == ArmModelKind::TwoLinkGeneral && c.mode == Mode::Voltage {
+                rc.bad(
+                    "model",
+                    "the two-link-general model has no voltage form (use mode = \"torque\")",
+                );
+            }
         }
         let traits = c.kind.traits();
         let (sliding_terms, adaptive) = (traits.sliding_terms, traits.adaptive);
@@ -322,7 +332,7 @@ impl LawSpec {
                 nominal_parameters(
                     c.model,
                     c.mode,
-                    &(cx.nominal.base_parameters() * (1.0 + c.theta_error)),
+                    &(cx.nominal.general_parameters() * (1.0 + c.theta_error)),
                     &Vector2::from(cx.k_a_hat),
                 )
             }
@@ -398,7 +408,7 @@ impl LawSpec {
                     .as_slice()
                     .to_vec()
             }
-            _ => nominal_parameters(self.model, self.mode, plant.theta(), &plant.k_a()),
+            _ => nominal_parameters(self.model, self.mode, &plant.general_theta(), &plant.k_a()),
         }
     }
 
@@ -420,6 +430,15 @@ impl LawSpec {
                 name: "model",
                 value: f64::NAN,
                 reason: "the two-link-coulomb model has no voltage form",
+            }),
+            (ArmModelKind::TwoLinkGeneral, Mode::Torque) => {
+                self.torque_law(TwoLinkGeneralArm::new(geo), w)
+            }
+            (ArmModelKind::TwoLinkGeneral, Mode::Voltage) => Err(amca::Error::InvalidConfig {
+                section: "controller",
+                name: "model",
+                value: f64::NAN,
+                reason: "the two-link-general model has no voltage form",
             }),
         }
     }
@@ -483,6 +502,7 @@ fn model_name(m: ArmModelKind) -> &'static str {
     match m {
         ArmModelKind::TwoLink => "two-link",
         ArmModelKind::TwoLinkCoulomb => "two-link-coulomb",
+        ArmModelKind::TwoLinkGeneral => "two-link-general",
     }
 }
 
@@ -499,6 +519,7 @@ fn parameters(model: ArmModelKind, mode: Mode) -> &'static [robot_model::Paramet
         (ArmModelKind::TwoLink, Mode::Torque) => &<TwoLinkArm as ArmModel<8>>::PARAMETERS,
         (ArmModelKind::TwoLink, Mode::Voltage) => &<TwoLinkVoltageArm as ArmModel<11>>::PARAMETERS,
         (ArmModelKind::TwoLinkCoulomb, _) => &<TwoLinkCoulombArm as ArmModel<10>>::PARAMETERS,
+        (ArmModelKind::TwoLinkGeneral, _) => &<TwoLinkGeneralArm as ArmModel<11>>::PARAMETERS,
     }
 }
 
@@ -507,13 +528,16 @@ fn n_theta(model: ArmModelKind, mode: Mode) -> usize {
     parameters(model, mode).len()
 }
 
-/// θ (the arm's base parameters) in the model's parameterisation with amplifier gains k_a.
+/// θ (the arm's base parameters, spec 7's θ ∈ R¹¹, whose θ9 … θ11 vanish on the link
+/// axes) in the model's parameterisation with amplifier gains k_a: a model without the
+/// across-link terms takes θ1 … θ8.
 fn nominal_parameters(
     model: ArmModelKind,
     mode: Mode,
-    theta: &Theta,
+    general: &ThetaGeneral,
     k_a: &Vector2<f64>,
 ) -> Vec<f64> {
+    let theta = &general.fixed_rows::<8>(0).into_owned();
     match (model, mode) {
         (ArmModelKind::TwoLink, Mode::Torque) => theta.as_slice().to_vec(),
         (ArmModelKind::TwoLink, Mode::Voltage) => robot_model::voltage_parameters(theta, k_a)
@@ -525,6 +549,7 @@ fn nominal_parameters(
                 .as_slice()
                 .to_vec()
         }
+        (ArmModelKind::TwoLinkGeneral, _) => general.as_slice().to_vec(),
     }
 }
 

@@ -315,7 +315,7 @@ pub const RUN_COLUMNS: &[RunColumn] = &[
         "theta",
         Span::Theta,
         "(per parameter)",
-        "θ̂ used by this step's command; N = the arm model's parameter count (8; 11 in voltage mode, 10 for two-link-coulomb); `amca check` names each with its unit",
+        "θ̂ used by this step's command; N = the arm model's parameter count (8; 11 in voltage mode or for two-link-general, 10 for two-link-coulomb); `amca check` names each with its unit",
         |s, i| s.theta().get(i).copied(),
     ),
     col(
