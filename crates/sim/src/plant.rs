@@ -153,6 +153,7 @@ impl TrueArm {
     }
 
     /// H(q) of the true arm from the sines and cosines of q, kg·m².
+    #[inline(always)]
     pub fn mass_matrix_trig(&self, t: &Trig) -> nalgebra::Matrix2<f64> {
         match self {
             TrueArm::TwoLink(a) => robot_model::mass_matrix_trig(&a.theta, t),
@@ -228,7 +229,7 @@ impl TruePlant {
     }
 
     /// The true H(q) from the sines and cosines of q, kg·m².
-    #[inline]
+    #[inline(always)]
     pub fn mass_matrix_trig(&self, t: &Trig) -> nalgebra::Matrix2<f64> {
         self.arm.mass_matrix_trig(t)
     }
