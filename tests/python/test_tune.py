@@ -118,3 +118,25 @@ def test_calibrate_is_the_clis(cli, root, tmp_path):
     dist = amca.calibrate(out / "run.csv", scen, distortion=True)
     assert abs(dist["k1"]) < 5 * dist["std"]["k1"]
     assert abs(dist["alpha_lambda"] - got["alpha_lambda"]) < 2e-4 * got["alpha_lambda"]
+
+
+def test_excite_is_the_clis(cli, root, tmp_path):
+    """Issue #22: amca.excite is `amca excite --json`, and its scenario runs."""
+    paper = str(root / "scenarios" / "paper.toml")
+    out = tmp_path / "excited.toml"
+    got = amca.excite(paper, duration=20.0, candidates=8, out=out)
+    cli_json = subprocess.run(
+        [str(cli), "excite", paper, "--duration", "20", "--candidates", "8", "--json"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert cli_json.returncode == 0, cli_json.stderr
+    text = got.pop("scenario")
+    assert got == json.loads(cli_json.stdout)
+    assert got["condition_number"] < got["scenario_condition_number"]
+    assert out.read_text() == text and 'path = "fourier"' in text
+    run = amca.run(str(out))
+    assert run.ok and run.summary["final_position_error"][0] < 2.0
+    with pytest.raises(ValueError, match="duration"):
+        amca.excite(paper, duration=-1.0)

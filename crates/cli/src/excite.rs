@@ -48,36 +48,10 @@ pub fn excite(args: &ExciteArgs) -> Result<(), Failure> {
     };
     let e = design(&file, &opts)
         .map_err(|e| Failure::input(format!("{}: {e}", args.scenario.display())))?;
-    let f = e.file.task.fourier.as_ref();
-    let summary = format!(
-        "condition number of the stacked regressor over {} s: {:.3} along the designed path, {:.3} along the scenario's own ({} harmonics, ω = {:.6} rad/s, peak |V| = [{:.2}, {:.2}] V, peak |q̇| = [{:.3}, {:.3}] rad/s)",
-        args.duration,
-        e.condition,
-        e.paper_condition,
-        f.map_or(0, |f| f.sin.len()),
-        e.omega,
-        e.peak_volts[0],
-        e.peak_volts[1],
-        e.peak_speed[0],
-        e.peak_speed[1]
-    );
-    eprintln!("{summary}");
-    let body = toml::to_string(&e.file).map_err(Failure::input)?;
-    let text = format!(
-        "# Excitation designed by `amca excite` from {} (docs/identification.md):\n# {summary}\n\n{body}",
-        args.scenario.display()
-    );
+    eprintln!("{}", e.summary(args.duration));
+    let text = e.scenario_text(&args.scenario.display().to_string(), args.duration);
     if args.json {
-        let j = serde_json::json!({
-            "condition_number": e.condition,
-            "scenario_condition_number": e.paper_condition,
-            "omega": e.omega,
-            "duration": args.duration,
-            "peak_volts": e.peak_volts,
-            "peak_speed": e.peak_speed,
-            "fourier": f,
-        });
-        crate::out(&format!("{j:#}\n"))?;
+        crate::out(&format!("{:#}\n", e.to_json(args.duration)))?;
     }
     match &args.out {
         None if !args.json => crate::out(&text)?,

@@ -48,10 +48,48 @@ pub struct IdentifyArgs {
     /// A held-out log: how well the identified model predicts its torques (or volts).
     #[arg(long, value_name = "LOG")]
     validate: Vec<PathBuf>,
+    /// Write a scenario whose `[robot]` is the identified arm (`theta = [...]`, with the
+    /// link lengths and the rest of the scenario from --scenario, or the reference), ready
+    /// for `amca tune`. Torque form, controller.model = "two-link" only: the voltage form's
+    /// θ_v holds θ only up to the amplifier gains (spec §8).
+    #[arg(long, value_name = "FILE")]
+    out: Option<PathBuf>,
     /// Print the result as JSON (form, parameters, theta, theta_std, condition_number,
     /// residual_rms, ..., refine, refinement with theta_ls and iterations).
     #[arg(long)]
     json: bool,
+}
+
+/// `--out`: the base scenario with `[robot] theta` the identified θ (masses and inertias
+/// dropped, l1, l2, g0 and payload kept), checked to build before it is written
+/// (atomically), with a comment naming the logs.
+fn write_identified(
+    path: &Path,
+    base: &scenario::ScenarioFile,
+    got: &Identified,
+    logs: &[PathBuf],
+) -> Result<(), Failure> {
+    let mut f = base.clone();
+    f.robot.theta = Some(got.theta.clone());
+    scenario::Scenario::build(&f).map_err(|e| {
+        Failure::input(format!(
+            "the identified θ makes no valid scenario (amca identify prints why it is not a physical arm): {e}"
+        ))
+    })?;
+    let text = format!(
+        "# [robot] identified by `amca identify` from {} ({} samples, condition number {:.1}, residual RMS {:.3e} / {:.3e} N·m).\n{}",
+        logs.iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", "),
+        got.samples,
+        got.condition_number,
+        got.residual_rms[0],
+        got.residual_rms[1],
+        scenario::resolved::to_commented_toml(&f)
+    );
+    records::write_atomic(path, text.as_bytes())
+        .map_err(|e| Failure::output(format!("cannot write {}: {e}", path.display())))
 }
 
 /// `--refine`.
@@ -82,15 +120,28 @@ fn read_log(path: &Path, columns: &Columns) -> Result<Log, Failure> {
 /// Runs `amca identify`.
 pub fn identify(args: &IdentifyArgs) -> Result<(), Failure> {
     let columns = Columns::with(&args.columns).map_err(Failure::input)?;
-    let k_a = match &args.scenario {
-        Some(path) => crate::load(path, &[])?.1.controller_config().k_a_hat,
+    let (base, sc) = match &args.scenario {
+        Some(path) => crate::load(path, &[])?,
         None => {
-            scenario::Scenario::from_toml("")
-                .map_err(Failure::input)?
-                .controller_config()
-                .k_a_hat
+            let f = scenario::ScenarioFile::from_toml_with("", &[]).map_err(Failure::input)?;
+            let sc = scenario::Scenario::build(&f).map_err(Failure::input)?;
+            (f, sc)
         }
     };
+    if args.out.is_some() {
+        if args.form != FormArg::Torque {
+            return Err(Failure::input(
+                "--out needs --form torque: the voltage form's θ_v (each row θ/k_ai) gives θ only up to the amplifier gains, so it makes no [robot] theta (spec §8: know one gain, or a mass, to separate them)",
+            ));
+        }
+        if base.controller.model != scenario::ArmModelKind::TwoLink {
+            return Err(Failure::input(format!(
+                "--out writes the two-link arm's θ1…θ8, but the scenario's controller.model is \"{}\": identify fits the two-link model",
+                base.controller.model.name()
+            )));
+        }
+    }
+    let k_a = sc.controller_config().k_a_hat;
     let opts = Options {
         form: match args.form {
             FormArg::Torque => Form::Torque,
@@ -121,6 +172,9 @@ pub fn identify(args: &IdentifyArgs) -> Result<(), Failure> {
         })
         .collect::<Result<Vec<_>, _>>()?;
     let theta_hat_end = logs.iter().rev().find_map(|l| l.theta_end.clone());
+    if let Some(path) = &args.out {
+        write_identified(path, &base, &got, &args.logs)?;
+    }
     if args.json {
         let j = identify::to_json(&got, &opts, &validations, theta_hat_end.as_deref());
         return crate::out(&format!("{j:#}\n"));

@@ -320,3 +320,67 @@ fn calibrate_finds_the_camera_of_a_noisy_late_run() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("no column `frame`"), "{}", stderr(&o));
 }
+
+/// `--out`: a scenario whose `[robot]` is the identified θ, that `check` and `tune`'s
+/// margins accept and that runs; the voltage form and another arm model are refused.
+#[test]
+fn out_writes_the_identified_arm_as_a_scenario() {
+    let d = tmp("out");
+    let log = paper_log().to_str().unwrap();
+    let out = d.join("identified.toml");
+    let o = amca(&[
+        "identify",
+        log,
+        "--scenario",
+        &scenario("paper.toml"),
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    let j = json(&o);
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(
+        text.starts_with("# [robot] identified by `amca identify` from "),
+        "{text}"
+    );
+    let sc = scenario::Scenario::load(&out, &[]).unwrap();
+    assert!(sc.physical_params().is_none(), "the arm is given by θ");
+    for k in 0..8 {
+        assert_eq!(sc.theta()[k], j["theta"][k].as_f64().unwrap(), "θ{}", k + 1);
+    }
+    let o = amca(&["check", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = amca(&[
+        "run",
+        out.to_str().unwrap(),
+        "--out",
+        d.join("run").to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = amca(&[
+        "identify",
+        log,
+        "--form",
+        "voltage",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("--out needs --form torque"),
+        "{}",
+        stderr(&o)
+    );
+    let general = d.join("general.toml");
+    std::fs::write(&general, "[controller]\nmodel = \"two-link-general\"\n").unwrap();
+    let o = amca(&[
+        "identify",
+        log,
+        "--scenario",
+        general.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("two-link-general"), "{}", stderr(&o));
+}

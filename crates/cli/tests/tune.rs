@@ -282,3 +282,40 @@ fn tune_refuses_a_task_no_gains_can_meet() {
         assert!(!out.exists());
     }
 }
+
+/// `amca excite`: the scenario it writes follows the designed path and passes `check`;
+/// `--json` prints both condition numbers; a bad option exits 2 naming it.
+#[test]
+fn excite_writes_a_scenario_that_check_accepts() {
+    let dir = tmp("excite");
+    let out = dir.join("excited.toml");
+    let o = amca(&[
+        "excite",
+        &paper(),
+        "--duration",
+        "20",
+        "--candidates",
+        "8",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let (c, paper_c) = (
+        j["condition_number"].as_f64().unwrap(),
+        j["scenario_condition_number"].as_f64().unwrap(),
+    );
+    assert!(c < paper_c, "{c} against {paper_c}");
+    let written = std::fs::read_to_string(&out).unwrap();
+    assert!(
+        written.starts_with("# Excitation designed by `amca excite`"),
+        "{written}"
+    );
+    assert!(written.contains("path = \"fourier\""), "{written}");
+    let o = amca(&["check", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let o = amca(&["excite", &paper(), "--duration=-1"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o.stderr).contains("duration"), "{}", text(&o.stderr));
+}

@@ -646,44 +646,14 @@ fn solve(
     Ok((theta, cov, cond))
 }
 
-/// What no physical two-link arm has (torque form θ, spec 1.1): H(q) not positive
-/// definite for some q2 (H is affine in cos q2 and its determinant concave in it, so the
-/// ends cos q2 = ±1 decide), θ2² > (θ1 − θ3) θ3 (m2 l1 lc2 against m2 l1² and m2 lc2²),
-/// and negative rotor inertia Jm2 or friction d1, d2. Empty when consistent.
+/// What no physical two-link arm has (torque form θ, spec 1.1), one sentence each:
+/// [`robot_model::consistency`] (the one definition, which `[robot] theta` uses too) of a
+/// θ ∈ R⁸; empty for another length or when consistent.
 pub fn consistency(theta: &[f64]) -> Vec<String> {
-    let mut out = Vec::new();
-    if theta.len() != 8 {
-        return out;
+    if theta.len() != robot_model::N_THETA {
+        return Vec::new();
     }
-    let t = |k: usize| theta[k - 1];
-    for c in [-1.0f64, 1.0] {
-        let h11 = t(1) + 2.0 * t(2) * c;
-        let h12 = t(3) + t(2) * c;
-        let h22 = t(3) + t(4);
-        let det = h11 * h22 - h12 * h12;
-        if !(h11 > 0.0 && h22 > 0.0 && det > 0.0) {
-            out.push(format!(
-                "H is not positive definite at cos q2 = {c}: H11 = {h11:.4}, H22 = {h22:.4}, det = {det:.4e}"
-            ));
-        }
-    }
-    if t(2) * t(2) > (t(1) - t(3)) * t(3) {
-        out.push(format!(
-            "θ2² = {:.4e} exceeds (θ1 − θ3) θ3 = {:.4e}: no masses and lengths give it",
-            t(2) * t(2),
-            (t(1) - t(3)) * t(3)
-        ));
-    }
-    for (k, what) in [
-        (4, "rotor inertia Jm2"),
-        (7, "friction d1"),
-        (8, "friction d2"),
-    ] {
-        if t(k) < 0.0 {
-            out.push(format!("θ{k} = {:.4e} < 0: a negative {what}", t(k)));
-        }
-    }
-    out
+    robot_model::consistency(&robot_model::Theta::from_column_slice(theta))
 }
 
 #[cfg(test)]

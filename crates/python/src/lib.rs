@@ -605,6 +605,42 @@ fn calibrate_logs<'py>(
     .map_err(PyValueError::new_err)
 }
 
+/// `amca excite`: the Fourier path that conditions the identification regressor best
+/// within the limits (`scenario::excite`); the CLI's `--json` and the scenario file's text
+/// that follows it (written to `out` atomically when given).
+#[pyfunction]
+#[pyo3(signature = (scenario=None, duration=60.0, harmonics=5, period=None, candidates=64, seed=1, out=None, overrides=None))]
+#[allow(clippy::too_many_arguments)]
+fn excite<'py>(
+    py: Python<'py>,
+    scenario: Option<&Bound<'py, PyAny>>,
+    duration: f64,
+    harmonics: usize,
+    period: Option<f64>,
+    candidates: usize,
+    seed: u64,
+    out: Option<PathBuf>,
+    overrides: Option<&Bound<'py, PyAny>>,
+) -> PyResult<(String, String)> {
+    let (file, _) = load_scenario(py, scenario, overrides)?;
+    let opts = scenario::excite::ExciteOptions {
+        duration,
+        harmonics,
+        period,
+        candidates,
+        seed,
+    };
+    let e = py
+        .detach(|| scenario::excite::excite(&file, &opts))
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let text = e.scenario_text("Python amca.excite", duration);
+    if let Some(path) = &out {
+        records::write_atomic(path, text.as_bytes())
+            .map_err(|e| PyValueError::new_err(format!("{}: {e}", path.display())))?;
+    }
+    Ok((e.to_json(duration).to_string(), text))
+}
+
 /// For the performance comparison (docs/performance.md): the wall time, in seconds, of the
 /// Rust in-memory run of a loaded scenario (`scenario::run` into `sim::Series`, every step
 /// recorded, as the `sim` criterion bench), `repeats` times, GIL released.
@@ -648,6 +684,7 @@ fn _amca(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(tune, m)?)?;
     m.add_function(wrap_pyfunction!(identify_logs, m)?)?;
     m.add_function(wrap_pyfunction!(calibrate_logs, m)?)?;
+    m.add_function(wrap_pyfunction!(excite, m)?)?;
     m.add_function(wrap_pyfunction!(_rust_run_seconds, m)?)?;
     Ok(())
 }

@@ -64,6 +64,50 @@ pub struct Excitation {
     pub peak_speed: [f64; 2],
 }
 
+impl Excitation {
+    /// One line: both condition numbers, the harmonics, ω and the peaks (what `amca excite`
+    /// prints, and the comment atop the scenario it writes).
+    pub fn summary(&self, duration: f64) -> String {
+        format!(
+            "condition number of the stacked regressor over {} s: {:.3} along the designed path, {:.3} along the scenario's own ({} harmonics, ω = {:.6} rad/s, peak |V| = [{:.2}, {:.2}] V, peak |q̇| = [{:.3}, {:.3}] rad/s)",
+            duration,
+            self.condition,
+            self.paper_condition,
+            self.file.task.fourier.as_ref().map_or(0, |f| f.sin.len()),
+            self.omega,
+            self.peak_volts[0],
+            self.peak_volts[1],
+            self.peak_speed[0],
+            self.peak_speed[1]
+        )
+    }
+
+    /// The scenario file's text that follows the designed path, with the summary and its
+    /// source (`from`) as a comment.
+    pub fn scenario_text(&self, from: &str, duration: f64) -> String {
+        format!(
+            "# Excitation designed by `amca excite` from {from} (docs/identification.md):\n# {}\n\n{}",
+            self.summary(duration),
+            crate::resolved::to_commented_toml(&self.file)
+        )
+    }
+
+    /// What `amca excite --json` prints: `condition_number`, `scenario_condition_number`,
+    /// `omega`, `duration`, `peak_volts`, `peak_speed`, `fourier` (the `[task.fourier]`
+    /// table).
+    pub fn to_json(&self, duration: f64) -> serde_json::Value {
+        serde_json::json!({
+            "condition_number": self.condition,
+            "scenario_condition_number": self.paper_condition,
+            "omega": self.omega,
+            "duration": duration,
+            "peak_volts": self.peak_volts,
+            "peak_speed": self.peak_speed,
+            "fourier": self.file.task.fourier,
+        })
+    }
+}
+
 /// Why no excitation was designed.
 #[derive(Debug, thiserror::Error)]
 pub enum ExciteError {
@@ -103,7 +147,7 @@ fn follow(
 ) -> Option<Along> {
     let camera = sc.camera();
     let geometry = sc.geometry();
-    let theta = sc.theta();
+    let theta = sc.plant().general_theta();
     let k_a = sc.k_a();
     let elbow = sc.q0()[1].sin();
     let mut q1_near = sc.q0()[0];
@@ -127,7 +171,7 @@ fn follow(
         }
         q1_near = q[0];
         let y = robot_model::regressor(&q, &qd, &qd, &qdd);
-        let tau = y * theta;
+        let tau = robot_model::general_regressor(&q, &qd, &qd, &qdd) * theta;
         for j in 0..2 {
             out.peak_volts[j] = out.peak_volts[j].max((tau[j] / k_a[j]).abs());
             out.peak_speed[j] = out.peak_speed[j].max(qd[j].abs());

@@ -16,7 +16,10 @@ use amca::{
 };
 use camera_model::ImageScaling;
 use nalgebra::{SVector, Vector2};
-use robot_model::{ArmModel, Geometry, Theta, TwoLinkArm, TwoLinkCoulombArm, TwoLinkVoltageArm};
+use robot_model::{
+    ArmModel, Geometry, ThetaGeneral, TwoLinkArm, TwoLinkCoulombArm, TwoLinkGeneralArm,
+    TwoLinkVoltageArm,
+};
 use serde::{Deserialize, Serialize};
 use sim::{LoopLaw, TruePlant, WithLaw};
 
@@ -116,6 +119,9 @@ pub enum ArmModelKind {
     /// The two-link arm with learnable Coulomb friction F_c tanh(v/ε) at each joint
     /// (θ ∈ R¹⁰, torque mode; ε = `robot_model::COULOMB_SIGN_WIDTH`).
     TwoLinkCoulomb,
+    /// The two-link arm with general centres of mass, each link's anywhere in the plane
+    /// (spec 7: θ ∈ R¹¹, the across-link terms θ9 … θ11; torque mode).
+    TwoLinkGeneral,
 }
 
 /// Torque or voltage output (spec 2.1).
@@ -236,7 +242,7 @@ pub(crate) struct LawSections<'a> {
 /// the camera belief, the amplifier belief and limit, the control period.
 pub(crate) struct LawContext {
     /// θ of the nominal arm (without payload), torque form.
-    pub nominal_theta: Theta,
+    pub nominal_theta: ThetaGeneral,
     /// Its link lengths.
     pub geometry: Geometry,
     pub camera: ImageScaling,
@@ -266,6 +272,12 @@ impl LawSpec {
                 rc.bad(
                     "model",
                     "the two-link-coulomb model has no voltage form (use mode = \"torque\")",
+                );
+            }
+            if c.model == ArmModelKind::TwoLinkGeneral && c.mode == Mode::Voltage {
+                rc.bad(
+                    "model",
+                    "the two-link-general model has no voltage form (use mode = \"torque\")",
                 );
             }
         }
@@ -399,7 +411,7 @@ impl LawSpec {
                     .as_slice()
                     .to_vec()
             }
-            _ => nominal_parameters(self.model, self.mode, plant.theta(), &plant.k_a()),
+            _ => nominal_parameters(self.model, self.mode, &plant.general_theta(), &plant.k_a()),
         }
     }
 
@@ -421,6 +433,15 @@ impl LawSpec {
                 name: "model",
                 value: f64::NAN,
                 reason: "the two-link-coulomb model has no voltage form",
+            }),
+            (ArmModelKind::TwoLinkGeneral, Mode::Torque) => {
+                self.torque_law(TwoLinkGeneralArm::new(geo), w)
+            }
+            (ArmModelKind::TwoLinkGeneral, Mode::Voltage) => Err(amca::Error::InvalidConfig {
+                section: "controller",
+                name: "model",
+                value: f64::NAN,
+                reason: "the two-link-general model has no voltage form",
             }),
         }
     }
@@ -480,10 +501,18 @@ impl LawSpec {
     }
 }
 
+impl ArmModelKind {
+    /// The model's name as `controller.model` writes it.
+    pub fn name(self) -> &'static str {
+        model_name(self)
+    }
+}
+
 pub(crate) fn model_name(m: ArmModelKind) -> &'static str {
     match m {
         ArmModelKind::TwoLink => "two-link",
         ArmModelKind::TwoLinkCoulomb => "two-link-coulomb",
+        ArmModelKind::TwoLinkGeneral => "two-link-general",
     }
 }
 
@@ -500,6 +529,7 @@ fn parameters(model: ArmModelKind, mode: Mode) -> &'static [robot_model::Paramet
         (ArmModelKind::TwoLink, Mode::Torque) => &<TwoLinkArm as ArmModel<8>>::PARAMETERS,
         (ArmModelKind::TwoLink, Mode::Voltage) => &<TwoLinkVoltageArm as ArmModel<11>>::PARAMETERS,
         (ArmModelKind::TwoLinkCoulomb, _) => &<TwoLinkCoulombArm as ArmModel<10>>::PARAMETERS,
+        (ArmModelKind::TwoLinkGeneral, _) => &<TwoLinkGeneralArm as ArmModel<11>>::PARAMETERS,
     }
 }
 
@@ -508,13 +538,16 @@ fn n_theta(model: ArmModelKind, mode: Mode) -> usize {
     parameters(model, mode).len()
 }
 
-/// θ (the arm's base parameters) in the model's parameterisation with amplifier gains k_a.
+/// θ (the arm's base parameters, spec 7's θ ∈ R¹¹, whose θ9 … θ11 vanish on the link
+/// axes) in the model's parameterisation with amplifier gains k_a: a model without the
+/// across-link terms takes θ1 … θ8.
 fn nominal_parameters(
     model: ArmModelKind,
     mode: Mode,
-    theta: &Theta,
+    general: &ThetaGeneral,
     k_a: &Vector2<f64>,
 ) -> Vec<f64> {
+    let theta = &general.fixed_rows::<8>(0).into_owned();
     match (model, mode) {
         (ArmModelKind::TwoLink, Mode::Torque) => theta.as_slice().to_vec(),
         (ArmModelKind::TwoLink, Mode::Voltage) => robot_model::voltage_parameters(theta, k_a)
@@ -526,6 +559,7 @@ fn nominal_parameters(
                 .as_slice()
                 .to_vec()
         }
+        (ArmModelKind::TwoLinkGeneral, _) => general.as_slice().to_vec(),
     }
 }
 

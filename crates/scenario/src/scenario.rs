@@ -15,7 +15,7 @@ use crate::vision_sections::{
 use amca::Gains;
 use camera_model::{Calibration, Camera};
 use nalgebra::Vector2;
-use robot_model::{PhysicalParams, Theta, TwoLinkPlant};
+use robot_model::{PhysicalParams, Theta, ThetaGeneral};
 use serde::{Deserialize, Serialize};
 use sim::{
     DisturbanceSection, FramePipeline, GeometricPipeline, ImagePipeline, LawInLoop, LoopBuilder,
@@ -76,8 +76,8 @@ pub struct RobotSection {
 }
 
 /// The `[robot]` keys that `theta` replaces (every physical parameter but l1, l2, g0).
-pub const ROBOT_MASS_KEYS: [&str; 10] = [
-    "lc1", "lc2", "m1", "m2", "i1", "i2", "jm1", "jm2", "d1", "d2",
+pub const ROBOT_MASS_KEYS: [&str; 12] = [
+    "lc1", "lc2", "b1", "b2", "m1", "m2", "i1", "i2", "jm1", "jm2", "d1", "d2",
 ];
 
 impl TryFrom<toml::Table> for RobotSection {
@@ -860,35 +860,44 @@ impl TryFrom<ScenarioFile> for Scenario {
 /// Upper bound on pixel noise, as a fraction of the sensor's smaller side.
 const MAX_PIXEL_SIGMA_FRACTION: f64 = 0.05;
 
-/// `robot.theta`: as many values as `controller.model` has torque-form parameters, finite,
-/// and of a physical arm ([`robot_model::consistency`]); each problem reported.
-fn check_robot_theta(theta: &[f64], model: ArmModelKind, rr: &mut Report<'_>) -> bool {
-    if model != ArmModelKind::TwoLink {
+/// `robot.theta`: as many values as `controller.model`'s torque form has base parameters
+/// (two-link: θ1 … θ8, two-link-general: θ1 … θ11), finite, and of a physical arm
+/// ([`robot_model::consistency`], [`robot_model::general_consistency`]); each problem
+/// reported. The θ ∈ R¹¹ of spec 7 when valid (θ9 … θ11 = 0 for two-link).
+fn check_robot_theta(
+    theta: &[f64],
+    model: ArmModelKind,
+    rr: &mut Report<'_>,
+) -> Option<ThetaGeneral> {
+    let n = match model {
+        ArmModelKind::TwoLink => robot_model::N_THETA,
+        ArmModelKind::TwoLinkGeneral => robot_model::N_THETA_GENERAL,
+        ArmModelKind::TwoLinkCoulomb => {
+            rr.bad(
+                "theta",
+                "is read for controller.model = \"two-link\" or \"two-link-general\"; for \"two-link-coulomb\" give the arm by its masses (its true arm has no Coulomb friction to give)",
+            );
+            return None;
+        }
+    };
+    if theta.len() != n {
         rr.bad(
             "theta",
             format_args!(
-                "is read for controller.model = \"two-link\" only; for \"{}\" give the arm by its masses",
-                crate::laws::model_name(model)
-            ),
-        );
-        return false;
-    }
-    if theta.len() != robot_model::N_THETA {
-        rr.bad(
-            "theta",
-            format_args!(
-                "has {} values; the two-link model has {} base parameters θ1…θ8 (`amca check` lists them)",
+                "has {} values; the {} model has {n} base parameters θ1…θ{n} (`amca check` lists them)",
                 theta.len(),
-                robot_model::N_THETA
+                crate::laws::model_name(model),
             ),
         );
-        return false;
+        return None;
     }
-    let why = robot_model::consistency(&Theta::from_column_slice(theta));
+    let mut general = ThetaGeneral::zeros();
+    general.rows_mut(0, n).copy_from_slice(theta);
+    let why = robot_model::general_consistency(&general);
     for w in &why {
         rr.bad("theta", format_args!("no physical arm has this θ: {w}"));
     }
-    why.is_empty()
+    why.is_empty().then_some(general)
 }
 
 /// Validates and builds; `None` when a part could not be built.
@@ -896,26 +905,34 @@ fn build(f: &ScenarioFile, r: &mut Report) -> Option<Scenario> {
     // [robot]
     let base = f.robot.params;
     let payload = f.robot.payload.max(0.0);
-    let (robot_ok, nominal_theta, true_theta) = {
+    let (robot_ok, nominal_theta, true_arm) = {
         let mut rr = r.section("robot");
         let n = base.check(rr.forward());
         let payload_ok = rr.non_negative("payload", f.robot.payload);
         match &f.robot.theta {
             None => (
                 payload_ok && n == 0,
-                base.base_parameters(),
-                base.with_payload(payload).base_parameters(),
+                base.general_parameters(),
+                sim::TrueArm::of(&base.with_payload(payload)),
             ),
             Some(theta) => {
-                let ok = check_robot_theta(theta, f.controller.model, &mut rr);
-                let nominal = if ok {
-                    Theta::from_column_slice(theta)
-                } else {
-                    base.base_parameters()
-                };
-                let with =
-                    robot_model::theta_with_payload(&nominal, base.l1, base.l2, payload, base.g0);
-                (ok && payload_ok && n == 0, nominal, with)
+                let given = check_robot_theta(theta, f.controller.model, &mut rr);
+                let ok = given.is_some();
+                let nominal = given.unwrap_or_else(|| base.general_parameters());
+                let mut with = nominal;
+                with.fixed_rows_mut::<8>(0)
+                    .copy_from(&robot_model::theta_with_payload(
+                        &nominal.fixed_rows::<8>(0).into_owned(),
+                        base.l1,
+                        base.l2,
+                        payload,
+                        base.g0,
+                    ));
+                (
+                    ok && payload_ok && n == 0,
+                    nominal,
+                    sim::TrueArm::from_theta(&with),
+                )
             }
         }
     };
@@ -1299,7 +1316,7 @@ fn build(f: &ScenarioFile, r: &mut Report) -> Option<Scenario> {
             &crate::task_path::Feasibility {
                 camera: &camera,
                 geometry: physical.geometry(),
-                theta: true_theta,
+                theta: true_arm.general_theta(),
                 k_a: amp.k_a,
                 v_max: amp.v_max,
                 max_joint_speed: f.limits.max_joint_speed,
@@ -1314,11 +1331,7 @@ fn build(f: &ScenarioFile, r: &mut Report) -> Option<Scenario> {
         }
         path_warnings = warnings;
     }
-    let plant = TruePlant::new(
-        TwoLinkPlant { theta: true_theta },
-        Vector2::from(amp.k_a),
-        f.disturbance,
-    );
+    let plant = TruePlant::new(true_arm, Vector2::from(amp.k_a), f.disturbance);
     let sc = Scenario {
         seed: f.seed,
         physical: physical_given,

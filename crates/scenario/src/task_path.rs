@@ -5,7 +5,7 @@
 use crate::report::Report;
 use camera_model::Camera;
 use nalgebra::Vector2;
-use robot_model::{Geometry, Theta};
+use robot_model::{Geometry, ThetaGeneral};
 use serde::{Deserialize, Serialize};
 use std::path::Path as FsPath;
 use trajectory::{
@@ -439,7 +439,7 @@ pub fn path_end(path: &TaskPath<2>, duration: f64) -> (Vector2<f64>, f64) {
 pub(crate) struct Feasibility<'a> {
     pub camera: &'a Camera,
     pub geometry: Geometry,
-    pub theta: Theta,
+    pub theta: ThetaGeneral,
     pub k_a: [f64; 2],
     pub v_max: f64,
     pub max_joint_speed: f64,
@@ -517,7 +517,7 @@ pub(crate) fn check_path(path: &TaskPath<2>, c: &Feasibility<'_>) -> (Vec<String
                 fast = true;
             }
         }
-        let tau = robot_model::regressor(&q, &qd, &qd, &qdd) * c.theta;
+        let tau = robot_model::general_regressor(&q, &qd, &qd, &qdd) * c.theta;
         for j in 0..2 {
             let v = (tau[j] / c.k_a[j]).abs();
             if v > peak_v[j] {

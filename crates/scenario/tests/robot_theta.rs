@@ -104,3 +104,40 @@ fn the_resolved_file_of_an_arm_by_theta_reads_back_the_same() {
     let again = Scenario::from_toml(&text).unwrap();
     assert_eq!(again.theta(), theta0.theta());
 }
+
+#[test]
+fn a_general_arm_by_its_eleven_parameters_runs_as_by_its_masses() {
+    let masses = "[robot]\nb1 = 0.15\nb2 = -0.15\n[controller]\nmodel = \"two-link-general\"\n";
+    let by_masses = Scenario::from_toml(masses).unwrap();
+    let theta = by_masses.plant().general_theta();
+    assert!(
+        theta[8] != 0.0 && theta[10] != 0.0,
+        "the offsets reach θ9, θ11"
+    );
+    let text = theta_text(theta.as_slice()) + "[controller]\nmodel = \"two-link-general\"\n";
+    let by_theta = Scenario::from_toml(&text).unwrap();
+    assert_eq!(by_theta.plant().general_theta(), theta);
+    assert_eq!(by_theta.theta_hat0(), by_masses.theta_hat0());
+    let mut a = sim::CsvRecorder::new(Vec::new(), 11, 1);
+    let mut b = sim::CsvRecorder::new(Vec::new(), 11, 1);
+    assert!(scenario::run(&by_masses, &mut a).is_ok());
+    assert!(scenario::run(&by_theta, &mut b).is_ok());
+    assert!(
+        a.finish().unwrap() == b.finish().unwrap(),
+        "every step record"
+    );
+    // Eight values for the general model, and a coupling √(θ2² + θ9²) no arm has.
+    let e = problems(
+        &(theta_text(&theta.as_slice()[..8]) + "[controller]\nmodel = \"two-link-general\"\n"),
+    );
+    assert!(e.contains("has 8 values") && e.contains("11"), "{e}");
+    let mut bad = theta;
+    bad[8] = 10.0 * theta[0];
+    let e =
+        problems(&(theta_text(bad.as_slice()) + "[controller]\nmodel = \"two-link-general\"\n"));
+    assert!(e.contains("no physical arm") && e.contains("θ9"), "{e}");
+    let e = problems(
+        &(theta_text(&theta.as_slice()[..8]) + "[controller]\nmodel = \"two-link-coulomb\"\n"),
+    );
+    assert!(e.contains("two-link-coulomb"), "{e}");
+}

@@ -53,6 +53,7 @@ __all__ = [
     "Tuned",
     "calibrate",
     "check",
+    "excite",
     "identify",
     "model",
     "tune",
@@ -399,6 +400,49 @@ def calibrate(
         [os.fspath(p) for p in paths], _scenario_arg(scenario), free_l2, distortion
     )
     return dict(json.loads(text))
+
+
+def excite(
+    scenario: ScenarioLike = None,
+    duration: float = 60.0,
+    harmonics: int = 5,
+    period: Optional[float] = None,
+    candidates: int = 64,
+    seed: int = 1,
+    out: Optional[Union[str, "os.PathLike[str]"]] = None,
+    overrides: Overrides = None,
+) -> Dict[str, Any]:
+    """An exciting path for identification (``amca excite``; docs/identification.md).
+
+    Designs ``[task] path = "fourier"`` of ``harmonics`` harmonics (fundamental period
+    ``period`` s, default chosen from ``duration``), at rest at t = 0, that minimises the
+    condition number of the stacked regressor along it within the sensor, half the
+    joint-speed limit and 0.7 V_max (``candidates`` random starts from ``seed``).
+
+    Returns the dict ``amca excite --json`` prints — ``condition_number``,
+    ``scenario_condition_number`` (the scenario's own path over the same duration),
+    ``omega``, ``duration``, ``peak_volts``, ``peak_speed``, ``fourier`` — and under
+    ``"scenario"`` the text of the scenario that follows the path (written to ``out``
+    when given; run it with :func:`run`).
+
+    Raises
+    ------
+    ValueError
+        A bad option (named) or no path within the limits.
+    """
+    text, scenario_text = _amca.excite(
+        _scenario_arg(scenario),
+        float(duration),
+        int(harmonics),
+        None if period is None else float(period),
+        int(candidates),
+        int(seed),
+        None if out is None else os.fspath(out),
+        overrides,
+    )
+    got = dict(json.loads(text))
+    got["scenario"] = scenario_text
+    return got
 
 
 def sweep(

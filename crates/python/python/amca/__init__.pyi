@@ -71,6 +71,16 @@ def calibrate(
     free_l2: bool = False,
     distortion: bool = False,
 ) -> Dict[str, Any]: ...
+def excite(
+    scenario: ScenarioLike = None,
+    duration: float = 60.0,
+    harmonics: int = 5,
+    period: Optional[float] = None,
+    candidates: int = 64,
+    seed: int = 1,
+    out: Optional[Union[str, os.PathLike[str]]] = None,
+    overrides: Overrides = None,
+) -> Dict[str, Any]: ...
 def identify(
     logs: Union[str, os.PathLike[str], Sequence[Union[str, os.PathLike[str]]]],
     scenario: ScenarioLike = None,
