@@ -35,6 +35,9 @@ tasks:
       and named; --install installs them (Debian packages need root; npm, pip and
       cargo-fuzz go into project-local folders). SUITE: rust, python, slurm, browser,
       fuzz. Under CI=true a skipped suite fails the run.
+  man [--out DIR]
+      Build amca and write its man pages (amca.1, amca-<command>.1) into DIR (default
+      target/man): `amca man DIR`. Read one with man -l DIR/amca.1.
   bench
       Run the criterion benches briefly (robot-model, amca, sim) and callgrind on one
       controller step (if valgrind is installed); print the table of docs/performance.md.
@@ -49,6 +52,7 @@ fn main() -> ExitCode {
         Some("vision") => vision_task(&args[1..]),
         Some("identification") => identification_task(&args[1..]),
         Some("test") => test_task(&args[1..]),
+        Some("man") => man_task(&args[1..]),
         Some("bench") => match xtask::bench::run(&reproduce::workspace_root()) {
             Ok(table) => {
                 println!("\n{table}");
@@ -121,6 +125,51 @@ fn reproduce_task(args: &[String]) -> ExitCode {
         }
         Err(e) => {
             eprintln!("error: {e}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+/// `cargo xtask man`: the man pages of the `amca` built from this tree (`amca man DIR`:
+/// clap_mangen, from the one clap definition).
+fn man_task(args: &[String]) -> ExitCode {
+    let root = reproduce::workspace_root();
+    let mut out = root.join("target/man");
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        match (a.as_str(), it.next()) {
+            ("--out", Some(dir)) => out = PathBuf::from(dir),
+            ("--help" | "-h", _) => {
+                print!("{TASKS}");
+                return ExitCode::SUCCESS;
+            }
+            _ => {
+                eprintln!("error: unknown option `{a}` (man takes --out DIR)\n\n{TASKS}");
+                return ExitCode::from(2);
+            }
+        }
+    }
+    let status = std::process::Command::new(env!("CARGO"))
+        .args([
+            "run",
+            "--release",
+            "--quiet",
+            "--package",
+            "amca-cli",
+            "--",
+            "man",
+        ])
+        .arg(&out)
+        .current_dir(&root)
+        .status();
+    match status {
+        Ok(s) if s.success() => ExitCode::SUCCESS,
+        Ok(s) => {
+            eprintln!("error: amca man failed ({s})");
+            ExitCode::from(1)
+        }
+        Err(e) => {
+            eprintln!("error: cannot run cargo: {e}");
             ExitCode::from(1)
         }
     }

@@ -24,6 +24,7 @@ mod plot;
 mod render;
 mod rt;
 mod rundir;
+mod shell;
 mod sweep;
 mod track;
 mod tune;
@@ -39,7 +40,7 @@ use std::time::{Duration, Instant};
 #[derive(Parser)]
 #[command(
     name = "amca",
-    version,
+    version = env!("AMCA_VERSION"),
     about = "AMCA adaptive 2D visual servoing: simulate, check and inspect scenarios",
     after_help = exit::table()
 )]
@@ -126,6 +127,10 @@ enum Command {
     Compare(compare::CompareArgs),
     /// Write one self-contained HTML page to watch runs (or a sweep) in a browser.
     View(view::ViewArgs),
+    /// Print the shell completion script for bash, zsh, fish, elvish or powershell.
+    Completions(shell::CompletionsArgs),
+    /// Write the man pages (amca.1 and one amca-<command>.1 per command) into a folder.
+    Man(shell::ManArgs),
 }
 
 /// A failure and its exit code.
@@ -213,6 +218,8 @@ fn main() -> ExitCode {
         Command::Plot(args) => plot::plot(&args),
         Command::Compare(args) => compare::compare(&args),
         Command::View(args) => view::view(&args),
+        Command::Completions(args) => shell::completions(&args),
+        Command::Man(args) => shell::man(&args),
     };
     match result {
         Ok(()) => exit::Exit::Done.into(),
