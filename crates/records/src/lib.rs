@@ -102,19 +102,26 @@ pub struct StagedFile {
     out: BufWriter<tempfile::NamedTempFile>,
 }
 
-impl Write for StagedFile {
-    #[inline]
-    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
-        self.out.write(buf)
-    }
-    #[inline]
-    fn write_all(&mut self, buf: &[u8]) -> io::Result<()> {
-        self.out.write_all(buf)
-    }
-    fn flush(&mut self) -> io::Result<()> {
-        self.out.flush()
-    }
+/// `Write` for a file type that writes through its field `out`.
+macro_rules! write_through_out {
+    ($file:ty) => {
+        impl Write for $file {
+            #[inline]
+            fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+                self.out.write(buf)
+            }
+            #[inline]
+            fn write_all(&mut self, buf: &[u8]) -> io::Result<()> {
+                self.out.write_all(buf)
+            }
+            fn flush(&mut self) -> io::Result<()> {
+                self.out.flush()
+            }
+        }
+    };
 }
+
+write_through_out!(StagedFile);
 
 impl StagedFile {
     /// The final name in the folder.
@@ -321,22 +328,57 @@ pub fn write_atomic_with(
     path: &Path,
     write: impl FnOnce(&mut dyn Write) -> io::Result<()>,
 ) -> io::Result<()> {
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    let name = path
-        .file_name()
-        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
-    refuse_special(path)?;
-    let tmp = new_temp(dir, &name)?;
-    let mut out = BufWriter::new(tmp);
+    let mut out = AtomicFile::create(path)?;
     write(&mut out)?;
-    let tmp = out.into_inner().map_err(|e| e.into_error())?;
-    tmp.as_file().sync_all()?;
-    tmp.persist(path).map_err(|e| e.error)?;
-    Ok(())
+    out.commit()
 }
+
+/// One file written atomically and streamed: a temporary created exclusively with a unique
+/// name beside `path` (never following a symlink), renamed over `path` by
+/// [`commit`](Self::commit) after a sync; dropped uncommitted (an error, a panic), it is
+/// removed and `path` is untouched. [`write_atomic_with`] for a writer that a closure can
+/// fill; this for one that lives across calls (`amca run --mcap`: the log grows with the
+/// simulation).
+#[derive(Debug)]
+pub struct AtomicFile {
+    path: PathBuf,
+    out: BufWriter<tempfile::NamedTempFile>,
+}
+
+impl AtomicFile {
+    /// Starts writing `path`; refuses a folder, device, FIFO or socket there at once.
+    pub fn create(path: &Path) -> io::Result<Self> {
+        let dir = match path.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p,
+            _ => Path::new("."),
+        };
+        let name = path
+            .file_name()
+            .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+        refuse_special(path)?;
+        let tmp = new_temp(dir, &name)?;
+        Ok(Self {
+            path: path.to_path_buf(),
+            out: BufWriter::with_capacity(1 << 16, tmp),
+        })
+    }
+
+    /// The final path.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Flushes, syncs and renames the temporary over the path.
+    pub fn commit(self) -> io::Result<()> {
+        refuse_special(&self.path)?;
+        let tmp = self.out.into_inner().map_err(|e| e.into_error())?;
+        tmp.as_file().sync_all()?;
+        tmp.persist(&self.path).map_err(|e| e.error)?;
+        Ok(())
+    }
+}
+
+write_through_out!(AtomicFile);
 
 /// A resumable file that grows in place (a sweep shard's `runs.csv.partial`): created
 /// exclusively when fresh (whatever stood at `path`, a file or a planted symlink, is
@@ -511,6 +553,29 @@ mod tests {
             vec![("summary.md".to_string(), 7), ("rows.csv".to_string(), 8)]
         );
         drop(out);
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn an_atomic_file_appears_only_when_committed() {
+        let d = scratch("atomic");
+        let p = d.join("log.mcap");
+        std::fs::write(&p, b"old").unwrap();
+        let mut f = AtomicFile::create(&p).unwrap();
+        f.write_all(b"half").unwrap();
+        drop(f);
+        assert_eq!(std::fs::read(&p).unwrap(), b"old");
+        assert_eq!(
+            std::fs::read_dir(&d).unwrap().count(),
+            1,
+            "no temporary left"
+        );
+        let mut f = AtomicFile::create(&p).unwrap();
+        f.write_all(b"new").unwrap();
+        f.commit().unwrap();
+        assert_eq!(std::fs::read(&p).unwrap(), b"new");
+        assert_eq!(std::fs::read_dir(&d).unwrap().count(), 1);
+        assert!(AtomicFile::create(&d).is_err(), "a folder is refused");
         std::fs::remove_dir_all(&d).unwrap();
     }
 
