@@ -180,6 +180,14 @@ impl Recorder for Series {
     }
 }
 
+/// A recorder lent out (to record into a caller's recorder beside one's own).
+impl<R: Recorder + ?Sized> Recorder for &mut R {
+    #[inline]
+    fn record(&mut self, step: &StepRecord) -> io::Result<()> {
+        (**self).record(step)
+    }
+}
+
 /// Both recorders at once.
 impl<A: Recorder, B: Recorder> Recorder for (A, B) {
     fn record(&mut self, step: &StepRecord) -> io::Result<()> {

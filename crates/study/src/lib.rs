@@ -93,6 +93,19 @@ pub fn run_to_dir_with(
     options: &RunOptions<'_>,
     progress: impl FnMut(u64, u64),
 ) -> Result<RunOutcome, OutputError> {
+    run_to_dir_recording(scenario, dir, options, &mut (), progress)
+}
+
+/// [`run_to_dir_with`], every control step also handed to `also` (which decimates for
+/// itself: `amca run --mcap`'s log). An error of `also` stops the run as one writing
+/// run.csv would.
+pub fn run_to_dir_recording(
+    scenario: &Scenario,
+    dir: &Path,
+    options: &RunOptions<'_>,
+    also: &mut dyn sim::Recorder,
+    progress: impl FnMut(u64, u64),
+) -> Result<RunOutcome, OutputError> {
     let (rows, estimate) = estimate_csv(scenario);
     if !options.allow_large_output && estimate > options.max_output_bytes {
         let decimation = u64::from(scenario.decimation().max(1));
@@ -112,7 +125,8 @@ pub fn run_to_dir_with(
     };
     let csv = out.create("run.csv")?;
     let mut rec = CsvRecorder::new(csv, scenario.n_theta(), scenario.decimation());
-    let outcome = scenario::run_logged(scenario, &mut rec, progress, options.frame_log);
+    let outcome =
+        scenario::run_logged(scenario, &mut (&mut rec, also), progress, options.frame_log);
     let outcome = match outcome.error {
         Some(RunError::Io(e)) => return Err(io_at("run.csv")(e)),
         error => RunOutcome { error, ..outcome },

@@ -511,7 +511,12 @@ fn read_pnm(path: &Path, mut input: impl BufRead, limits: &ReadLimits) -> Result
 
 /// Writes a grey PNG: 8-bit for images of up to 8 bits, else 16-bit (levels unscaled).
 pub fn write_png(path: &Path, image: &Image) -> Result<(), IoError> {
-    records::write_atomic_with(path, |out| {
+    records::write_atomic_with(path, |out| encode_png(image, out)).map_err(|e| err(path, e))
+}
+
+/// The PNG of [`write_png`], into `out` (e.g. a buffer: an MCAP log's `CompressedImage`).
+pub fn encode_png(image: &Image, out: &mut dyn std::io::Write) -> std::io::Result<()> {
+    {
         let mut enc = png::Encoder::new(out, image.width(), image.height());
         enc.set_color(png::ColorType::Grayscale);
         let wide = image.bits() > 8;
@@ -528,8 +533,7 @@ pub fn write_png(path: &Path, image: &Image) -> Result<(), IoError> {
         };
         w.write_image_data(&bytes).map_err(std::io::Error::other)?;
         w.finish().map_err(std::io::Error::other)
-    })
-    .map_err(|e| err(path, e))
+    }
 }
 
 /// Writes a binary PGM (P5) with maxval 2^bits − 1, atomically (records::write_atomic_with:
