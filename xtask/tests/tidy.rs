@@ -252,6 +252,7 @@ fn the_crate_graph_of_docs_architecture_holds() {
         ("figures", &[][..]),
         ("vision", &["records"][..]),
         ("identify", &["robot-model"][..]),
+        ("mcap-log", &["sim", "records", "robot-model"][..]),
     ] {
         for d in deps_of(krate) {
             assert!(
