@@ -19,6 +19,7 @@ mod compare;
 mod exit;
 mod frame_tables;
 mod identify;
+mod mcap;
 mod model;
 mod plot;
 mod render;
@@ -74,6 +75,8 @@ enum Command {
         /// chatter, θ̂ drift, inconsistent timing).
         #[arg(long)]
         strict: bool,
+        #[command(flatten)]
+        mcap: mcap::RunMcap,
     },
     /// Propose gains for the scenario's arm, amplifier, control period and camera rate
     /// from the discrete-time margins; write the tuned scenario.
@@ -200,8 +203,9 @@ fn main() -> ExitCode {
             set,
             allow_large_output,
             strict,
+            mcap,
         } => rundir::output_folder(out.as_deref(), force, &scenario)
-            .and_then(|out| run(&scenario, &out, &set, allow_large_output, strict)),
+            .and_then(|out| run(&scenario, &out, &set, allow_large_output, strict, &mcap)),
         Command::Tune(args) => tune::tune(&args),
         Command::Check { scenario, set } => check(&scenario, &set),
         Command::Scenario => out(scenario::DEFAULT_SCENARIO_TOML),
@@ -276,13 +280,36 @@ fn run(
     set: &[String],
     allow_large: bool,
     strict: bool,
+    mcap_args: &mcap::RunMcap,
 ) -> Result<(), Failure> {
     let (file, scenario) = load(path, set)?;
     tune::check_timing(&scenario)?;
+    let frames = match mcap_args.mcap {
+        Some(_) => mcap::frame_log(&scenario, mcap_args.mcap_every)?,
+        None => None,
+    };
+    let mut log = match &mcap_args.mcap {
+        Some(p) => Some(mcap::create(
+            p,
+            out_dir,
+            &file,
+            &scenario,
+            "amca run",
+            true,
+            frames.is_some(),
+        )?),
+        None => None,
+    };
     let options = study::RunOptions {
         allow_large_output: allow_large,
         file: Some(&file),
+        frame_log: frames.as_ref(),
         ..study::RunOptions::default()
+    };
+    let mut recorder = log.as_mut().map(|l| l.recorder(scenario.decimation()));
+    let also: &mut dyn sim::Recorder = match &mut recorder {
+        Some(r) => r,
+        None => &mut (),
     };
     let start = Instant::now();
     // A bar only on a terminal, and only once a run has taken more than a second.
@@ -292,7 +319,7 @@ fn run(
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let on_terminal = std::io::stderr().is_terminal();
-    let outcome = study::run_to_dir_with(&scenario, out_dir, &options, |done, _| {
+    let outcome = study::run_to_dir_recording(&scenario, out_dir, &options, also, |done, _| {
         if on_terminal && bar.is_hidden() && start.elapsed() > Duration::from_secs(1) {
             bar.set_draw_target(ProgressDrawTarget::stderr());
         }
@@ -303,6 +330,8 @@ fn run(
         e => Failure::output(e),
     })?;
     bar.finish_and_clear();
+    let log_error = recorder.as_mut().and_then(|r| r.take_error());
+    drop(recorder);
     let s = &outcome.summary;
     out(&format!(
         "{}\nwrote {}, {} and {}\n",
@@ -311,6 +340,12 @@ fn run(
         out_dir.join("summary.json").display(),
         out_dir.join("scenario.toml").display()
     ))?;
+    if let (Some(mut log), Some(p)) = (log, &mcap_args.mcap) {
+        if let (None, Some(frames)) = (&log_error, &options.frame_log) {
+            mcap::add_frames(&mut log, p, &scenario, &frames.frames())?;
+        }
+        mcap::commit(log, p, &scenario.summary_json(s), log_error)?;
+    }
     tune::print_verdict(&s.verdict);
     match outcome.error {
         None => tune::strict_verdict(&s.verdict, strict),

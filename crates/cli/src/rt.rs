@@ -131,6 +131,10 @@ pub struct DriveArgs {
     /// Override a scenario value by its TOML path.
     #[arg(long = "set", value_name = "PATH=VALUE")]
     set: Vec<String>,
+    /// Also write the record as one MCAP log (for Foxglove; topics in docs/mcap.md; no
+    /// truth and no frames: the controller sees neither). Written atomically.
+    #[arg(long, value_name = "FILE")]
+    mcap: Option<PathBuf>,
 }
 
 /// Output could not be written (exit code 4).
@@ -335,6 +339,18 @@ pub fn drive(a: &DriveArgs) -> Result<(), Failure> {
     // the output folder as `amca run` writes one: locked while written, committed together
     let out = crate::rundir::output_folder(a.out.as_deref(), a.force, &a.scenario)?;
     let folder = records::OutputDir::lock(&out).map_err(Failure::output)?;
+    let mut log = match &a.mcap {
+        Some(p) => Some(crate::mcap::create(
+            p,
+            &out,
+            &l.file,
+            &l.scenario,
+            "amca drive",
+            false,
+            false,
+        )?),
+        None => None,
+    };
     // SIGINT, SIGTERM, SIGHUP: the runner stops at its next step (zero volts, STOP), and the
     // record below is committed.
     let interrupt = ::rt::signals::install()
@@ -377,6 +393,16 @@ pub fn drive(a: &DriveArgs) -> Result<(), Failure> {
             .map_err(Failure::output)?,
     ];
     folder.commit(staged).map_err(Failure::output)?;
+    if let (Some(mut log), Some(p)) = (log.take(), &a.mcap) {
+        // the rows of run.csv: every record.decimation-th step
+        let mut rec = log.recorder(l.scenario.decimation());
+        for s in &report.records {
+            sim::Recorder::record(&mut rec, s).map_err(output)?;
+        }
+        let error = rec.take_error();
+        let json = serde_json::to_value(&summary).map_err(output)?;
+        crate::mcap::commit(log, p, &json, error)?;
+    }
     if let Some(s) = report.stop.as_ref()
         && s.cause == ::rt::StopCause::NoConnection
     {

@@ -2,33 +2,14 @@
 //! true θ; the voltage form; other column names; a held-out log; bad logs (exit 2).
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 use std::sync::OnceLock;
 
-fn amca(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_amca"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn scenario(name: &str) -> String {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../scenarios")
-        .join(name)
-        .display()
-        .to_string()
-}
+mod common;
+use common::{amca, scenario, stderr};
 
 fn tmp(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("amca-identify-{name}"));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
+    common::tmp(&format!("identify-{name}"))
 }
 
 /// A scenario's run.csv, run once for every test here.
