@@ -4,7 +4,7 @@
 use base64::Engine as _;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Command, Output, Stdio};
 use std::time::Duration;
 
 mod common;
@@ -184,21 +184,32 @@ fn check_log(file: &Path, run: &Path) -> BTreeMap<String, usize> {
     counts
 }
 
+/// `amca run --out RUN scenarios/NAME ARGS…` (`args`: NAME, then ARGS).
+fn amca_run(run: &Path, args: &[&str]) -> Output {
+    let name = scenario(args[0]);
+    let mut all = vec!["run", "--out", run.to_str().unwrap(), &name];
+    all.extend_from_slice(&args[1..]);
+    amca(&all)
+}
+
+/// [`amca_run`] for 0.1 s: (exit code, stderr).
+fn short_run(run: &Path, args: &[&str]) -> (Option<i32>, String) {
+    let mut all = args.to_vec();
+    all.extend_from_slice(&["--set", "task.duration=0.1"]);
+    let o = amca_run(run, &all);
+    (o.status.code(), stderr(&o))
+}
+
 #[test]
 fn run_mcap_holds_run_csv_bit_for_bit() {
     let d = tmp("paper");
     let file = d.join("logs/paper.mcap");
     let run = d.join("run");
-    let o = amca(&[
-        "run",
-        &scenario("paper.toml"),
-        "--out",
-        run.to_str().unwrap(),
-        "--mcap",
-        file.to_str().unwrap(),
-        "--set",
-        "record.decimation=3",
-    ]);
+    let mcap = file.to_str().unwrap();
+    let o = amca_run(
+        &run,
+        &["paper.toml", "--mcap", mcap, "--set", "record.decimation=3"],
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     let counts = check_log(&file, &run);
     assert_eq!(counts["/feature/truth"], counts["/feature"]);
@@ -221,18 +232,19 @@ fn run_mcap_of_the_image_pipeline_holds_every_nth_frame() {
     let d = tmp("image");
     let file = d.join("image.mcap");
     let run = d.join("run");
-    let o = amca(&[
-        "run",
-        &scenario("paper-image.toml"),
-        "--out",
-        run.to_str().unwrap(),
-        "--mcap",
-        file.to_str().unwrap(),
-        "--mcap-every",
-        "4",
-        "--set",
-        "task.duration=1",
-    ]);
+    let mcap = file.to_str().unwrap();
+    let o = amca_run(
+        &run,
+        &[
+            "paper-image.toml",
+            "--mcap",
+            mcap,
+            "--mcap-every",
+            "4",
+            "--set",
+            "task.duration=1",
+        ],
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     let counts = check_log(&file, &run);
     // 33 Hz for 1 s: frames 0…33 captured (the first at t = 0); kept 0, 4, …, 32 and the last.
@@ -248,19 +260,10 @@ fn run_mcap_of_the_image_pipeline_holds_every_nth_frame() {
     );
 }
 
-/// `amca run SCENARIO --out RUN --set task.duration=0.1 ARGS`: (exit code, stderr).
-fn short_run(run: &Path, args: &[&str]) -> (Option<i32>, String) {
-    let mut all = vec!["run", "--out", run.to_str().unwrap()];
-    all.extend_from_slice(args);
-    all.extend_from_slice(&["--set", "task.duration=0.1"]);
-    let o = amca(&all);
-    (o.status.code(), stderr(&o))
-}
-
 #[test]
 fn a_bad_mcap_path_is_refused_before_the_run_and_leaves_no_file() {
     let d = tmp("bad");
-    let paper = scenario("paper.toml");
+    let paper = "paper.toml";
     let path = |name: &str| d.join(name).to_str().unwrap().to_string();
     std::fs::create_dir_all(d.join("taken.mcap")).unwrap();
     std::fs::write(d.join("file"), "").unwrap();
@@ -277,7 +280,7 @@ fn a_bad_mcap_path_is_refused_before_the_run_and_leaves_no_file() {
             "the run's folder writes that file",
         ),
     ] {
-        let (got, err) = short_run(&run, &[&paper, "--mcap", &mcap]);
+        let (got, err) = short_run(&run, &[paper, "--mcap", &mcap]);
         assert_eq!(got, Some(code), "{mcap}: {err}");
         assert!(err.contains(&format!("--mcap {mcap}")), "{mcap}: {err}");
         assert!(err.contains(says), "{mcap}: {err}");
@@ -285,8 +288,8 @@ fn a_bad_mcap_path_is_refused_before_the_run_and_leaves_no_file() {
         assert!(!run.exists(), "{mcap}: refused before the run");
     }
     // --mcap-every without --mcap, or 0: bad input (exit 2)
-    let image = scenario("paper-image.toml");
-    let (got, err) = short_run(&run, &[&image, "--mcap-every", "3"]);
+    let image = "paper-image.toml";
+    let (got, err) = short_run(&run, &[image, "--mcap-every", "3"]);
     assert_eq!(got, Some(2), "{err}");
     assert!(err.contains("--mcap <FILE>"), "{err}");
     let (got, err) = short_run(
@@ -297,7 +300,7 @@ fn a_bad_mcap_path_is_refused_before_the_run_and_leaves_no_file() {
     assert!(err.contains("--mcap-every 0"), "{err}");
     assert!(!d.join("x.mcap").exists() && !run.exists());
     // A missing folder is created, as --out's is; only the log is left in it.
-    let (got, err) = short_run(&run, &[&paper, "--mcap", &path("new/folder/x.mcap")]);
+    let (got, err) = short_run(&run, &[paper, "--mcap", &path("new/folder/x.mcap")]);
     assert_eq!(got, Some(0), "{err}");
     let names: Vec<_> = std::fs::read_dir(d.join("new/folder"))
         .unwrap()
