@@ -16,7 +16,7 @@ INSTALL=0
 [[ "${1:-}" == "--install" ]] && INSTALL=1
 VENV=${AMCA_PYTHON_VENV:-target/python-venv}  # override for a second, fresh venv
 PY=${PYTHON:-python3}
-PACKAGES=(maturin pytest pytest-timeout numpy matplotlib pandas)
+PACKAGES=(maturin pytest pytest-timeout numpy matplotlib pandas mcap)
 
 skip() {
     echo "SKIP $SUITE: missing $1; rerun with --install"
@@ -45,7 +45,7 @@ if [[ ! -x $VENV/bin/python ]]; then
 fi
 VPY=$VENV/bin/python
 export PATH="$PWD/$VENV/bin:$PATH"  # maturin, for the build without isolation
-if ! "$VPY" -c 'import maturin, pytest, pytest_timeout, numpy, matplotlib, pandas' >/dev/null 2>&1; then
+if ! "$VPY" -c 'import maturin, pytest, pytest_timeout, numpy, matplotlib, pandas, mcap' >/dev/null 2>&1; then
     if ! timeout 900 "$VPY" -m pip install --disable-pip-version-check -q "${PACKAGES[@]}"; then
         echo "SKIP $SUITE: missing ${PACKAGES[*]} (pip could not install them: no network?); rerun with --install"
         exit 77

@@ -12,9 +12,10 @@ import pytest
 import amca
 
 
-def cli_run(cli, root, tmp_path, scenario, *sets):
-    """Runs `amca run` into tmp_path; returns (exit code, header, columns, summary)."""
-    args = [str(cli), "run", str(scenario), "--out", str(tmp_path)]
+def cli_run(cli, root, tmp_path, scenario, *sets, extra=()):
+    """Runs `amca run` into tmp_path (`extra`: further arguments); returns (exit code,
+    header, columns, summary)."""
+    args = [str(cli), "run", str(scenario), "--out", str(tmp_path), *extra]
     for s in sets:
         args += ["--set", s]
     proc = subprocess.run(args, cwd=root, capture_output=True, text=True, timeout=600)

@@ -251,13 +251,14 @@ impl Recorder for Columns {
     }
 }
 
-/// What [`run`] returns: column names, one array per column, the summary as JSON and the
-/// failure message of a diverged run.
+/// What [`run`] returns: column names, one array per column, the summary as JSON, the
+/// failure message of a diverged run and the resolved scenario (for `Run.to_mcap`).
 type RunParts<'py> = (
     Vec<String>,
     Vec<Bound<'py, PyArray1<f64>>>,
     String,
     Option<String>,
+    String,
 );
 
 /// Runs a scenario (GIL released). Returns (columns, arrays, summary JSON, error or None).
@@ -268,7 +269,8 @@ fn run<'py>(
     scenario: Option<&Bound<'py, PyAny>>,
     overrides: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<RunParts<'py>> {
-    let sc = load_scenario(py, scenario, overrides)?.1;
+    let (file, sc) = load_scenario(py, scenario, overrides)?;
+    let resolved = scenario::resolved::to_commented_toml(&file);
     let n_theta = sc.n_theta();
     let decimation = sc.decimation();
     // The rows are held in memory: bounded as the CLI bounds run.csv (the same limit in
@@ -296,7 +298,64 @@ fn run<'py>(
     let arrays = cols.into_iter().map(|c| c.into_pyarray(py)).collect();
     let summary = serde_json::to_string(&sc.summary_json(&outcome.summary))
         .map_err(|e| PyValueError::new_err(format!("summary: {e}")))?;
-    Ok((names, arrays, summary, outcome.error.map(|e| e.to_string())))
+    Ok((
+        names,
+        arrays,
+        summary,
+        outcome.error.map(|e| e.to_string()),
+        resolved,
+    ))
+}
+
+/// `Run.to_mcap`: the run's columns (run.csv's, in its order; NaN = an empty cell) as the
+/// MCAP log `amca run --mcap` writes (crate mcap-log; no frames), atomically at `path`.
+#[pyfunction]
+fn write_mcap(
+    py: Python<'_>,
+    path: PathBuf,
+    names: Vec<String>,
+    arrays: Vec<numpy::PyReadonlyArray1<'_, f64>>,
+    summary: &str,
+    scenario_toml: &str,
+) -> PyResult<()> {
+    let sc = Scenario::from_toml(scenario_toml).map_err(|e| scenario_error(py, &e))?;
+    mcap_log::check_columns(&names, sc.n_theta())
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let columns: Vec<&[f64]> = arrays
+        .iter()
+        .map(|a| a.as_slice())
+        .collect::<Result<_, _>>()
+        .map_err(|e| PyValueError::new_err(format!("a column is not contiguous: {e}")))?;
+    let rows = columns.first().map_or(0, |c| c.len());
+    if columns.len() != names.len() || columns.iter().any(|c| c.len() != rows) {
+        return Err(PyValueError::new_err(
+            "one array per column name, all of the same length",
+        ));
+    }
+    let summary: serde_json::Value = serde_json::from_str(summary)
+        .map_err(|e| PyValueError::new_err(format!("summary: {e}")))?;
+    let source = mcap_log::Source {
+        producer: "amca.Run.to_mcap",
+        scenario_toml,
+        geometry: sc.geometry(),
+        n_theta: sc.n_theta(),
+        truth: true,
+        images: false,
+    };
+    py.detach(|| {
+        let mut log = mcap_log::McapLog::create(&path, &source)?;
+        let mut row = vec![None; columns.len()];
+        for r in 0..rows {
+            for (cell, column) in row.iter_mut().zip(&columns) {
+                *cell = Some(column[r]).filter(|x| !x.is_nan());
+            }
+            log.row(&row)?;
+        }
+        log.commit(&summary)
+    })
+    .map_err(|e: mcap_log::McapLogError| {
+        PyOSError::new_err(format!("cannot write {}: {e}", path.display()))
+    })
 }
 
 /// A 2-vector from a float sequence or array; a ValueError naming `what` otherwise.
@@ -624,6 +683,7 @@ fn _amca(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<servo::Step>()?;
     m.add_class::<servo::Plant>()?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_function(wrap_pyfunction!(write_mcap, m)?)?;
     m.add_function(wrap_pyfunction!(model, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_function(wrap_pyfunction!(check, m)?)?;

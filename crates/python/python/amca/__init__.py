@@ -85,7 +85,7 @@ class Run:
     of a diverged run (whose partial record is kept, as the CLI keeps it in run.csv).
     """
 
-    __slots__ = ("_columns", "_data", "summary", "error")
+    __slots__ = ("_columns", "_data", "summary", "error", "_scenario")
 
     def __init__(
         self,
@@ -93,6 +93,7 @@ class Run:
         arrays: List[np.ndarray],
         summary: Dict[str, Any],
         error: Optional[str],
+        scenario: str = "",
     ) -> None:
         self._columns = list(columns)
         self._data = dict(zip(columns, arrays))
@@ -102,6 +103,7 @@ class Run:
         self.summary: Dict[str, Any] = summary
         #: Why the run stopped early (None when it finished).
         self.error: Optional[str] = error
+        self._scenario = scenario
 
     @property
     def columns(self) -> List[str]:
@@ -156,6 +158,21 @@ class Run:
             raise ImportError("Run.to_pandas() needs pandas: pip install pandas") from e
         return pd.DataFrame(self.to_dict(), columns=self._columns)
 
+    def to_mcap(self, path: Union[str, "os.PathLike[str]"]) -> None:
+        """Write the run as the MCAP log ``amca run --mcap`` writes (docs/mcap.md): the same
+        topics and values (no camera frames), the resolved scenario and the summary as
+        metadata; atomically (the file appears only when complete). Raises OSError when it
+        cannot be written."""
+        if not self._scenario:
+            raise ValueError("this Run has no resolved scenario (made by amca.run, it has one)")
+        _amca.write_mcap(
+            os.fspath(path),
+            self._columns,
+            [self._data[c] for c in self._columns],
+            json.dumps(self.summary),
+            self._scenario,
+        )
+
     def __repr__(self) -> str:
         status = self.summary.get("status")
         failed = self.verdict.get("failed") or []
@@ -199,8 +216,8 @@ def run(scenario: ScenarioLike = None, overrides: Overrides = None) -> Run:
     The simulation runs in Rust with the GIL released, so other Python threads keep
     running; it is deterministic for a scenario and seed.
     """
-    columns, arrays, summary, error = _amca.run(_scenario_arg(scenario), overrides)
-    return Run(columns, arrays, json.loads(summary), error)
+    columns, arrays, summary, error, resolved = _amca.run(_scenario_arg(scenario), overrides)
+    return Run(columns, arrays, json.loads(summary), error, resolved)
 
 
 def model(
