@@ -294,7 +294,7 @@ fn a_bad_mcap_path_is_refused_before_the_run_and_leaves_no_file() {
     assert!(err.contains("--mcap <FILE>"), "{err}");
     let (got, err) = short_run(
         &run,
-        &[&image, "--mcap", &path("x.mcap"), "--mcap-every", "0"],
+        &[image, "--mcap", &path("x.mcap"), "--mcap-every", "0"],
     );
     assert_eq!(got, Some(2), "{err}");
     assert!(err.contains("--mcap-every 0"), "{err}");
