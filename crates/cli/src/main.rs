@@ -20,11 +20,13 @@ mod excite;
 mod exit;
 mod frame_tables;
 mod identify;
+mod mcap;
 mod model;
 mod plot;
 mod render;
 mod rt;
 mod rundir;
+mod shell;
 mod sweep;
 mod track;
 mod tune;
@@ -40,7 +42,7 @@ use std::time::{Duration, Instant};
 #[derive(Parser)]
 #[command(
     name = "amca",
-    version,
+    version = env!("AMCA_VERSION"),
     about = "AMCA adaptive 2D visual servoing: simulate, check and inspect scenarios",
     after_help = exit::table()
 )]
@@ -74,6 +76,8 @@ enum Command {
         /// chatter, θ̂ drift, inconsistent timing).
         #[arg(long)]
         strict: bool,
+        #[command(flatten)]
+        mcap: mcap::RunMcap,
     },
     /// Propose gains for the scenario's arm, amplifier, control period and camera rate
     /// from the discrete-time margins; write the tuned scenario.
@@ -131,6 +135,10 @@ enum Command {
     Compare(compare::CompareArgs),
     /// Write one self-contained HTML page to watch runs (or a sweep) in a browser.
     View(view::ViewArgs),
+    /// Print the shell completion script for bash, zsh, fish, elvish or powershell.
+    Completions(shell::CompletionsArgs),
+    /// Write the man pages (amca.1 and one amca-<command>.1 per command) into a folder.
+    Man(shell::ManArgs),
 }
 
 /// A failure and its exit code.
@@ -200,8 +208,9 @@ fn main() -> ExitCode {
             set,
             allow_large_output,
             strict,
+            mcap,
         } => rundir::output_folder(out.as_deref(), force, &scenario)
-            .and_then(|out| run(&scenario, &out, &set, allow_large_output, strict)),
+            .and_then(|out| run(&scenario, &out, &set, allow_large_output, strict, &mcap)),
         Command::Tune(args) => tune::tune(&args),
         Command::Check { scenario, set } => check(&scenario, &set),
         Command::Scenario => out(scenario::DEFAULT_SCENARIO_TOML),
@@ -219,6 +228,8 @@ fn main() -> ExitCode {
         Command::Plot(args) => plot::plot(&args),
         Command::Compare(args) => compare::compare(&args),
         Command::View(args) => view::view(&args),
+        Command::Completions(args) => shell::completions(&args),
+        Command::Man(args) => shell::man(&args),
     };
     match result {
         Ok(()) => exit::Exit::Done.into(),
@@ -275,13 +286,36 @@ fn run(
     set: &[String],
     allow_large: bool,
     strict: bool,
+    mcap_args: &mcap::RunMcap,
 ) -> Result<(), Failure> {
     let (file, scenario) = load(path, set)?;
     tune::check_timing(&scenario)?;
+    let frames = match mcap_args.mcap {
+        Some(_) => mcap::frame_log(&scenario, mcap_args.mcap_every)?,
+        None => None,
+    };
+    let mut log = match &mcap_args.mcap {
+        Some(p) => Some(mcap::create(
+            p,
+            out_dir,
+            &file,
+            &scenario,
+            "amca run",
+            true,
+            frames.is_some(),
+        )?),
+        None => None,
+    };
     let options = study::RunOptions {
         allow_large_output: allow_large,
         file: Some(&file),
+        frame_log: frames.as_ref(),
         ..study::RunOptions::default()
+    };
+    let mut recorder = log.as_mut().map(|l| l.recorder(scenario.decimation()));
+    let also: &mut dyn sim::Recorder = match &mut recorder {
+        Some(r) => r,
+        None => &mut (),
     };
     let start = Instant::now();
     // A bar only on a terminal, and only once a run has taken more than a second.
@@ -291,7 +325,7 @@ fn run(
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let on_terminal = std::io::stderr().is_terminal();
-    let outcome = study::run_to_dir_with(&scenario, out_dir, &options, |done, _| {
+    let outcome = study::run_to_dir_recording(&scenario, out_dir, &options, also, |done, _| {
         if on_terminal && bar.is_hidden() && start.elapsed() > Duration::from_secs(1) {
             bar.set_draw_target(ProgressDrawTarget::stderr());
         }
@@ -302,6 +336,8 @@ fn run(
         e => Failure::output(e),
     })?;
     bar.finish_and_clear();
+    let log_error = recorder.as_mut().and_then(|r| r.take_error());
+    drop(recorder);
     let s = &outcome.summary;
     out(&format!(
         "{}\nwrote {}, {} and {}\n",
@@ -310,6 +346,12 @@ fn run(
         out_dir.join("summary.json").display(),
         out_dir.join("scenario.toml").display()
     ))?;
+    if let (Some(mut log), Some(p)) = (log, &mcap_args.mcap) {
+        if let (None, Some(frames)) = (&log_error, &options.frame_log) {
+            mcap::add_frames(&mut log, p, &scenario, &frames.frames())?;
+        }
+        mcap::commit(log, p, &scenario.summary_json(s), log_error)?;
+    }
     tune::print_verdict(&s.verdict);
     match outcome.error {
         None => tune::strict_verdict(&s.verdict, strict),
