@@ -40,15 +40,81 @@ struct StudyPath {
     scenario: &'static str,
     /// Overrides on top of it (beyond the seed and the noise).
     overrides: &'static [&'static str],
+    /// `Some(duration)`: the scenario's path replaced by `amca excite`'s design for
+    /// `duration` s (default options), as a user would run it.
+    excite: Option<f64>,
 }
 
 /// The paths of the study; each is identified from the same seeds by every method.
-const PATHS: [StudyPath; 1] = [StudyPath {
-    name: "quintic",
-    what: "`scenarios/paper.toml` (10 s, the quintic move)",
-    scenario: "scenarios/paper.toml",
-    overrides: &[],
-}];
+const PATHS: [StudyPath; 2] = [
+    StudyPath {
+        name: "quintic",
+        what: "`scenarios/paper.toml` (10 s, the quintic move)",
+        scenario: "scenarios/paper.toml",
+        overrides: &[],
+        excite: None,
+    },
+    StudyPath {
+        name: "excite",
+        what: "`amca excite scenarios/paper.toml --duration 60` (60 s of the designed Fourier path, default options)",
+        scenario: "scenarios/paper.toml",
+        overrides: &[],
+        excite: Some(60.0),
+    },
+];
+
+/// The scenario text a study path runs: the file, or `excite`'s design from it.
+fn path_text(root: &Path, path: &StudyPath) -> Result<String, String> {
+    let text = std::fs::read_to_string(root.join(path.scenario))
+        .map_err(|e| format!("{}: {e}", path.scenario))?;
+    let Some(duration) = path.excite else {
+        return Ok(text);
+    };
+    let file = scenario::ScenarioFile::from_toml_with(&text, &[]).map_err(|e| e.to_string())?;
+    let opts = scenario::excite::ExciteOptions {
+        duration,
+        ..Default::default()
+    };
+    let e = scenario::excite::excite(&file, &opts).map_err(|e| format!("{}: {e}", path.name))?;
+    eprintln!("identification: {}: {}", path.name, e.summary(duration));
+    Ok(e.scenario_text(path.scenario, duration))
+}
+
+/// `one` over the seeds, on every core (each seed is independent; the order is kept).
+fn all_seeds(text: &str, path: &StudyPath, seeds: usize) -> Result<Vec<Seed>, String> {
+    let workers = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .min(seeds.max(1));
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let mut slots: Vec<Option<Result<Seed, String>>> = (0..seeds).map(|_| None).collect();
+    let got = std::sync::Mutex::new(Vec::new());
+    std::thread::scope(|s| {
+        for _ in 0..workers {
+            s.spawn(|| {
+                loop {
+                    let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    if k >= seeds {
+                        break;
+                    }
+                    let r = one(text, path, k);
+                    got.lock().unwrap_or_else(|e| e.into_inner()).push((k, r));
+                    let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                    if n.is_multiple_of(20) || n == seeds {
+                        eprintln!("identification: {}: {n}/{seeds} seeds", path.name);
+                    }
+                }
+            });
+        }
+    });
+    for (k, r) in got.into_inner().unwrap_or_else(|e| e.into_inner()) {
+        slots[k] = Some(r);
+    }
+    slots
+        .into_iter()
+        .map(|r| r.unwrap_or_else(|| Err("a seed was not run".into())))
+        .collect()
+}
 
 /// One seed's results.
 struct Seed {
@@ -179,27 +245,41 @@ judge gains. This page is the way from logs of the arm to them, and how well it 
 ## The way
 
 ```sh
-# 1. A log of the arm moving: `amca drive` on the real arm writes run.csv, as `amca run`
-#    does in simulation; any CSV of t, q1, q2, u1, u2 at every control step works too
-#    (`--columns t=time,q1=…`).
-amca run scenarios/paper.toml --out runs/mine
-# 2. The camera: α_λ, φ and the optical centre from (q, y) at the frames (the scenario's
-#    link lengths, principal point and latency are known); a scenario with that camera.
-#    --distortion fits one radial-distortion coefficient k1 too (a real lens; the
-#    simulator's camera has none).
-amca calibrate runs/mine/run.csv --scenario runs/mine/scenario.toml --out calibrated.toml
-# 3. The arm: θ from the same log (torque form, K̂_a from the scenario), each parameter with
+# 1. A path that excites the arm's dynamics (the quintic move hardly does): a Fourier path
+#    at rest at t = 0, within the sensor, half the joint-speed limit and 0.7 V_max, that
+#    minimises the condition number of the stacked regressor through the nominal arm.
+amca excite scenarios/paper.toml --duration 60 --out excite.toml
+# 2. A log of the arm following it: `amca drive` on the real arm writes run.csv, as
+#    `amca run` does in simulation; any CSV of t, q1, q2, u1, u2 at every control step
+#    works too (`--columns t=time,q1=…`).
+amca run excite.toml --out runs/excite
+# 3. The camera: α_λ, φ and the optical centre from (q, y) at the frames (the scenario's
+#    link lengths, principal point and latency are known); --out writes the scenario of
+#    the task you want to do (here the paper's) with that camera. --distortion fits one
+#    radial-distortion coefficient k1 too (reported; the scenario's camera has none).
+amca calibrate runs/excite/run.csv --scenario scenarios/paper.toml --out calibrated.toml
+# 4. The arm: θ from the same log (torque form, K̂_a from the scenario), each parameter with
 #    its standard deviation, the condition number and a physical-consistency check;
 #    least squares refined by instrumental variables (--refine iv, the default; oe, none).
-amca identify runs/mine/run.csv --scenario calibrated.toml
-# 4. Gains for that arm and camera, then run and drive.
-amca tune calibrated.toml --out tuned.toml
+#    --out writes the scenario with [robot] theta = [the identified θ].
+amca identify runs/excite/run.csv --scenario calibrated.toml --out identified.toml
+# 5. Gains for that arm and camera, judged on the identified arm; then run and drive.
+amca tune identified.toml --out tuned.toml
 amca run tuned.toml
+amca drive tuned.toml --robot HOST:PORT --key link.key   # docs/deploy.md
 ```
 
-Not yet: step 3 cannot write its θ into a scenario (`[robot] theta = …` is not a scenario
-field yet), so `tune` still judges the arm of `[robot]`; an exciting path (`amca excite`)
-and paths other than the quintic are not built (issue #22 stays open for them).
+A scenario may give the arm by its base parameters instead of masses and inertias:
+`[robot] theta = [θ1, …, θ8]` (θ1 … θ11 for `controller.model = \"two-link-general\"`), with
+`l1`, `l2` (and `g0`, `payload`) beside it; θ together with any of `lc1`, `lc2`, `b1`,
+`b2`, `m1`, `m2`, `i1`, `i2`, `jm1`, `jm2`, `d1`, `d2` is an error naming both. A
+`payload` adds its point mass at l2 to θ (θ1 += m (l1² + l2²), θ2 += m l1 l2, θ3 += m l2²,
+θ5 += m l1 g0, θ6 += m l2 g0). θ that no arm has — H(q) not positive definite somewhere,
+θ2² (θ2² + θ9² for the general arm) above (θ1 − θ3) θ3, a negative rotor inertia or friction — is refused
+with the reason (`robot_model::consistency`). The voltage form's θ_v gives θ only up to
+the amplifier gains, so `identify --out` needs the torque form (spec §8). `check`, `tune`,
+`run` and `drive` take such a scenario as any other; `tune` and the margins judge the
+quintic task only (an `excite` scenario is for the log, not for tuning).
 
 ## Least squares and its refinement against closed-loop bias
 
@@ -236,7 +316,7 @@ the quintic study below it has the lower p95, so `--refine oe` is worth running 
 default on such a log. Neither has been measured yet on an arm with torques the model
 lacks (Coulomb friction, say).
 
-## How well, on the paper task
+## How well, on the paper task and on the excited path
 
 ";
 
@@ -249,21 +329,19 @@ pub fn run(out: &Path, seeds: usize) -> Result<Vec<PathBuf>, String> {
     let mut md = WORKFLOW.to_string();
     let mut written = Vec::new();
     for path in &PATHS {
-        let text = std::fs::read_to_string(root.join(path.scenario))
-            .map_err(|e| format!("{}: {e}", path.scenario))?;
-        let results = (0..seeds)
-            .map(|s| one(&text, path, s))
-            .collect::<Result<Vec<_>, _>>()?;
+        let text = path_text(&root, path)?;
+        let results = all_seeds(&text, path, seeds)?;
         written.push(section(&mut md, path, &results, &fig_dir)?);
     }
     md.push_str(
-        "\nWhat this page does not show yet: other arms (the tuning family) and an exciting \
-         path (`amca excite`, not built) against the quintic one.\n",
+        "\nWhat this page does not show yet: other arms (the tuning family), and \
+         `amca identify --friction coulomb` (not built: the logs' arm has viscous friction only).\n",
     );
     let _ = writeln!(
         md,
-        "\n(Study wall time {:.0} s: {} path{} × {seeds} seeds, each log identified by {} methods and calibrated.)",
+        "\n(Study wall time {:.0} s on {} threads: {} path{} × {seeds} seeds, each log identified by {} methods and calibrated.)",
         start.elapsed().as_secs_f64(),
+        std::thread::available_parallelism().map_or(1, |n| n.get()),
         PATHS.len(),
         if PATHS.len() == 1 { "" } else { "s" },
         METHODS.len()
@@ -495,14 +573,20 @@ fn section(
     let _ = writeln!(
         md,
         "\nWith least squares the gravity and friction terms are well determined and the \
-         inertias (θ1–θ4) are the weak ones, {} worst (p95 {:.2} %): the move accelerates \
-         little, so the encoders' quantisation, differentiated twice, is a large share of q̈ \
-         and pulls the inertias. With {} the worst is {} (p95 {:.2} %); over all θ_i the p95 \
-         goes from {:.2} % (least squares) to {:.2} % ({}) and {:.2} % ({}); the lowest p95 is \
-         {}'s. The issue's targets are for a 60 s excited log; on this path the p95 target is \
-         {} by the default method.",
+         inertias (θ1–θ4) are the weak ones, {} worst (p95 {:.2} %): {} With {} the worst is \
+         {} (p95 {:.2} %); over all θ_i the p95 goes from {:.2} % (least squares) to {:.2} % \
+         ({}) and {:.2} % ({}); the lowest p95 is {}'s. {} the p95 target is {} by the \
+         default method.",
         names[wl],
         100.0 * wl_p,
+        if path.excite.is_some() {
+            "the encoders' quantisation, differentiated twice, still pulls them most, but \
+             the designed path accelerates the arm far more than the quintic move, so it is a \
+             small share of q̈."
+        } else {
+            "the move accelerates little, so the encoders' quantisation, differentiated twice, \
+             is a large share of q̈ and pulls the inertias."
+        },
         method_name(METHODS[d]),
         names[wd],
         100.0 * wd_p,
@@ -512,6 +596,11 @@ fn section(
         100.0 * overall[2].1,
         method_name(METHODS[2]),
         method_name(METHODS[best]),
+        if path.excite.is_some() {
+            "This is the log the issue's targets are for (60 s, excited):"
+        } else {
+            "The issue's targets are for a 60 s excited log; on this path"
+        },
         if overall[d].1 <= 0.03 {
             "met"
         } else {
