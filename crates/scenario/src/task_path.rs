@@ -69,7 +69,7 @@ pub const MAX_PATH_FILE_BYTES: u64 = 64 << 20;
 /// A step between rows longer than this many times the median step is a gap.
 pub const GAP_FACTOR: f64 = 10.0;
 /// Most problems of a path file listed (the count of the rest is given).
-const MAX_LISTED: usize = 10;
+pub const MAX_LISTED: usize = 10;
 
 /// The rows (t, y) of a path CSV with header `t,y1,y2`, or every problem found (each with
 /// its row and line), at most [`MAX_LISTED`] listed. `inside` says whether a point is on the
