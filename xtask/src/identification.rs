@@ -43,16 +43,21 @@ struct StudyPath {
     /// `Some(duration)`: the scenario's path replaced by `amca excite`'s design for
     /// `duration` s (default options), as a user would run it.
     excite: Option<f64>,
+    /// Seed k runs arm k of the tuning study's family (`tuning::arm`) with its tuned gains
+    /// (`amca tune`) instead of the scenario's arm; an arm that cannot be tuned or excited
+    /// is skipped and counted.
+    family: bool,
 }
 
 /// The paths of the study; each is identified from the same seeds by every method.
-const PATHS: [StudyPath; 2] = [
+const PATHS: [StudyPath; 3] = [
     StudyPath {
         name: "quintic",
         what: "`scenarios/paper.toml` (10 s, the quintic move)",
         scenario: "scenarios/paper.toml",
         overrides: &[],
         excite: None,
+        family: false,
     },
     StudyPath {
         name: "excite",
@@ -60,28 +65,76 @@ const PATHS: [StudyPath; 2] = [
         scenario: "scenarios/paper.toml",
         overrides: &[],
         excite: Some(60.0),
+        family: false,
+    },
+    StudyPath {
+        name: "family",
+        what: "arms of the tuning family (`cargo xtask tuning`: masses and inertias × 0.05…20, \
+               lengths 0.2–0.6 m, camera 15–120 Hz), seed k arm k, each with its `amca tune` \
+               gains and its own `amca excite --duration 60` path",
+        scenario: "scenarios/paper.toml",
+        overrides: &[],
+        excite: Some(60.0),
+        family: true,
     },
 ];
 
-/// The scenario text a study path runs: the file, or `excite`'s design from it.
-fn path_text(root: &Path, path: &StudyPath) -> Result<String, String> {
-    let text = std::fs::read_to_string(root.join(path.scenario))
-        .map_err(|e| format!("{}: {e}", path.scenario))?;
+/// The scenario text a study path runs: the file (with `overrides`), or `excite`'s design
+/// from it.
+fn path_text(text: &str, path: &StudyPath, overrides: &[String]) -> Result<String, String> {
     let Some(duration) = path.excite else {
-        return Ok(text);
+        return Ok(text.to_string());
     };
-    let file = scenario::ScenarioFile::from_toml_with(&text, &[]).map_err(|e| e.to_string())?;
+    let file =
+        scenario::ScenarioFile::from_toml_with(text, overrides).map_err(|e| e.to_string())?;
     let opts = scenario::excite::ExciteOptions {
         duration,
         ..Default::default()
     };
     let e = scenario::excite::excite(&file, &opts).map_err(|e| format!("{}: {e}", path.name))?;
-    eprintln!("identification: {}: {}", path.name, e.summary(duration));
+    if !path.family {
+        eprintln!("identification: {}: {}", path.name, e.summary(duration));
+    }
     Ok(e.scenario_text(path.scenario, duration))
 }
 
-/// `one` over the seeds, on every core (each seed is independent; the order is kept).
-fn all_seeds(text: &str, path: &StudyPath, seeds: usize) -> Result<Vec<Seed>, String> {
+/// Arm `k` of the tuning family with its tuned gains, as overrides of the reference task
+/// (the arm is tuned on the quintic task, as `amca tune` does).
+fn family_overrides(k: usize) -> Result<Vec<String>, String> {
+    let mut o = crate::tuning::arm(k).overrides;
+    let (_, sc) = crate::tuning::scenario(&o)?;
+    let d = sc.design();
+    let m = tuning::margins(&d).map_err(|e| e.to_string())?;
+    if !m.feasibility.is_feasible() {
+        return Err(format!(
+            "infeasible: the amplifiers cannot move the arm along the task (required / available torque {:.2})",
+            m.feasibility.ratio()
+        ));
+    }
+    let gains = tuning::tune(&d).map_err(|e| format!("not tunable: {e}"))?;
+    o.extend(crate::tuning::gains_overrides(&gains));
+    Ok(o)
+}
+
+/// Seed `k` of a path: its scenario text, then `one`.
+fn seed_result(base: &str, excited: &str, path: &StudyPath, k: usize) -> Result<Seed, String> {
+    if !path.family {
+        return one(excited, path, k);
+    }
+    let o = family_overrides(k)?;
+    let text =
+        path_text(base, path, &o).map_err(|e| format!("no excitation within the limits ({e})"))?;
+    one(&text, path, k).map_err(|e| format!("not identified ({e})"))
+}
+
+/// `seed_result` over the seeds, on every core (each seed is independent; the order is
+/// kept).
+fn all_seeds(
+    base: &str,
+    excited: &str,
+    path: &StudyPath,
+    seeds: usize,
+) -> Vec<Result<Seed, String>> {
     let workers = std::thread::available_parallelism()
         .map_or(1, |n| n.get())
         .min(seeds.max(1));
@@ -97,7 +150,7 @@ fn all_seeds(text: &str, path: &StudyPath, seeds: usize) -> Result<Vec<Seed>, St
                     if k >= seeds {
                         break;
                     }
-                    let r = one(text, path, k);
+                    let r = seed_result(base, excited, path, k);
                     got.lock().unwrap_or_else(|e| e.into_inner()).push((k, r));
                     let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
                     if n.is_multiple_of(20) || n == seeds {
@@ -329,14 +382,30 @@ pub fn run(out: &Path, seeds: usize) -> Result<Vec<PathBuf>, String> {
     let mut md = WORKFLOW.to_string();
     let mut written = Vec::new();
     for path in &PATHS {
-        let text = path_text(&root, path)?;
-        let results = all_seeds(&text, path, seeds)?;
-        written.push(section(&mut md, path, &results, &fig_dir)?);
+        let base = std::fs::read_to_string(root.join(path.scenario))
+            .map_err(|e| format!("{}: {e}", path.scenario))?;
+        let excited = if path.family {
+            String::new()
+        } else {
+            path_text(&base, path, &[])?
+        };
+        let mut results = Vec::new();
+        let mut skipped = Vec::new();
+        for (k, r) in all_seeds(&base, &excited, path, seeds)
+            .into_iter()
+            .enumerate()
+        {
+            match r {
+                Ok(s) => results.push(s),
+                Err(e) if path.family => {
+                    eprintln!("identification: family: arm {k} skipped: {e}");
+                    skipped.push((k, e));
+                }
+                Err(e) => return Err(e),
+            }
+        }
+        written.push(section(&mut md, path, &results, &skipped, &fig_dir)?);
     }
-    md.push_str(
-        "\nWhat this page does not show yet: other arms (the tuning family), and \
-         `amca identify --friction coulomb` (not built: the logs' arm has viscous friction only).\n",
-    );
     let _ = writeln!(
         md,
         "\n(Study wall time {:.0} s on {} threads: {} path{} × {seeds} seeds, each log identified by {} methods and calibrated.)",
@@ -352,14 +421,40 @@ pub fn run(out: &Path, seeds: usize) -> Result<Vec<PathBuf>, String> {
     Ok(written)
 }
 
+/// "(k skipped: …)" for the arms of the family that could not be studied, grouped by
+/// reason (the text before its first colon or parenthesis).
+fn skipped_text(skipped: &[(usize, String)]) -> String {
+    if skipped.is_empty() {
+        return String::new();
+    }
+    let mut why: std::collections::BTreeMap<String, usize> = Default::default();
+    for (_, e) in skipped {
+        let short: String = e
+            .split([':', '('])
+            .next()
+            .unwrap_or(e)
+            .trim()
+            .chars()
+            .take(80)
+            .collect();
+        *why.entry(short).or_default() += 1;
+    }
+    let parts: Vec<String> = why.iter().map(|(w, n)| format!("{n} {w}")).collect();
+    format!(" ({} of them skipped: {})", skipped.len(), parts.join("; "))
+}
+
 /// One path's section of the page (its tables and figure); returns the figure's SVG.
 fn section(
     md: &mut String,
     path: &StudyPath,
     results: &[Seed],
+    skipped: &[(usize, String)],
     fig_dir: &Path,
 ) -> Result<PathBuf, String> {
     let seeds = results.len();
+    if seeds < 2 {
+        return Err(format!("{}: fewer than 2 seeds identified", path.name));
+    }
     let names: Vec<&str> = robot_model::THETA_PARAMETERS
         .iter()
         .map(|p| p.name)
@@ -370,7 +465,7 @@ fn section(
     };
     let _ = writeln!(
         md,
-        "### Path: {}\n\n{seeds} runs of {}, seeds 0–{}, with \
+        "### Path: {}\n\n{seeds} runs of {}, seeds 0–{}{}, with \
          {PIXEL_SIGMA} px pixel noise; their logs hold q as encoders of 2¹⁸ counts per turn \
          (2.4·10⁻⁵ rad) and the commanded volts. Each log is identified alone (torque form, \
          20 Hz zero-phase filter) by each method and its frames calibrate the camera. The \
@@ -378,7 +473,8 @@ fn section(
          only to make the tracking work, so the two need not agree.\n",
         path.name,
         path.what,
-        seeds - 1
+        seeds + skipped.len() - 1,
+        skipped_text(skipped),
     );
     // Per parameter and method: median and p95 of the relative error.
     let stats: Vec<Vec<(f64, f64)>> = (0..METHODS.len())

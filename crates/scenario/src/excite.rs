@@ -138,6 +138,41 @@ struct Along {
     peak_speed: [f64; 2],
 }
 
+/// Which limit the arm at rest at y(0) already breaks (then no path from it can keep
+/// them): y(0) within the sensor's margin, the elbow near its singularity, or holding the
+/// arm against gravity taking more than the voltage share.
+fn at_rest_problem(l: &Limits, sc: &Scenario) -> Option<String> {
+    let y0 = sc.y0();
+    if (0..2).any(|i| y0[i] < l.lo[i] || y0[i] > l.hi[i]) {
+        return Some(format!(
+            "y(0) lies within {:.0} px ({:.0} % of the sensor's smaller side) of its edge",
+            l.lo[0],
+            100.0 * SENSOR_MARGIN
+        ));
+    }
+    let q0 = sc.q0();
+    if q0[1].sin().abs() < 2.0 * crate::NEAR_SINGULAR_SIN_Q2 {
+        return Some(format!(
+            "|sin q2(0)| = {:.3} is below {:.2}, too near the elbow's singularity",
+            q0[1].sin().abs(),
+            2.0 * crate::NEAR_SINGULAR_SIN_Q2
+        ));
+    }
+    let zero = nalgebra::Vector2::zeros();
+    let tau = robot_model::general_regressor(&q0, &zero, &zero, &zero) * sc.plant().general_theta();
+    let k_a = sc.k_a();
+    let v = [(tau[0] / k_a[0]).abs(), (tau[1] / k_a[1]).abs()];
+    (v[0] > l.volts || v[1] > l.volts).then(|| {
+        format!(
+            "holding the arm against gravity at q(0) takes [{:.2}, {:.2}] V, above {:.2} V ({:.0} % of V_max)",
+            v[0],
+            v[1],
+            l.volts,
+            100.0 * VOLTAGE_SHARE
+        )
+    })
+}
+
 fn follow(
     path: &TaskPath<2>,
     horizon: f64,
@@ -272,6 +307,13 @@ pub fn excite(file: &ScenarioFile, opts: &ExciteOptions) -> Result<Excitation, E
         speed: (0.5 * sc.max_joint_speed()).min(MAX_EXCITATION_SPEED),
         volts: VOLTAGE_SHARE * sc.v_max(),
     };
+    if let Some(why) = at_rest_problem(&limits, &sc) {
+        return Err(ExciteError::Infeasible(format!(
+            "no path starting at rest at y(0) = ({:.1}, {:.1}) px can stay within the limits: {why}",
+            sc.y0()[0],
+            sc.y0()[1]
+        )));
+    }
     let omega = 2.0 * std::f64::consts::PI / period;
     let k = opts.harmonics;
     let n = 4 * (k - 1);
