@@ -78,7 +78,9 @@ fn bad_options_are_named() {
 #[test]
 fn an_arm_that_cannot_hold_itself_at_y0_is_told_why() {
     let file = ScenarioFile::from_toml_with("[robot]\nm1 = 60.0\nm2 = 30.0\n", &[]).unwrap();
-    let e = excite(&file, &ExciteOptions::default()).unwrap_err().to_string();
+    let e = excite(&file, &ExciteOptions::default())
+        .unwrap_err()
+        .to_string();
     assert!(
         e.contains("holding the arm against gravity at q(0) takes") && e.contains("70 % of V_max"),
         "{e}"
