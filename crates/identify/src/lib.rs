@@ -49,7 +49,9 @@ pub mod refine;
 pub use log::{Columns, Log, LogError};
 use nalgebra::{DMatrix, DVector, Vector2};
 pub use refine::{Refined, Refinement};
-use robot_model::{Parameter, THETA_PARAMETERS, VOLTAGE_PARAMETERS};
+use robot_model::{
+    COULOMB_PARAMETERS, COULOMB_SIGN_WIDTH, Parameter, THETA_PARAMETERS, Trig, VOLTAGE_PARAMETERS,
+};
 
 /// The zero-phase filter's default cutoff, Hz (well above a servo task's motion, well
 /// below a 1 kHz log's Nyquist rate).
@@ -85,11 +87,57 @@ impl Form {
     }
 }
 
+/// Which friction the model has.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Friction {
+    /// Viscous only: d_i q̇_i (θ7, θ8).
+    #[default]
+    Viscous,
+    /// Viscous and Coulomb: d_i q̇_i + F_ci tanh(q̇_i / ε) with ε =
+    /// [`robot_model::COULOMB_SIGN_WIDTH`], θ ∈ R¹⁰ = θ1…θ8, F_c1, F_c2: the parameters of
+    /// robot_model's `two-link-coulomb` arm ([`robot_model::TwoLinkCoulombArm`], its regressor
+    /// [`robot_model::coulomb_regressor_trig`]). Torque form only.
+    Coulomb,
+}
+
+impl Friction {
+    /// `viscous` | `coulomb` (as the CLI's `--friction` and the JSON name it).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Friction::Viscous => "viscous",
+            Friction::Coulomb => "coulomb",
+        }
+    }
+
+    /// From [`Friction::as_str`]'s names.
+    pub fn parse(s: &str) -> Result<Self, String> {
+        match s {
+            "viscous" => Ok(Friction::Viscous),
+            "coulomb" => Ok(Friction::Coulomb),
+            other => Err(format!(
+                "friction: `{other}` is not one of viscous, coulomb"
+            )),
+        }
+    }
+}
+
+/// The parameters of `form` with `friction`, named: [`Form::parameters`], or
+/// robot_model's [`COULOMB_PARAMETERS`] for the torque form with Coulomb friction (the
+/// voltage form has no Coulomb variant: [`identify`] refuses it).
+pub fn parameters(form: Form, friction: Friction) -> &'static [Parameter] {
+    match (form, friction) {
+        (Form::Torque, Friction::Coulomb) => &COULOMB_PARAMETERS,
+        _ => form.parameters(),
+    }
+}
+
 /// How to identify.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Options {
     /// Torque or voltage form.
     pub form: Form,
+    /// Viscous friction only (default) or Coulomb friction too (torque form).
+    pub friction: Friction,
     /// The zero-phase filter's cutoff, Hz.
     pub cutoff_hz: f64,
     /// K̂_a, N·m/V (torque form).
@@ -108,6 +156,7 @@ impl Default for Options {
     fn default() -> Self {
         Self {
             form: Form::Torque,
+            friction: Friction::Viscous,
             cutoff_hz: DEFAULT_CUTOFF_HZ,
             k_a: [1.0, 1.0],
             refine: Refinement::InstrumentalVariables,
@@ -149,12 +198,21 @@ pub enum Error {
     },
 }
 
+impl Options {
+    /// The parameters identified: [`parameters`] of the form and friction.
+    pub fn parameters(&self) -> &'static [Parameter] {
+        parameters(self.form, self.friction)
+    }
+}
+
 /// The identified parameters and how well the logs determine them.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Identified {
     /// The form.
     pub form: Form,
-    /// θ (or θ_v), in the order of [`Form::parameters`].
+    /// The friction model.
+    pub friction: Friction,
+    /// θ (or θ_v), in the order of [`Options::parameters`].
     pub theta: Vec<f64>,
     /// One standard deviation of each.
     pub theta_std: Vec<f64>,
@@ -211,6 +269,19 @@ fn rows(log: &Log, opts: &Options) -> (Vec<[f64; 11]>, Vec<f64>, usize, refine::
         for i in 0..2 {
             let mut row = [0.0; 11];
             match opts.form {
+                Form::Torque if opts.friction == Friction::Coulomb => {
+                    let yc = robot_model::coulomb_regressor_trig(
+                        &Trig::new(&q),
+                        &qd,
+                        &qd,
+                        &qdd,
+                        COULOMB_SIGN_WIDTH,
+                    );
+                    for j in 0..robot_model::N_THETA_COULOMB {
+                        row[j] = yc[(i, j)];
+                    }
+                    b.push(opts.k_a[i] * side[i][k]);
+                }
                 Form::Torque => {
                     for j in 0..8 {
                         row[j] = y[(i, j)];
@@ -244,7 +315,8 @@ fn rows(log: &Log, opts: &Options) -> (Vec<[f64; 11]>, Vec<f64>, usize, refine::
 
 /// θ from `logs` (stacked), as [`Options`] say.
 pub fn identify(logs: &[Log], opts: &Options) -> Result<Identified, Error> {
-    let p = opts.form.parameters().len();
+    let p = opts.parameters().len();
+    check_friction(opts)?;
     if !(opts.cutoff_hz.is_finite() && opts.cutoff_hz > 0.0) {
         return Err(Error::Options(format!(
             "--cutoff {}: must be a positive number of Hz",
@@ -288,7 +360,6 @@ pub fn identify(logs: &[Log], opts: &Options) -> Result<Identified, Error> {
     let a = DMatrix::from_fn(m, p, |r, c| a_rows[r][c]);
     let b = DVector::from_vec(b);
     let names: Vec<String> = opts
-        .form
         .parameters()
         .iter()
         .map(|q| format!("{} ({})", q.name, q.what))
@@ -311,6 +382,9 @@ pub fn identify(logs: &[Log], opts: &Options) -> Result<Identified, Error> {
             parameters: dead,
             why: "their regressor columns are zero over the logs (those terms never act)".into(),
         });
+    }
+    if opts.friction == Friction::Coulomb {
+        coulomb_excited(&signals, &names)?;
     }
     // Step 1: ordinary least squares; step 2: rows weighted by each joint's residual RMS.
     let (theta1, _, _) = solve(&a, &b, &scale, &[1.0, 1.0], &names)?;
@@ -340,6 +414,7 @@ pub fn identify(logs: &[Log], opts: &Options) -> Result<Identified, Error> {
     } else {
         let prob = refine::Problem {
             form: opts.form,
+            friction: opts.friction,
             k_a: opts.k_a,
             signals: &signals,
             a: &a,
@@ -397,6 +472,7 @@ pub fn identify(logs: &[Log], opts: &Options) -> Result<Identified, Error> {
     };
     Ok(Identified {
         form: opts.form,
+        friction: opts.friction,
         theta,
         theta_std,
         condition_number: cond,
@@ -432,9 +508,10 @@ pub fn validate(
     theta: &[f64],
     rate_hz: f64,
 ) -> Result<Validation, Error> {
+    check_friction(opts)?;
     check_logs(std::slice::from_ref(log), opts, rate_hz)?;
     let (a, b, samples, _) = rows(log, opts);
-    let needed = 10 * opts.form.parameters().len();
+    let needed = 10 * opts.parameters().len();
     if samples < needed {
         return Err(Error::TooShort {
             rows: samples,
@@ -471,7 +548,7 @@ pub fn validate(
 }
 
 /// The result as `amca identify --json` prints it and Python's `amca.identify` returns
-/// it: `form`, `parameters` (name, unit, what, value, std), `theta`, `theta_std`,
+/// it: `form`, `friction` (`viscous` | `coulomb`), `parameters` (name, unit, what, value, std), `theta`, `theta_std`,
 /// `condition_number`, `residual_rms`, `samples`, `rate_hz`, `cutoff_hz`, `k_a_hat`,
 /// `inconsistencies`, `gain_ratio_k_a2_over_k_a1`, `theta_hat_end`, `validation`, `refine`
 /// (`none` | `iv` | `oe`) and `refinement` (null without one; else `method`, `iterations`,
@@ -485,7 +562,6 @@ pub fn to_json(
     theta_hat_end: Option<&[f64]>,
 ) -> serde_json::Value {
     let parameters: Vec<serde_json::Value> = opts
-        .form
         .parameters()
         .iter()
         .enumerate()
@@ -501,6 +577,7 @@ pub fn to_json(
         .collect();
     serde_json::json!({
         "form": got.form.as_str(),
+        "friction": got.friction.as_str(),
         "parameters": parameters,
         "theta": got.theta,
         "theta_std": got.theta_std,
@@ -571,6 +648,45 @@ fn check_logs(logs: &[Log], opts: &Options, rate: f64) -> Result<(), Error> {
         )));
     }
     Ok(())
+}
+
+/// The friction model against the form: Coulomb friction is the torque form's only.
+fn check_friction(opts: &Options) -> Result<(), Error> {
+    if opts.friction == Friction::Coulomb && opts.form != Form::Torque {
+        return Err(Error::Options(
+            "--friction coulomb needs --form torque: the Coulomb levels are identified as the two-link-coulomb arm's F_c1, F_c2 (N·m), which the voltage form's θ_v (each row θ/k_ai) does not carry".into(),
+        ));
+    }
+    Ok(())
+}
+
+/// With Coulomb friction: each joint's filtered speed must leave the smooth sign's linear
+/// band |q̇| < ε somewhere, or tanh(q̇/ε) ≈ q̇/ε there and F_ci is not separated from the
+/// viscous d_i (nor from nothing).
+fn coulomb_excited(signals: &[refine::Signals], names: &[String]) -> Result<(), Error> {
+    let mut parameters = Vec::new();
+    let mut fastest = [0.0f64; 2];
+    for (i, f) in fastest.iter_mut().enumerate() {
+        for s in signals {
+            for v in &s.qd[i][s.start..s.end] {
+                *f = f.max(v.abs());
+            }
+        }
+        if !(*f >= COULOMB_SIGN_WIDTH) {
+            parameters.push(names[8 + i].clone());
+            parameters.push(names[6 + i].clone());
+        }
+    }
+    if parameters.is_empty() {
+        return Ok(());
+    }
+    Err(Error::NotIdentifiable {
+        parameters,
+        why: format!(
+            "the joints' filtered speeds reach at most {:.3e} and {:.3e} rad/s: a joint that never leaves the Coulomb term's linear band |q̇| < ε = {} rad/s sees F_c tanh(q̇/ε) ≈ (F_c/ε) q̇, which looks like viscous friction",
+            fastest[0], fastest[1], COULOMB_SIGN_WIDTH
+        ),
+    })
 }
 
 /// Per-joint RMS of a stacked residual (rows alternate joint 1, joint 2).
@@ -648,17 +764,31 @@ fn solve(
 
 /// What no physical two-link arm has (torque form θ, spec 1.1), one sentence each:
 /// [`robot_model::consistency`] (the one definition, which `[robot] theta` uses too) of a
-/// θ ∈ R⁸; empty for another length or when consistent.
+/// θ ∈ R⁸, or of θ ∈ R¹⁰'s first eight with negative Coulomb levels F_c1, F_c2 named
+/// beside; empty for another length or when consistent.
 pub fn consistency(theta: &[f64]) -> Vec<String> {
-    if theta.len() != robot_model::N_THETA {
+    let n = robot_model::N_THETA;
+    if theta.len() != n && theta.len() != robot_model::N_THETA_COULOMB {
         return Vec::new();
     }
-    robot_model::consistency(&robot_model::Theta::from_column_slice(theta))
+    let mut out = robot_model::consistency(&robot_model::Theta::from_column_slice(&theta[..n]));
+    for (k, f) in theta.iter().enumerate().skip(n) {
+        let i = k - n + 1;
+        if !f.is_finite() {
+            out.push(format!("F_c{i} = {f} is not finite"));
+        } else if *f < 0.0 {
+            out.push(format!(
+                "F_c{i} = {f:.4e} < 0: a negative Coulomb friction of joint {i}"
+            ));
+        }
+    }
+    out
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use robot_model::ArmModel;
 
     #[test]
     fn the_reference_arm_is_consistent_and_broken_arms_are_named() {
@@ -674,5 +804,24 @@ mod tests {
             "{why:?}"
         );
         assert!(why.iter().any(|w| w.contains("θ2²")), "{why:?}");
+    }
+
+    #[test]
+    fn a_negative_coulomb_level_is_named_like_negative_friction() {
+        let theta = robot_model::PhysicalParams::default().base_parameters();
+        let mut th: Vec<f64> = theta.iter().copied().collect();
+        th.extend([0.2, 0.1]);
+        assert!(consistency(&th).is_empty());
+        th[9] = -0.05;
+        let why = consistency(&th);
+        assert_eq!(why.len(), 1, "{why:?}");
+        assert!(why[0].contains("F_c2") && why[0].contains("negative Coulomb friction"));
+        th[6] = -0.1;
+        let why = consistency(&th);
+        assert!(why.iter().any(|w| w.contains("friction d1")), "{why:?}");
+        assert_eq!(
+            parameters(Form::Torque, Friction::Coulomb),
+            &robot_model::TwoLinkCoulombArm::PARAMETERS[..]
+        );
     }
 }

@@ -34,9 +34,12 @@
 //! G = J̃ᵀJ̃ and g_c = J̃_cᵀ r_c (output error, J̃ θ's Jacobian with each horizon's
 //! initial-state columns projected out), scaled by C/(C − 1) for C clusters.
 
-use crate::{Error, Form};
+use crate::{Error, Form, Friction};
 use nalgebra::{DMatrix, DVector, Vector2};
-use robot_model::{Regressor, Trig, regressor_trig, voltage_regressor};
+use robot_model::{
+    COULOMB_SIGN_WIDTH, N_THETA_COULOMB, Regressor, Trig, coulomb_regressor_trig, regressor_trig,
+    voltage_regressor,
+};
 
 /// The default horizon of the simulations, s (about half the reference arm's unstable
 /// time constant under gravity).
@@ -131,6 +134,7 @@ pub(crate) struct Signals {
 /// The regression and what the simulation needs.
 pub(crate) struct Problem<'a> {
     pub form: Form,
+    pub friction: Friction,
     pub k_a: [f64; 2],
     pub signals: &'a [Signals],
     /// Stacked regressor (2 rows per sample, joint 1 then 2) and measured side.
@@ -172,15 +176,42 @@ fn form_rows(form: Form, y: &Regressor) -> [[f64; 11]; 2] {
     rows
 }
 
+/// The model's regressor rows at (q, q̇, q̈) = (`trig`, `qd`, `a`): [`form_rows`] of Y, or
+/// with Coulomb friction (torque form) Y_c's ten columns
+/// ([`coulomb_regressor_trig`] at v = q̇, ε = [`COULOMB_SIGN_WIDTH`]).
+fn model_rows(
+    form: Form,
+    friction: Friction,
+    trig: &Trig,
+    qd: &Vector2<f64>,
+    a: &Vector2<f64>,
+) -> [[f64; 11]; 2] {
+    match (form, friction) {
+        (Form::Torque, Friction::Coulomb) => {
+            let yc = coulomb_regressor_trig(trig, qd, qd, a, COULOMB_SIGN_WIDTH);
+            let mut rows = [[0.0; 11]; 2];
+            for (i, row) in rows.iter_mut().enumerate() {
+                for (j, v) in row.iter_mut().take(N_THETA_COULOMB).enumerate() {
+                    *v = yc[(i, j)];
+                }
+            }
+            rows
+        }
+        _ => form_rows(form, &regressor_trig(trig, qd, qd, a)),
+    }
+}
+
 fn dot(row: &[f64; 11], p: &[f64]) -> f64 {
     row.iter().zip(p).map(|(a, b)| a * b).sum()
 }
 
-/// q̈ of the model `p` (either form) under the measured side `b` (τ = K̂_a V, or V): the
-/// model is M(q) q̈ + n(q, q̇) = b with both read off the regressor (it is linear in q̈), so
-/// one function serves both forms. `None` when M is singular or the result not finite.
+/// q̈ of the model `p` (either form, either friction) under the measured side `b`
+/// (τ = K̂_a V, or V): the model is M(q) q̈ + n(q, q̇) = b with both read off the regressor
+/// (it is linear in q̈; the Coulomb term F_c tanh(q̇/ε) is in n), so one function serves
+/// every model. `None` when M is singular or the result not finite.
 fn acceleration(
     form: Form,
+    friction: Friction,
     p: &[f64],
     trig: &Trig,
     qd: &Vector2<f64>,
@@ -188,7 +219,7 @@ fn acceleration(
 ) -> Option<Vector2<f64>> {
     let z = Vector2::zeros();
     let at = |a: &Vector2<f64>| {
-        let r = form_rows(form, &regressor_trig(trig, qd, qd, a));
+        let r = model_rows(form, friction, trig, qd, a);
         [dot(&r[0], p), dot(&r[1], p)]
     };
     let n = at(&z);
@@ -258,15 +289,15 @@ fn simulate_from(
                 } else {
                     0.5 * (command(j - 1) + command(j))
                 };
-                let qdd =
-                    acceleration(prob.form, p, &Trig::new(&q), &qd, &held).ok_or_else(fail)?;
+                let qdd = acceleration(prob.form, prob.friction, p, &Trig::new(&q), &qd, &held)
+                    .ok_or_else(fail)?;
                 out.push([q[0], q[1], qd[0], qd[1], qdd[0], qdd[1]]);
                 if j + 1 == seg_end {
                     break;
                 }
                 let b = command(j);
                 let f = |q: &Vector2<f64>, qd: &Vector2<f64>| {
-                    acceleration(prob.form, p, &Trig::new(q), qd, &b)
+                    acceleration(prob.form, prob.friction, p, &Trig::new(q), qd, &b)
                 };
                 for _ in 0..substeps {
                     let k1 = (qd, f(&q, &qd).ok_or_else(fail)?);
@@ -334,7 +365,7 @@ fn instruments(prob: &Problem, sim: &Sim) -> DMatrix<f64> {
         let q = Vector2::new(s[0], s[1]);
         let qd = Vector2::new(s[2], s[3]);
         let qdd = Vector2::new(s[4], s[5]);
-        let rows = form_rows(prob.form, &regressor_trig(&Trig::new(&q), &qd, &qd, &qdd));
+        let rows = model_rows(prob.form, prob.friction, &Trig::new(&q), &qd, &qdd);
         for (i, row) in rows.iter().enumerate() {
             for j in 0..p {
                 z[(2 * k + i, j)] = row[j];
@@ -796,15 +827,70 @@ mod tests {
         let qd = Vector2::new(-0.7, 0.9);
         let tau = Vector2::new(3.0, -1.5);
         let want = robot_model::forward_dynamics(&theta, &q, &qd, &tau).unwrap();
-        let got = acceleration(Form::Torque, theta.as_slice(), &Trig::new(&q), &qd, &tau).unwrap();
+        let visc = Friction::Viscous;
+        let got = acceleration(
+            Form::Torque,
+            visc,
+            theta.as_slice(),
+            &Trig::new(&q),
+            &qd,
+            &tau,
+        )
+        .unwrap();
         assert!((got - want).amax() < 1e-12, "{got} {want}");
         let k_a = Vector2::new(4.0, 2.5);
         let tv = robot_model::voltage_parameters(&theta, &k_a);
         let v = Vector2::new(tau[0] / k_a[0], tau[1] / k_a[1]);
-        let got = acceleration(Form::Voltage, tv.as_slice(), &Trig::new(&q), &qd, &v).unwrap();
+        let got = acceleration(
+            Form::Voltage,
+            Friction::Viscous,
+            tv.as_slice(),
+            &Trig::new(&q),
+            &qd,
+            &v,
+        )
+        .unwrap();
         assert!((got - want).amax() < 1e-12, "{got} {want}");
         // A non-physical θ (no inertia) has no dynamics to simulate.
-        assert!(acceleration(Form::Torque, &[0.0; 8], &Trig::new(&q), &qd, &tau).is_none());
+        assert!(acceleration(Form::Torque, visc, &[0.0; 8], &Trig::new(&q), &qd, &tau).is_none());
+    }
+
+    /// With Coulomb friction the model's q̈ is the forward dynamics under τ less
+    /// F_c tanh(q̇/ε), at the parameters of robot_model's two-link-coulomb arm.
+    #[test]
+    fn acceleration_with_coulomb_friction_subtracts_its_torque() {
+        let theta = robot_model::PhysicalParams::default().base_parameters();
+        let f_c = Vector2::new(0.4, 0.2);
+        let tc = robot_model::coulomb_parameters(&theta, &f_c);
+        let q = Vector2::new(0.4, 1.1);
+        let qd = Vector2::new(-0.7, 0.004);
+        let tau = Vector2::new(3.0, -1.5);
+        let s = qd.map(|v| robot_model::smooth_sign(v, COULOMB_SIGN_WIDTH));
+        let want =
+            robot_model::forward_dynamics(&theta, &q, &qd, &(tau - f_c.component_mul(&s))).unwrap();
+        let got = acceleration(
+            Form::Torque,
+            Friction::Coulomb,
+            tc.as_slice(),
+            &Trig::new(&q),
+            &qd,
+            &tau,
+        )
+        .unwrap();
+        assert!((got - want).amax() < 1e-12, "{got} {want}");
+        // F_c = 0 is the viscous arm.
+        let zero = robot_model::coulomb_parameters(&theta, &Vector2::zeros());
+        let plain = robot_model::forward_dynamics(&theta, &q, &qd, &tau).unwrap();
+        let got = acceleration(
+            Form::Torque,
+            Friction::Coulomb,
+            zero.as_slice(),
+            &Trig::new(&q),
+            &qd,
+            &tau,
+        )
+        .unwrap();
+        assert!((got - plain).amax() < 1e-12, "{got} {plain}");
     }
 
     #[test]
