@@ -1,7 +1,7 @@
 //! `amca identify LOG...`: the arm's base parameters from its logs (crate `identify`).
 
 use crate::Failure;
-use identify::{Columns, Form, Identified, Log, Options, Refinement, Validation};
+use identify::{Columns, Form, Friction, Identified, Log, Options, Refinement, Validation};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `amca identify`.
@@ -21,6 +21,11 @@ pub struct IdentifyArgs {
     /// no gain needed.
     #[arg(long, value_enum, default_value = "torque")]
     form: FormArg,
+    /// viscous: the friction is d_i q̇_i (θ7, θ8); coulomb: plus F_ci tanh(q̇_i / ε) with
+    /// ε = 0.01 rad/s, θ of 10 (θ1…θ8, Fc1, Fc2: the two-link-coulomb controller model's
+    /// parameters, its θ̂). Torque form only; the log must move each joint faster than ε.
+    #[arg(long, value_enum, default_value = "viscous")]
+    friction: FrictionArg,
     /// The zero-phase low-pass filter's cutoff for q, q̇, q̈ and the command, Hz.
     #[arg(long, value_name = "HZ", default_value_t = identify::DEFAULT_CUTOFF_HZ)]
     cutoff: f64,
@@ -50,11 +55,12 @@ pub struct IdentifyArgs {
     validate: Vec<PathBuf>,
     /// Write a scenario whose `[robot]` is the identified arm (`theta = [...]`, with the
     /// link lengths and the rest of the scenario from --scenario, or the reference), ready
-    /// for `amca tune`. Torque form, controller.model = "two-link" only: the voltage form's
-    /// θ_v holds θ only up to the amplifier gains (spec §8).
+    /// for `amca tune`. Torque form, viscous friction, controller.model = "two-link" only:
+    /// the voltage form's θ_v holds θ only up to the amplifier gains (spec §8), and the
+    /// simulated arm has no Coulomb friction to take Fc1, Fc2.
     #[arg(long, value_name = "FILE")]
     out: Option<PathBuf>,
-    /// Print the result as JSON (form, parameters, theta, theta_std, condition_number,
+    /// Print the result as JSON (form, friction, parameters, theta, theta_std, condition_number,
     /// residual_rms, ..., refine, refinement with theta_ls and iterations).
     #[arg(long)]
     json: bool,
@@ -103,6 +109,15 @@ pub enum RefineArg {
     Oe,
 }
 
+/// `--friction`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FrictionArg {
+    /// d_i q̇_i.
+    Viscous,
+    /// d_i q̇_i + F_ci tanh(q̇_i / ε).
+    Coulomb,
+}
+
 /// `--form`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum FormArg {
@@ -134,6 +149,11 @@ pub fn identify(args: &IdentifyArgs) -> Result<(), Failure> {
                 "--out needs --form torque: the voltage form's θ_v (each row θ/k_ai) gives θ only up to the amplifier gains, so it makes no [robot] theta (spec §8: know one gain, or a mass, to separate them)",
             ));
         }
+        if args.friction == FrictionArg::Coulomb {
+            return Err(Failure::input(
+                "--out needs --friction viscous: [robot] theta holds the two-link arm's θ1…θ8, and the simulated arm has no Coulomb friction to give Fc1, Fc2 (identify with --friction coulomb for the two-link-coulomb model's θ̂, without --out)",
+            ));
+        }
         if base.controller.model != scenario::ArmModelKind::TwoLink {
             return Err(Failure::input(format!(
                 "--out writes the two-link arm's θ1…θ8, but the scenario's controller.model is \"{}\": identify fits the two-link model",
@@ -146,6 +166,10 @@ pub fn identify(args: &IdentifyArgs) -> Result<(), Failure> {
         form: match args.form {
             FormArg::Torque => Form::Torque,
             FormArg::Voltage => Form::Voltage,
+        },
+        friction: match args.friction {
+            FrictionArg::Viscous => Friction::Viscous,
+            FrictionArg::Coulomb => Friction::Coulomb,
         },
         cutoff_hz: args.cutoff,
         k_a,
@@ -201,8 +225,16 @@ fn table(
         "V"
     };
     let mut t = format!(
-        "{} form from {} samples at {:.1} Hz (zero-phase low-pass at {} Hz){}\n\n",
+        "{} form{} from {} samples at {:.1} Hz (zero-phase low-pass at {} Hz){}\n\n",
         got.form.as_str(),
+        if got.friction == Friction::Coulomb {
+            format!(
+                " with Coulomb friction F_c tanh(q̇/ε), ε = {} rad/s,",
+                robot_model::COULOMB_SIGN_WIDTH
+            )
+        } else {
+            String::new()
+        },
         got.samples,
         got.rate_hz,
         got.cutoff_hz,
@@ -228,7 +260,7 @@ fn table(
             ""
         }
     );
-    for (j, p) in opts.form.parameters().iter().enumerate() {
+    for (j, p) in opts.parameters().iter().enumerate() {
         let v = got.theta[j];
         let s = got.theta_std[j];
         let rel = if v != 0.0 {

@@ -365,3 +365,82 @@ fn out_writes_the_identified_arm_as_a_scenario() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("two-link-general"), "{}", stderr(&o));
 }
+
+/// `--friction`: viscous by default (the JSON says so, θ of 8); coulomb identifies θ1…θ8
+/// with Fc1, Fc2 (the paper's simulated arm has none: they come back small), names them in
+/// the table, and is refused by --out and by the voltage form (exit 2).
+#[test]
+fn the_friction_model_is_chosen_named_and_kept_out_of_scenarios() {
+    let d = tmp("friction");
+    let log = paper_log().to_str().unwrap();
+    let v = json(&amca(&["identify", log, "--refine", "none", "--json"]));
+    assert_eq!(v["friction"], "viscous");
+    assert_eq!(v["theta"].as_array().unwrap().len(), 8);
+    let c = json(&amca(&[
+        "identify",
+        log,
+        "--refine",
+        "none",
+        "--friction",
+        "coulomb",
+        "--json",
+    ]));
+    assert_eq!(c["friction"], "coulomb");
+    assert_eq!(c["theta"].as_array().unwrap().len(), 10);
+    assert_eq!(c["parameters"][8]["name"], "Fc1");
+    assert_eq!(c["parameters"][9]["name"], "Fc2");
+    let truth = scenario::Scenario::load(Path::new(&scenario("paper.toml")), &[]).unwrap();
+    let theta = truth.theta();
+    for k in 0..8 {
+        let got = c["theta"][k].as_f64().unwrap();
+        assert!(
+            (got - theta[k]).abs() < 0.02 * theta[k].abs(),
+            "θ{} = {got} against {}",
+            k + 1,
+            theta[k]
+        );
+    }
+    for k in 8..10 {
+        let f = c["theta"][k].as_f64().unwrap();
+        assert!(f.abs() < 0.05 * theta[k - 2], "Fc{} = {f}", k - 7);
+    }
+    let o = amca(&["identify", log, "--friction", "coulomb"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let t = String::from_utf8_lossy(&o.stdout);
+    assert!(t.contains("Fc1") && t.contains("Fc2"), "{t}");
+    assert!(t.contains("with Coulomb friction"), "{t}");
+    let out = d.join("identified.toml");
+    let o = amca(&[
+        "identify",
+        log,
+        "--friction",
+        "coulomb",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("--out needs --friction viscous")
+            && stderr(&o).contains("no Coulomb friction"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!out.exists(), "nothing is written");
+    let o = amca(&[
+        "identify",
+        log,
+        "--friction",
+        "coulomb",
+        "--form",
+        "voltage",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("--friction coulomb needs --form torque"),
+        "{}",
+        stderr(&o)
+    );
+    let o = amca(&["identify", log, "--friction", "dry"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("viscous"), "{}", stderr(&o));
+}
