@@ -90,6 +90,31 @@ def test_identify_gives_the_arm_of_a_run_back_as_the_cli_does(cli, root, tmp_pat
         amca.identify(out / "run.csv", refine="ls")
     with pytest.raises(ValueError, match="horizon 0"):
         amca.identify(out / "run.csv", horizon=0.0)
+    # Coulomb friction: θ of 10 (Fc1, Fc2 last), as `amca identify --friction coulomb`.
+    assert got["friction"] == "viscous"
+    coulomb = amca.identify(out / "run.csv", refine="none", friction="coulomb")
+    cli_coulomb = subprocess.run(
+        [
+            str(cli),
+            "identify",
+            str(out / "run.csv"),
+            "--refine",
+            "none",
+            "--friction",
+            "coulomb",
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert coulomb == json.loads(cli_coulomb.stdout)
+    assert coulomb["friction"] == "coulomb" and len(coulomb["theta"]) == 10
+    assert [p["name"] for p in coulomb["parameters"][8:]] == ["Fc1", "Fc2"]
+    with pytest.raises(ValueError, match='friction="coulomb" needs form="torque"'):
+        amca.identify(out / "run.csv", form="voltage", friction="coulomb")
+    with pytest.raises(ValueError, match="friction: `dry` is not one of viscous, coulomb"):
+        amca.identify(out / "run.csv", friction="dry")
 
 
 def test_calibrate_is_the_clis(cli, root, tmp_path):

@@ -566,7 +566,7 @@ fn tune<'py>(
 
 /// `amca identify`: θ from logs, as the CLI's `--json` (`identify::to_json`), as JSON text.
 #[pyfunction]
-#[pyo3(signature = (logs, scenario=None, form="torque", cutoff=identify::DEFAULT_CUTOFF_HZ, columns=None, validate=None, refine="iv", horizon=identify::refine::DEFAULT_HORIZON_S, max_iterations=identify::refine::DEFAULT_MAX_ITERATIONS))]
+#[pyo3(signature = (logs, scenario=None, form="torque", cutoff=identify::DEFAULT_CUTOFF_HZ, columns=None, validate=None, refine="iv", horizon=identify::refine::DEFAULT_HORIZON_S, max_iterations=identify::refine::DEFAULT_MAX_ITERATIONS, friction="viscous"))]
 #[allow(clippy::too_many_arguments)]
 fn identify_logs<'py>(
     py: Python<'py>,
@@ -579,8 +579,10 @@ fn identify_logs<'py>(
     refine: &str,
     horizon: f64,
     max_iterations: usize,
+    friction: &str,
 ) -> PyResult<String> {
     let refine = identify::Refinement::parse(refine).map_err(PyValueError::new_err)?;
+    let friction = identify::Friction::parse(friction).map_err(PyValueError::new_err)?;
     let form = match form {
         "torque" => identify::Form::Torque,
         "voltage" => identify::Form::Voltage,
@@ -598,6 +600,7 @@ fn identify_logs<'py>(
         .map_err(|e| PyValueError::new_err(e.replace("--columns", "columns")))?;
     let opts = identify::Options {
         form,
+        friction,
         cutoff_hz: cutoff,
         k_a,
         refine,
@@ -624,6 +627,10 @@ fn identify_logs<'py>(
             e.replace("--cutoff", "cutoff")
                 .replace("--horizon", "horizon")
                 .replace("--max-iterations", "max_iterations")
+                .replace(
+                    "--friction coulomb needs --form torque",
+                    "friction=\"coulomb\" needs form=\"torque\"",
+                )
                 .replace(
                     "name them with --columns t=…,q1=…,q2=…,u1=…,u2=…",
                     "name them with columns={\"t\": …, \"q1\": …, \"q2\": …, \"u1\": …, \"u2\": …}",

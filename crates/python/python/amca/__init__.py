@@ -352,6 +352,7 @@ def identify(
     refine: str = "iv",
     horizon: float = 0.2,
     max_iterations: int = 20,
+    friction: str = "viscous",
 ) -> Dict[str, Any]:
     """The arm's base parameters from logs (``amca identify``; spec 8).
 
@@ -362,9 +363,12 @@ def identify(
     (θ_v, 11); ``cutoff`` the zero-phase filter's, Hz; ``validate``: held-out logs;
     ``refine`` the refinement after least squares (``"iv"``: instrumental variables, the
     default; ``"oe"``: output error; ``"none"``), simulating over ``horizon`` s with at most
-    ``max_iterations`` iterations (``amca identify --refine --horizon --max-iterations``).
+    ``max_iterations`` iterations (``amca identify --refine --horizon --max-iterations``);
+    ``friction`` is ``"viscous"`` (θ7, θ8 only, the default) or ``"coulomb"`` (torque form:
+    θ of 10, θ1…θ8 then Fc1, Fc2 of F_ci tanh(q̇_i/ε), the ``two-link-coulomb`` model's
+    parameters; ``amca identify --friction``).
 
-    Returns the dict ``amca identify --json`` prints: ``form``, ``parameters`` (name,
+    Returns the dict ``amca identify --json`` prints: ``form``, ``friction``, ``parameters`` (name,
     unit, what, value, std), ``theta``, ``theta_std``, ``condition_number``,
     ``residual_rms``, ``inconsistencies``, ``theta_hat_end``, ``validation``, ``refine``,
     ``refinement`` (``method``, ``iterations``, ``theta_ls``, ...), ...
@@ -387,6 +391,7 @@ def identify(
         refine,
         float(horizon),
         int(max_iterations),
+        friction,
     )
     return dict(json.loads(text))
 

@@ -93,6 +93,7 @@ def identify(
     refine: str = "iv",
     horizon: float = 0.2,
     max_iterations: int = 20,
+    friction: str = "viscous",
 ) -> Dict[str, Any]: ...
 def model(
     q: Vec2,
