@@ -313,8 +313,13 @@ closed-loop test log of `crates/identify/tests/refine.rs` (coarse encoders read 
 feedback, velocity included) it is the more accurate of the two. Output error needs
 P + 5 simulations per step and a model whose open-loop simulation stays near the log; on
 the quintic study below it has the lower p95, so `--refine oe` is worth running beside the
-default on such a log. Neither has been measured yet on an arm with torques the model
-lacks (Coulomb friction, say).
+default on such a log. Neither removes the bias of torques the model lacks: on a simulated
+arm with Coulomb friction F_c = (0.6, 0.3) N·m (`crates/identify/tests/coulomb.rs`) the
+viscous-only IV fit is off by up to 57 % (θ2). `--friction coulomb` puts that term in the
+model: θ of 10, θ1…θ8 then Fc1, Fc2 of F_ci tanh(q̇_i/ε) (ε = 0.01 rad/s; the
+`two-link-coulomb` controller model's parameters, so θ can be its θ̂), simulated with that
+term by both refinements (torque form only, not for `--out`, and each joint must move
+faster than ε); on that arm IV gives F_c within 0.5 % and θ1…θ8 within 0.25 %.
 
 ## How well, on the paper task and on the excited path
 
