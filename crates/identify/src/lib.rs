@@ -672,7 +672,7 @@ fn coulomb_excited(signals: &[refine::Signals], names: &[String]) -> Result<(), 
                 *f = f.max(v.abs());
             }
         }
-        if !(*f >= COULOMB_SIGN_WIDTH) {
+        if f.is_nan() || *f < COULOMB_SIGN_WIDTH {
             parameters.push(names[8 + i].clone());
             parameters.push(names[6 + i].clone());
         }

@@ -868,28 +868,23 @@ mod tests {
         let s = qd.map(|v| robot_model::smooth_sign(v, COULOMB_SIGN_WIDTH));
         let want =
             robot_model::forward_dynamics(&theta, &q, &qd, &(tau - f_c.component_mul(&s))).unwrap();
-        let got = acceleration(
-            Form::Torque,
-            Friction::Coulomb,
-            tc.as_slice(),
-            &Trig::new(&q),
-            &qd,
-            &tau,
-        )
-        .unwrap();
+        let coulomb = |p: &[f64]| {
+            acceleration(
+                Form::Torque,
+                Friction::Coulomb,
+                p,
+                &Trig::new(&q),
+                &qd,
+                &tau,
+            )
+            .unwrap()
+        };
+        let got = coulomb(tc.as_slice());
         assert!((got - want).amax() < 1e-12, "{got} {want}");
         // F_c = 0 is the viscous arm.
         let zero = robot_model::coulomb_parameters(&theta, &Vector2::zeros());
         let plain = robot_model::forward_dynamics(&theta, &q, &qd, &tau).unwrap();
-        let got = acceleration(
-            Form::Torque,
-            Friction::Coulomb,
-            zero.as_slice(),
-            &Trig::new(&q),
-            &qd,
-            &tau,
-        )
-        .unwrap();
+        let got = coulomb(zero.as_slice());
         assert!((got - plain).amax() < 1e-12, "{got} {plain}");
     }
 

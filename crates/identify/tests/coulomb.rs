@@ -4,32 +4,14 @@
 //! substeps, the command held over each 1 ms step, encoders of 2¹⁶ counts per turn read
 //! by the feedback), written as run.csv's columns and read back.
 
-use identify::{Columns, Error, Form, Friction, Log, Options, Refinement, identify};
-use nalgebra::Vector2;
-use robot_model::{
-    COULOMB_SIGN_WIDTH, PhysicalParams, Theta, forward_dynamics, regressor, smooth_sign,
-};
+use identify::{Error, Form, Friction, Options, Refinement, identify};
 
-const H: f64 = 1e-3;
+mod common;
+use common::{closed_loop_log, errors, multisine, read, rms, theta};
+
 const K_A: [f64; 2] = [1.3, 0.9];
 /// The plant's Coulomb levels, N·m.
 const F_C: [f64; 2] = [0.6, 0.3];
-
-fn theta() -> Theta {
-    PhysicalParams::default().base_parameters()
-}
-
-/// Five harmonics of `base` Hz on each joint around q = (0.5, 1.3), amplitude `amp` rad.
-fn multisine(t: f64, base: f64, amp: f64) -> [f64; 2] {
-    let w = 2.0 * std::f64::consts::PI * base;
-    let mut r = [0.5, 1.3];
-    for k in 1..=5 {
-        let kf = k as f64;
-        r[0] += amp / kf * (kf * w * t + 0.3 * kf).sin();
-        r[1] += 1.2 * amp / kf * (kf * w * t + 1.1 * kf).cos();
-    }
-    r
-}
 
 /// The log's CSV (t, q1, q2, u1, u2) of the arm with Coulomb levels `f_c`; `counts`
 /// encoder counts per turn (0: exact angles).
@@ -39,76 +21,7 @@ fn log_csv(
     f_c: [f64; 2],
     reference: impl Fn(f64) -> [f64; 2],
 ) -> String {
-    log_csv_with(seconds, counts, f_c, false, reference)
-}
-
-/// [`log_csv`], the law compensating gravity (g(q) = Y(q, 0, 0, 0) θ) if `gravity`: the
-/// arm then starts at rest on the reference instead of sagging.
-fn log_csv_with(
-    seconds: f64,
-    counts: u64,
-    f_c: [f64; 2],
-    gravity: bool,
-    reference: impl Fn(f64) -> [f64; 2],
-) -> String {
-    let th = theta();
-    let f_c = Vector2::from(f_c);
-    let per_rad = counts as f64 / (2.0 * std::f64::consts::PI);
-    let enc = |q: Vector2<f64>| {
-        if counts == 0 {
-            q
-        } else {
-            q.map(|v| (v * per_rad).round() / per_rad)
-        }
-    };
-    let (mut q, mut qd) = (Vector2::from(reference(0.0)), Vector2::zeros());
-    let mut prev = enc(q);
-    let mut s = String::from("t,q1,q2,u1,u2\n");
-    let steps = (seconds / H).round() as usize;
-    for k in 0..steps {
-        let t = k as f64 * H;
-        let e = enc(q);
-        let v = if counts == 0 { qd } else { (e - prev) / H };
-        prev = e;
-        let r = Vector2::from(reference(t));
-        let z = Vector2::zeros();
-        let g = if gravity {
-            regressor(&e, &z, &z, &z) * th
-        } else {
-            z
-        };
-        let u = (Vector2::new(40.0, 25.0).component_mul(&(r - e))
-            - Vector2::new(4.0, 2.0).component_mul(&v)
-            + Vector2::new(g[0] / K_A[0], g[1] / K_A[1]))
-        .map(|v| v.clamp(-20.0, 20.0));
-        s += &format!("{t},{},{},{},{}\n", e[0], e[1], u[0], u[1]);
-        let tau = Vector2::new(K_A[0] * u[0], K_A[1] * u[1]);
-        // The plant: H q̈ + C q̇ + D q̇ + g + F_c tanh(q̇/ε) = τ.
-        let f = |q: &Vector2<f64>, qd: &Vector2<f64>| {
-            let friction = f_c.component_mul(&qd.map(|v| smooth_sign(v, COULOMB_SIGN_WIDTH)));
-            forward_dynamics(&th, q, qd, &(tau - friction)).unwrap()
-        };
-        let dt = H / 4.0;
-        for _ in 0..4 {
-            let k1 = (qd, f(&q, &qd));
-            let k2 = (
-                qd + 0.5 * dt * k1.1,
-                f(&(q + 0.5 * dt * k1.0), &(qd + 0.5 * dt * k1.1)),
-            );
-            let k3 = (
-                qd + 0.5 * dt * k2.1,
-                f(&(q + 0.5 * dt * k2.0), &(qd + 0.5 * dt * k2.1)),
-            );
-            let k4 = (qd + dt * k3.1, f(&(q + dt * k3.0), &(qd + dt * k3.1)));
-            q += dt / 6.0 * (k1.0 + 2.0 * k2.0 + 2.0 * k3.0 + k4.0);
-            qd += dt / 6.0 * (k1.1 + 2.0 * k2.1 + 2.0 * k3.1 + k4.1);
-        }
-    }
-    s
-}
-
-fn read(text: &str) -> Log {
-    Log::from_csv("sim.csv", text.as_bytes(), &Columns::default()).unwrap()
+    closed_loop_log(seconds, counts, K_A, Some(f_c), false, reference)
 }
 
 fn opts(friction: Friction, refine: Refinement) -> Options {
@@ -118,18 +31,6 @@ fn opts(friction: Friction, refine: Refinement) -> Options {
         refine,
         ..Options::default()
     }
-}
-
-/// Relative errors against the truth.
-fn errors(got: &[f64], truth: &[f64]) -> Vec<f64> {
-    got.iter()
-        .zip(truth)
-        .map(|(g, t)| (g - t).abs() / t.abs())
-        .collect()
-}
-
-fn rms(v: &[f64]) -> f64 {
-    (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt()
 }
 
 /// The Coulomb levels come back within a few %, and θ1…θ8 closer than a viscous-only fit
@@ -223,7 +124,7 @@ fn without_coulomb_friction_the_levels_come_back_near_zero() {
 #[test]
 fn a_log_slower_than_the_sign_width_does_not_determine_coulomb_friction() {
     // Peak speed about 5 × 1.2 × 0.0008 × 2π · 0.15 ≈ 0.0045 rad/s < ε = 0.01 rad/s.
-    let log = read(&log_csv_with(20.0, 0, F_C, true, |t| {
+    let log = read(&closed_loop_log(20.0, 0, K_A, Some(F_C), true, |t| {
         multisine(t, 0.15, 0.0008)
     }));
     let e = identify(

@@ -2,16 +2,15 @@
 //! law on a multisine (RK4, the command held over each 1 ms step, encoders of 2¹⁸ counts
 //! per turn), written as run.csv's columns and read back; θ must come back.
 
-use identify::{Columns, Error, Form, Log, Options, identify};
+use identify::{Error, Form, Options, identify};
 use nalgebra::Vector2;
-use robot_model::{PhysicalParams, Theta, forward_dynamics, voltage_parameters};
+use robot_model::{forward_dynamics, voltage_parameters};
+
+mod common;
+use common::{read, rk4, theta};
 
 const H: f64 = 1e-3;
 const K_A: [f64; 2] = [1.3, 0.9];
-
-fn theta() -> Theta {
-    PhysicalParams::default().base_parameters()
-}
 
 /// The log's CSV: t, q1, q2, u1, u2 (plus a column that is not used).
 fn log_csv(seconds: f64, reference: impl Fn(f64) -> [f64; 2]) -> String {
@@ -29,24 +28,9 @@ fn log_csv(seconds: f64, reference: impl Fn(f64) -> [f64; 2]) -> String {
         .map(|v| v.clamp(-20.0, 20.0));
         s += &format!("{t},{},{},{},{},{}\n", enc[0], enc[1], qd[0], u[0], u[1]);
         let tau = Vector2::new(K_A[0] * u[0], K_A[1] * u[1]);
+        let f = |q: &Vector2<f64>, qd: &Vector2<f64>| forward_dynamics(&th, q, qd, &tau).unwrap();
         // RK4 under the held command, 4 substeps.
-        let dt = H / 4.0;
-        for _ in 0..4 {
-            let f =
-                |q: &Vector2<f64>, qd: &Vector2<f64>| forward_dynamics(&th, q, qd, &tau).unwrap();
-            let k1 = (qd, f(&q, &qd));
-            let k2 = (
-                qd + 0.5 * dt * k1.1,
-                f(&(q + 0.5 * dt * k1.0), &(qd + 0.5 * dt * k1.1)),
-            );
-            let k3 = (
-                qd + 0.5 * dt * k2.1,
-                f(&(q + 0.5 * dt * k2.0), &(qd + 0.5 * dt * k2.1)),
-            );
-            let k4 = (qd + dt * k3.1, f(&(q + dt * k3.0), &(qd + dt * k3.1)));
-            q += dt / 6.0 * (k1.0 + 2.0 * k2.0 + 2.0 * k3.0 + k4.0);
-            qd += dt / 6.0 * (k1.1 + 2.0 * k2.1 + 2.0 * k3.1 + k4.1);
-        }
+        rk4(&mut q, &mut qd, H / 4.0, 4, f);
     }
     s
 }
@@ -61,10 +45,6 @@ fn multisine(t: f64) -> [f64; 2] {
         r[1] += 0.6 / kf * (kf * w * t + 1.1 * kf).cos();
     }
     r
-}
-
-fn read(text: &str) -> Log {
-    Log::from_csv("sim.csv", text.as_bytes(), &Columns::default()).unwrap()
 }
 
 #[test]

@@ -3,81 +3,19 @@
 //! latter by differences of the encoder counts, so the encoders' noise is fed back into the
 //! command), RK4 with the command held over each 1 ms step.
 
-use identify::{Columns, Form, Log, Options, Refinement, identify};
+use identify::{Form, Options, Refinement, identify};
 use nalgebra::Vector2;
-use robot_model::{PhysicalParams, Theta, forward_dynamics, voltage_parameters};
+use robot_model::voltage_parameters;
 
-const H: f64 = 1e-3;
+mod common;
+use common::{closed_loop_log, errors, multisine, read, rms, theta};
+
 const K_A: [f64; 2] = [1.3, 0.9];
-
-fn theta() -> Theta {
-    PhysicalParams::default().base_parameters()
-}
-
-/// Five harmonics of `base` Hz on each joint around q = (0.5, 1.3), amplitude `amp` rad.
-fn multisine(t: f64, base: f64, amp: f64) -> [f64; 2] {
-    let w = 2.0 * std::f64::consts::PI * base;
-    let mut r = [0.5, 1.3];
-    for k in 1..=5 {
-        let kf = k as f64;
-        r[0] += amp / kf * (kf * w * t + 0.3 * kf).sin();
-        r[1] += 1.2 * amp / kf * (kf * w * t + 1.1 * kf).cos();
-    }
-    r
-}
 
 /// The log's CSV. `counts`: encoder counts per turn (0: exact angles, and the PD law's
 /// velocity is then the true one).
 fn log_csv(seconds: f64, counts: u64, reference: impl Fn(f64) -> [f64; 2]) -> String {
-    let th = theta();
-    let per_rad = counts as f64 / (2.0 * std::f64::consts::PI);
-    let enc = |q: Vector2<f64>| {
-        if counts == 0 {
-            q
-        } else {
-            q.map(|v| (v * per_rad).round() / per_rad)
-        }
-    };
-    let (mut q, mut qd) = (Vector2::from(reference(0.0)), Vector2::zeros());
-    let mut prev = enc(q);
-    let mut s = String::from("t,q1,q2,u1,u2\n");
-    let steps = (seconds / H).round() as usize;
-    for k in 0..steps {
-        let t = k as f64 * H;
-        let e = enc(q);
-        // The velocity the law sees: the true one without encoders, else the encoders'
-        // difference over one step (a common, noisy, velocity estimate).
-        let v = if counts == 0 { qd } else { (e - prev) / H };
-        prev = e;
-        let r = Vector2::from(reference(t));
-        let u = (Vector2::new(40.0, 25.0).component_mul(&(r - e))
-            - Vector2::new(4.0, 2.0).component_mul(&v))
-        .map(|v| v.clamp(-20.0, 20.0));
-        s += &format!("{t},{},{},{},{}\n", e[0], e[1], u[0], u[1]);
-        let tau = Vector2::new(K_A[0] * u[0], K_A[1] * u[1]);
-        let dt = H / 4.0;
-        for _ in 0..4 {
-            let f =
-                |q: &Vector2<f64>, qd: &Vector2<f64>| forward_dynamics(&th, q, qd, &tau).unwrap();
-            let k1 = (qd, f(&q, &qd));
-            let k2 = (
-                qd + 0.5 * dt * k1.1,
-                f(&(q + 0.5 * dt * k1.0), &(qd + 0.5 * dt * k1.1)),
-            );
-            let k3 = (
-                qd + 0.5 * dt * k2.1,
-                f(&(q + 0.5 * dt * k2.0), &(qd + 0.5 * dt * k2.1)),
-            );
-            let k4 = (qd + dt * k3.1, f(&(q + dt * k3.0), &(qd + dt * k3.1)));
-            q += dt / 6.0 * (k1.0 + 2.0 * k2.0 + 2.0 * k3.0 + k4.0);
-            qd += dt / 6.0 * (k1.1 + 2.0 * k2.1 + 2.0 * k3.1 + k4.1);
-        }
-    }
-    s
-}
-
-fn read(text: &str) -> Log {
-    Log::from_csv("sim.csv", text.as_bytes(), &Columns::default()).unwrap()
+    closed_loop_log(seconds, counts, K_A, None, false, reference)
 }
 
 fn opts(refine: Refinement) -> Options {
@@ -86,18 +24,6 @@ fn opts(refine: Refinement) -> Options {
         refine,
         ..Options::default()
     }
-}
-
-/// Relative errors against the true θ.
-fn errors(got: &[f64], truth: &[f64]) -> Vec<f64> {
-    got.iter()
-        .zip(truth)
-        .map(|(g, t)| (g - t).abs() / t.abs())
-        .collect()
-}
-
-fn rms(v: &[f64]) -> f64 {
-    (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt()
 }
 
 /// Coarse encoders (2¹⁴ counts per turn) read by the feedback: least squares underestimates
