@@ -8,6 +8,9 @@
 //! τ_k = Y(q, q̇, q̇, q̈)_k θ, stacked over the samples (θ ∈ R⁸, [`THETA_PARAMETERS`]).
 //! Voltage form: V_i = Y_v,i θ_v, each row on its own parameters (θ_v ∈ R¹¹,
 //! [`VOLTAGE_PARAMETERS`]): θ/k_ai, which fixes θ and K_a only up to one common scale.
+//! With [`Friction::Coulomb`] (torque form only) θ ∈ R¹⁰ adds F_c1, F_c2 of the torque
+//! F_ci tanh(q̇_i/ε): robot_model's two-link-coulomb model ([`COULOMB_PARAMETERS`]), whose
+//! θ̂ it can be; a log that never moves a joint faster than ε does not determine them.
 //!
 //! **The signals.** q is low-passed with zero phase ([`filter::filtfilt`], a Butterworth
 //! of order 2 run both ways, default cutoff [`DEFAULT_CUTOFF_HZ`]), q̇ and q̈ are its
@@ -37,6 +40,7 @@
 //! # use identify::{Form, Options, Refinement};
 //! let o = Options::default();
 //! assert_eq!(o.form, Form::Torque);
+//! assert_eq!(o.friction, identify::Friction::Viscous);
 //! assert_eq!(o.cutoff_hz, identify::DEFAULT_CUTOFF_HZ);
 //! assert_eq!(o.refine, Refinement::InstrumentalVariables);
 //! ```
@@ -266,17 +270,14 @@ fn rows(log: &Log, opts: &Options) -> (Vec<[f64; 11]>, Vec<f64>, usize, refine::
         let qd = Vector2::new(d[0].0[k], d[1].0[k]);
         let qdd = Vector2::new(d[0].1[k], d[1].1[k]);
         let y = robot_model::regressor(&q, &qd, &qd, &qdd);
+        // Y_c: Y's columns and diag(tanh(q̇_i/ε)), as the two-link-coulomb arm has them.
+        let yc = (opts.friction == Friction::Coulomb).then(|| {
+            robot_model::coulomb_regressor_trig(&Trig::new(&q), &qd, &qd, &qdd, COULOMB_SIGN_WIDTH)
+        });
         for i in 0..2 {
             let mut row = [0.0; 11];
             match opts.form {
-                Form::Torque if opts.friction == Friction::Coulomb => {
-                    let yc = robot_model::coulomb_regressor_trig(
-                        &Trig::new(&q),
-                        &qd,
-                        &qd,
-                        &qdd,
-                        COULOMB_SIGN_WIDTH,
-                    );
+                Form::Torque if let Some(yc) = &yc => {
                     for j in 0..robot_model::N_THETA_COULOMB {
                         row[j] = yc[(i, j)];
                     }
