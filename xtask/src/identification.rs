@@ -49,6 +49,9 @@ struct StudyPath {
     family: bool,
 }
 
+/// Arms of the tuning family per seed (`--seeds 200`: the tuning study's 600 arms).
+const FAMILY_ARMS_PER_SEED: usize = 3;
+
 /// The paths of the study; each is identified from the same seeds by every method.
 const PATHS: [StudyPath; 3] = [
     StudyPath {
@@ -69,7 +72,7 @@ const PATHS: [StudyPath; 3] = [
     },
     StudyPath {
         name: "family",
-        what: "arms of the tuning family (`cargo xtask tuning`: masses and inertias × 0.05…20, \
+        what: "arms of the tuning family (`cargo xtask tuning`'s: masses and inertias × 0.05…20, \
                lengths 0.2–0.6 m, camera 15–120 Hz), seed k arm k, each with its `amca tune` \
                gains and its own `amca excite --duration 60` path",
         scenario: "scenarios/paper.toml",
@@ -394,12 +397,16 @@ pub fn run(out: &Path, seeds: usize) -> Result<Vec<PathBuf>, String> {
         } else {
             path_text(&base, path, &[])?
         };
+        // The family: as many arms as the tuning study's (3 per seed: most are infeasible
+        // or cannot be excited within the limits, and are counted).
+        let n = if path.family {
+            FAMILY_ARMS_PER_SEED * seeds
+        } else {
+            seeds
+        };
         let mut results = Vec::new();
         let mut skipped = Vec::new();
-        for (k, r) in all_seeds(&base, &excited, path, seeds)
-            .into_iter()
-            .enumerate()
-        {
+        for (k, r) in all_seeds(&base, &excited, path, n).into_iter().enumerate() {
             match r {
                 Ok(s) => results.push(s),
                 Err(e) if path.family => {
@@ -413,11 +420,12 @@ pub fn run(out: &Path, seeds: usize) -> Result<Vec<PathBuf>, String> {
     }
     let _ = writeln!(
         md,
-        "\n(Study wall time {:.0} s on {} threads: {} path{} × {seeds} seeds, each log identified by {} methods and calibrated.)",
+        "\n(Study wall time {:.0} s on {} threads: {} path{} × {seeds} seeds, the family's {} arms tried, each log identified by {} methods and calibrated.)",
         start.elapsed().as_secs_f64(),
         std::thread::available_parallelism().map_or(1, |n| n.get()),
         PATHS.len(),
         if PATHS.len() == 1 { "" } else { "s" },
+        FAMILY_ARMS_PER_SEED * seeds,
         METHODS.len()
     );
     let path = out.join("identification.md");
