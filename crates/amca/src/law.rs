@@ -229,13 +229,11 @@ impl Task {
     /// The reference at `t`; the first call starts the path at `y`.
     #[inline]
     pub fn reference(&mut self, t: f64, y: &Vector2<f64>) -> Result<Reference, Error> {
-        if self.path.is_none() {
-            self.path = Some(self.spec.start(y).map_err(|_| Error::Path { t })?);
-        }
-        match &self.path {
-            Some(p) => Ok(p.sample(t).into()),
-            None => Err(Error::Path { t }),
-        }
+        let path = match &mut self.path {
+            Some(p) => p,
+            slot @ None => slot.insert(self.spec.start(y).map_err(|_| Error::Path { t })?),
+        };
+        Ok(path.sample(t).into())
     }
 
     /// The path, once started.

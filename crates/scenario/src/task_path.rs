@@ -550,8 +550,7 @@ pub(crate) enum Motion {
 
 /// The joint motion (q, q̇, q̈) that puts the feature at the path sample `s` through
 /// `camera` and `geometry`: q by inverse kinematics on the elbow branch `elbow` (the sign
-/// of sin q2) with q1 nearest `q1_near`; ẏ = α R J q̇ (5) ⇒ q̇ = J⁻¹ R ẏ / α (R⁻¹ = R);
-/// q̈ = J⁻¹ (R ÿ / α − J̇ q̇). Points with |sin q2| < [`NEAR_SINGULAR_SIN_Q2`] are singular.
+/// of sin q2) with q1 nearest `q1_near`, then q̇, q̈ by [`tuning::joint_rates`] ((5)). Points with |sin q2| < [`NEAR_SINGULAR_SIN_Q2`] are singular.
 pub(crate) fn joint_motion(
     camera: &Camera,
     geometry: &Geometry,
@@ -564,12 +563,7 @@ pub(crate) fn joint_motion(
     if q[1].sin().abs() < NEAR_SINGULAR_SIN_Q2 {
         return Err(Motion::Singular(q[1]));
     }
-    let j_inv = geometry
-        .jacobian_inverse(&q)
+    let (qd, qdd) = tuning::joint_rates(camera, geometry, &q, &s.velocity, &s.acceleration)
         .map_err(|_| Motion::Singular(q[1]))?;
-    let alpha = camera.scaling.alpha_lambda;
-    let r = camera.scaling.r_phi;
-    let qd = j_inv * (r * s.velocity) / alpha;
-    let qdd = j_inv * (r * s.acceleration / alpha - geometry.jacobian_dot(&q, &qd) * qd);
     Ok((q, qd, qdd))
 }

@@ -226,8 +226,6 @@ pub fn inverse_kinematics(
 pub fn task_point(d: &Design, tau: f64, q1_near: f64) -> Result<TaskPoint, Error> {
     let cam = &d.camera;
     let geo = &d.geometry;
-    let alpha = cam.scaling.alpha_lambda;
-    let r = cam.scaling.r_phi;
     let dy = d.target - d.y0;
     // p(τ) = 10τ³ − 15τ⁴ + 6τ⁵ and its derivatives in t.
     let p = tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau));
@@ -243,13 +241,27 @@ pub fn task_point(d: &Design, tau: f64, q1_near: f64) -> Result<TaskPoint, Error
     } else {
         inverse_kinematics(geo, &cam.unproject(&y), d.q0[1].sin(), q1_near).map_err(unreachable)?
     };
-    let j_inv = geo
-        .jacobian_inverse(&q)
+    let (qd, qdd) = joint_rates(cam, geo, &q, &(dy * dp), &(dy * ddp))
         .map_err(|e| unreachable(e.to_string()))?;
-    // ẏ = α R J q̇ (5) ⇒ q̇ = J⁻¹ R ẏ / α (R⁻¹ = R); q̈ = J⁻¹ (R ÿ / α − J̇ q̇).
-    let qd = j_inv * (r * (dy * dp)) / alpha;
-    let qdd = j_inv * (r * (dy * ddp) / alpha - geo.jacobian_dot(&q, &qd) * qd);
     Ok(TaskPoint { tau, y, q, qd, qdd })
+}
+
+/// q̇ and q̈ of the arm at `q` whose image feature moves with ẏ = `yd`, ÿ = `ydd` (px/s,
+/// px/s²): ẏ = α R J q̇ (5) ⇒ q̇ = J⁻¹ R ẏ / α (R⁻¹ = R), and q̈ = J⁻¹ (R ÿ / α − J̇ q̇).
+/// An error where J is singular.
+pub fn joint_rates(
+    cam: &Camera,
+    geo: &Geometry,
+    q: &Vector2<f64>,
+    yd: &Vector2<f64>,
+    ydd: &Vector2<f64>,
+) -> Result<(Vector2<f64>, Vector2<f64>), robot_model::Error> {
+    let alpha = cam.scaling.alpha_lambda;
+    let r = cam.scaling.r_phi;
+    let j_inv = geo.jacobian_inverse(q)?;
+    let qd = j_inv * (r * yd) / alpha;
+    let qdd = j_inv * (r * ydd / alpha - geo.jacobian_dot(q, &qd) * qd);
+    Ok((qd, qdd))
 }
 
 /// Samples the task at [`TASK_SAMPLES`] evenly spaced path parameters.
