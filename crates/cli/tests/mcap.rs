@@ -4,8 +4,7 @@
 use base64::Engine as _;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
-use std::time::Duration;
+use std::process::Output;
 
 mod common;
 use common::{amca, scenario, stderr};
@@ -319,35 +318,21 @@ fn a_bad_mcap_path_is_refused_before_the_run_and_leaves_no_file() {
     );
 }
 
-/// The robot process, killed when dropped.
-struct Robot(Child);
-impl Drop for Robot {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
 #[test]
 fn drive_mcap_holds_the_robot_record_without_truth() {
     let addr = {
         let s = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
         s.local_addr().unwrap().to_string()
     };
-    let robot = Command::new(env!("CARGO_BIN_EXE_amca"))
-        .args(["virtual-robot", &scenario("paper.toml"), "--listen", &addr])
-        .args([
-            "--idle-timeout",
-            "3",
-            "--set",
-            "runtime.robot_timeout_periods=100",
-        ])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let _robot = Robot(robot);
-    std::thread::sleep(Duration::from_millis(200));
+    let _robot = common::virtual_robot(&[
+        &scenario("paper.toml"),
+        "--listen",
+        &addr,
+        "--idle-timeout",
+        "3",
+        "--set",
+        "runtime.robot_timeout_periods=100",
+    ]);
     let d = tmp("drive");
     let file = d.join("robot.mcap");
     let run = d.join("run");
