@@ -72,6 +72,7 @@ for t in $targets; do
     case $t in
         scenario) seeds+=("$repo/scenarios") ;;
         sweep) seeds+=("$repo/sweeps") ;;
+        urdf) seeds+=("$repo/examples/urdf") ;;
     esac
     scratch=$TARGET_DIR/corpus-run/$t
     rm -rf "$scratch"

@@ -253,6 +253,7 @@ fn the_crate_graph_of_docs_architecture_holds() {
         ("vision", &["records"][..]),
         ("identify", &["robot-model"][..]),
         ("mcap-log", &["sim", "records", "robot-model"][..]),
+        ("urdf-arm", &["robot-model", "scenario"][..]),
     ] {
         for d in deps_of(krate) {
             assert!(

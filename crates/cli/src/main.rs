@@ -30,6 +30,7 @@ mod shell;
 mod sweep;
 mod track;
 mod tune;
+mod urdf;
 mod view;
 
 use clap::{Parser, Subcommand};
@@ -90,8 +91,9 @@ enum Command {
         #[arg(long = "set", value_name = "PATH=VALUE")]
         set: Vec<String>,
     },
-    /// Print the default scenario (the spec's reference task) as commented TOML.
-    Scenario,
+    /// Print the default scenario (the spec's reference task) as commented TOML, or, with
+    /// --from-urdf, write a scenario for two joints of a URDF arm (docs/urdf.md).
+    Scenario(urdf::ScenarioArgs),
     /// Identify the arm's base parameters θ from logs (run.csv or any CSV of t, q, u):
     /// zero-phase filtered least squares with standard deviations, the condition number,
     /// residuals and a physical-consistency check (spec 8).
@@ -103,7 +105,8 @@ enum Command {
     /// Calibrate the camera (α_λ, φ, optical centre) from (q, y) at the frames of logs,
     /// with the scenario's link lengths and principal point (spec 8).
     Calibrate(identify::CalibrateArgs),
-    /// Print H, C, g, D, Ḣ, J, θ and Y(q, q̇, v, a) of the arm at one state.
+    /// Print H, C, g, D, Ḣ, J, θ and Y(q, q̇, v, a) of the arm at one state (θ ∈ R¹¹ of
+    /// spec 7 for an arm whose centres of mass lie off the link axes).
     Model(model::ModelArgs),
     /// Run a sweep (many runs of one scenario, values varied by TOML path) in parallel, or
     /// one shard of it; write runs.csv (one row per run), summary.md and manifest.json.
@@ -213,7 +216,7 @@ fn main() -> ExitCode {
             .and_then(|out| run(&scenario, &out, &set, allow_large_output, strict, &mcap)),
         Command::Tune(args) => tune::tune(&args),
         Command::Check { scenario, set } => check(&scenario, &set),
-        Command::Scenario => out(scenario::DEFAULT_SCENARIO_TOML),
+        Command::Scenario(args) => urdf::scenario(&args),
         Command::Identify(args) => identify::identify(&args),
         Command::Calibrate(args) => identify::calibrate(&args),
         Command::Excite(args) => excite::excite(&args),

@@ -56,18 +56,23 @@ fn rows<const R: usize, const C: usize>(m: &nalgebra::SMatrix<f64, R, C>) -> Vec
 }
 
 pub fn model(args: &ModelArgs) -> Result<(), Failure> {
-    let (theta, geometry) = match &args.scenario {
-        Some(path) => {
-            let sc = scenario::Scenario::load(path, &[]).map_err(Failure::input)?;
-            (*sc.theta(), sc.geometry())
-        }
-        None => {
-            let p = PhysicalParams::default();
-            (p.base_parameters(), p.geometry())
-        }
+    let m = match &args.scenario {
+        Some(path) => scenario::Scenario::load(path, &[])
+            .map_err(Failure::input)?
+            .model_at(args.q, args.qd, args.v, args.a),
+        None => robot_model::ModelAt::evaluate(
+            &PhysicalParams::default(),
+            args.q,
+            args.qd,
+            args.v,
+            args.a,
+        ),
     };
-    let m =
-        robot_model::ModelAt::evaluate_theta(&theta, &geometry, args.q, args.qd, args.v, args.a);
+    let n = m.n_theta;
+    let theta = m.theta().to_vec();
+    let y: Vec<Vec<f64>> = (0..2)
+        .map(|i| (0..n).map(|k| m.y(i, k)).collect())
+        .collect();
     let robot_model::ModelAt {
         q,
         qd,
@@ -79,9 +84,8 @@ pub fn model(args: &ModelArgs) -> Result<(), Failure> {
         d,
         h_dot: hd,
         j,
-        theta,
-        y,
         y_theta: yt,
+        ..
     } = m;
     // Finite inputs can overflow (q̇ = 1e308 squares to inf): name the first quantity
     // that is not finite instead of printing inf or NaN.
@@ -92,7 +96,7 @@ pub fn model(args: &ModelArgs) -> Result<(), Failure> {
         ("D", d.as_slice()),
         ("Ḣ", hd.as_slice()),
         ("J", j.as_slice()),
-        ("Y", y.as_slice()),
+        ("Y", m.y_general.as_slice()),
         ("Yθ", yt.as_slice()),
     ];
     if let Some((name, _)) = quantities
@@ -108,7 +112,7 @@ pub fn model(args: &ModelArgs) -> Result<(), Failure> {
         let value = json!({
             "q": [q[0], q[1]], "qd": [qd[0], qd[1]], "v": [v[0], v[1]], "a": [a[0], a[1]],
             "H": rows(&h), "C": rows(&c), "g": [g[0], g[1]], "D": rows(&d), "Hdot": rows(&hd),
-            "J": rows(&j), "theta": theta.as_slice(), "Y": rows(&y),
+            "J": rows(&j), "theta": theta, "Y": y,
             "Y_theta": [yt[0], yt[1]],
         });
         let text = serde_json::to_string_pretty(&value).map_err(Failure::input)?;
@@ -135,8 +139,8 @@ pub fn model(args: &ModelArgs) -> Result<(), Failure> {
     lines.push(m2("J", &j));
     lines.push(format!("g     [{:>12.6} {:>12.6}]", g[0], g[1]));
     lines.push(format!("θ     {:?}", theta.as_slice()));
-    for i in 0..2 {
-        let row: Vec<String> = (0..8).map(|k| format!("{:>10.5}", y[(i, k)])).collect();
+    for (i, yi) in y.iter().enumerate() {
+        let row: Vec<String> = yi.iter().map(|v| format!("{v:>10.5}")).collect();
         lines.push(format!("Y[{}]  {}", i + 1, row.join(" ")));
     }
     lines.push(format!(

@@ -412,17 +412,12 @@ fn model<'py>(
         .filter(|x| !x.is_none())
         .map(|x| pair(x, "a"))
         .transpose()?;
-    let (theta, geometry) = match scenario.filter(|s| !s.is_none()) {
-        Some(s) => {
-            let sc = load_scenario(py, Some(s), None)?.1;
-            (*sc.theta(), sc.geometry())
-        }
+    let m = match scenario.filter(|s| !s.is_none()) {
+        Some(s) => load_scenario(py, Some(s), None)?.1.model_at(q, qd, v, a),
         None => {
-            let p = robot_model::PhysicalParams::default();
-            (p.base_parameters(), p.geometry())
+            robot_model::ModelAt::evaluate(&robot_model::PhysicalParams::default(), q, qd, v, a)
         }
     };
-    let m = robot_model::ModelAt::evaluate_theta(&theta, &geometry, q, qd, v, a);
     let vec = |x: &[f64]| PyArray1::from_slice(py, x).into_any();
     let d = PyDict::new(py);
     d.set_item("q", vec(m.q.as_slice()))?;
@@ -435,8 +430,14 @@ fn model<'py>(
     d.set_item("D", matrix(py, &m.d)?)?;
     d.set_item("Hdot", matrix(py, &m.h_dot)?)?;
     d.set_item("J", matrix(py, &m.j)?)?;
-    d.set_item("theta", vec(m.theta.as_slice()))?;
-    d.set_item("Y", matrix(py, &m.y)?)?;
+    d.set_item("theta", vec(m.theta()))?;
+    let n = m.n_theta;
+    let y: Vec<f64> = (0..2)
+        .flat_map(|i| (0..n).map(move |k| (i, k)))
+        .map(|(i, k)| m.y(i, k))
+        .collect();
+    let y = Array2::from_shape_vec((2, n), y).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    d.set_item("Y", y.into_pyarray(py).into_any())?;
     d.set_item("Y_theta", vec(m.y_theta.as_slice()))?;
     Ok(d)
 }
@@ -707,6 +708,55 @@ fn excite<'py>(
     Ok((e.to_json(duration).to_string(), text))
 }
 
+/// `amca scenario --from-urdf` from Python: the scenario (TOML text) for the URDF's joints
+/// J1, J2 and its `--json` (as a string).
+#[pyfunction]
+#[pyo3(signature = (urdf, joints, tip=None, lock=None, gravity=None, base=None, out=None))]
+#[allow(clippy::too_many_arguments)]
+fn from_urdf<'py>(
+    py: Python<'py>,
+    urdf: PathBuf,
+    joints: (String, String),
+    tip: Option<String>,
+    lock: Option<Vec<(String, f64)>>,
+    gravity: Option<[f64; 3]>,
+    base: Option<&Bound<'py, PyAny>>,
+    out: Option<PathBuf>,
+) -> PyResult<(String, String)> {
+    let text = urdf_arm::read(&urdf).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let base = match base.filter(|b| !b.is_none()) {
+        Some(b) => load_scenario(py, Some(b), None)?.0,
+        None => scenario::ScenarioFile::default(),
+    };
+    let opts = urdf_arm::Options {
+        joints: [joints.0, joints.1],
+        tip,
+        locks: lock.unwrap_or_default(),
+        gravity,
+    };
+    let imported = urdf_arm::import_scenario(&text, &opts, &base, "Python amca.from_urdf")
+        .map_err(|e| PyValueError::new_err(format!("{}: {e}", urdf.display())))?;
+    scenario::Scenario::from_toml(&imported.text)
+        .map_err(|e| {
+            PyValueError::new_err(format!(
+                "{}: the imported arm makes no valid scenario: {e}",
+                urdf.display()
+            ))
+        })?
+        .dry_run()
+        .map_err(|e| {
+            PyValueError::new_err(format!(
+                "{}: the imported scenario's first control step fails: {e}",
+                urdf.display()
+            ))
+        })?;
+    if let Some(path) = &out {
+        records::write_atomic(path, imported.text.as_bytes())
+            .map_err(|e| PyValueError::new_err(format!("{}: {e}", path.display())))?;
+    }
+    Ok((imported.to_json().to_string(), imported.text))
+}
+
 /// For the performance comparison (docs/performance.md): the wall time, in seconds, of the
 /// Rust in-memory run of a loaded scenario (`scenario::run` into `sim::Series`, every step
 /// recorded, as the `sim` criterion bench), `repeats` times, GIL released.
@@ -752,6 +802,7 @@ fn _amca(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(identify_logs, m)?)?;
     m.add_function(wrap_pyfunction!(calibrate_logs, m)?)?;
     m.add_function(wrap_pyfunction!(excite, m)?)?;
+    m.add_function(wrap_pyfunction!(from_urdf, m)?)?;
     m.add_function(wrap_pyfunction!(_rust_run_seconds, m)?)?;
     Ok(())
 }

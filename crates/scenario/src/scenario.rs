@@ -549,6 +549,36 @@ impl Scenario {
         &self.setup.camera
     }
 
+    /// The true arm's model at one state (`amca model --scenario`, Python's `amca.model`):
+    /// spec 7's with eleven θ when its centres of mass lie off the link axes, spec 1.1's
+    /// otherwise.
+    pub fn model_at(
+        &self,
+        q: Vector2<f64>,
+        qd: Vector2<f64>,
+        v: Option<Vector2<f64>>,
+        a: Option<Vector2<f64>>,
+    ) -> robot_model::ModelAt {
+        match self.setup.plant.arm() {
+            sim::TrueArm::General(_) => robot_model::ModelAt::evaluate_general(
+                &self.setup.plant.general_theta(),
+                &self.setup.geometry,
+                q,
+                qd,
+                v,
+                a,
+            ),
+            sim::TrueArm::TwoLink(_) => robot_model::ModelAt::evaluate_theta(
+                self.theta(),
+                &self.setup.geometry,
+                q,
+                qd,
+                v,
+                a,
+            ),
+        }
+    }
+
     /// The controller's view of the arm: link lengths only.
     pub fn geometry(&self) -> robot_model::Geometry {
         self.setup.geometry

@@ -54,6 +54,7 @@ __all__ = [
     "calibrate",
     "check",
     "excite",
+    "from_urdf",
     "identify",
     "model",
     "tune",
@@ -228,7 +229,7 @@ def model(
     a: Optional[Sequence[float]] = None,
     scenario: ScenarioLike = None,
 ) -> Dict[str, np.ndarray]:
-    """The two-link arm's model at one state, as ``amca model --json`` prints it.
+    """The arm's model at one state, as ``amca model --json`` prints it.
 
     Parameters
     ----------
@@ -245,7 +246,8 @@ def model(
     dict
         numpy arrays under the keys of ``amca model --json``: ``q, qd, v, a`` (2,), ``H``
         inertia, ``C`` Coriolis, ``D`` friction, ``Hdot``, ``J`` arm Jacobian (2, 2), ``g``
-        gravity torque (2,), ``theta`` base parameters (8,), ``Y`` regressor (2, 8) and
+        gravity torque (2,), ``theta`` base parameters (8,; 11, of spec 7, for an arm whose
+        centres of mass lie off the link axes), ``Y`` regressor (2, 8 or 11) and
         ``Y_theta = Y @ theta = H a + C v + D v + g`` (2,).
 
     Raises
@@ -461,6 +463,51 @@ def excite(
         int(seed),
         None if out is None else os.fspath(out),
         overrides,
+    )
+    got = dict(json.loads(text))
+    got["scenario"] = scenario_text
+    return got
+
+
+def from_urdf(
+    urdf: Union[str, "os.PathLike[str]"],
+    joints: Sequence[str],
+    tip: Optional[str] = None,
+    lock: Optional[Mapping[str, float]] = None,
+    gravity: Optional[Sequence[float]] = None,
+    base: ScenarioLike = None,
+    out: Optional[Union[str, "os.PathLike[str]"]] = None,
+) -> Dict[str, Any]:
+    """A scenario for two joints of a URDF arm (``amca scenario --from-urdf``; docs/urdf.md).
+
+    ``joints`` are J1, J2 (J2 below J1); every other joint is locked at 0 or at its value
+    in ``lock`` (``{"wrist_flex": 0.3}``); ``tip`` is the link the camera sees (default: the
+    one deepest link below J2); ``gravity`` is in the URDF's root frame (default
+    ``(0, 0, -9.81)``); camera, amplifier, gains and task come from ``base`` (default the
+    reference scenario), the camera scaled to the arm's reach.
+
+    Returns the dict ``amca scenario --from-urdf --json`` prints — ``model``, ``params``,
+    ``q_sign``, ``q_offset`` (``q = q_sign * q_urdf + q_offset``), ``q_limits``, ``notes``,
+    … — and under ``"scenario"`` the scenario's TOML text (written to ``out`` when given;
+    pass it to :func:`tune`, :func:`check` or :func:`run`).
+
+    Raises
+    ------
+    ValueError
+        The URDF cannot be read, or its chain is no planar two-link arm (a prismatic joint,
+        axes not parallel, gravity along the axes, no mass, no such joint …): every
+        problem named.
+    """
+    if isinstance(joints, str) or len(joints) != 2:
+        raise ValueError("joints: expected two joint names (J1, J2)")
+    text, scenario_text = _amca.from_urdf(
+        os.fspath(urdf),
+        (str(joints[0]), str(joints[1])),
+        tip,
+        None if lock is None else [(str(k), float(v)) for k, v in dict(lock).items()],
+        None if gravity is None else [float(g) for g in gravity],
+        _scenario_arg(base),
+        None if out is None else os.fspath(out),
     )
     got = dict(json.loads(text))
     got["scenario"] = scenario_text

@@ -83,6 +83,15 @@ def excite(
     out: Optional[Union[str, os.PathLike[str]]] = None,
     overrides: Overrides = None,
 ) -> Dict[str, Any]: ...
+def from_urdf(
+    urdf: Union[str, os.PathLike[str]],
+    joints: Sequence[str],
+    tip: Optional[str] = None,
+    lock: Optional[Mapping[str, float]] = None,
+    gravity: Optional[Sequence[float]] = None,
+    base: ScenarioLike = None,
+    out: Optional[Union[str, os.PathLike[str]]] = None,
+) -> Dict[str, Any]: ...
 def identify(
     logs: Union[str, os.PathLike[str], Sequence[Union[str, os.PathLike[str]]]],
     scenario: ScenarioLike = None,

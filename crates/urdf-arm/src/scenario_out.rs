@@ -1,0 +1,175 @@
+//! The scenario an imported arm makes: the base scenario with `[robot]`, `controller.model`,
+//! the joint limits and the Coulomb friction from the URDF, and the camera moved so that the
+//! arm looks in the image as the base's arm does.
+
+use crate::{Options, UrdfArm, UrdfError, import};
+use scenario::{ArmModelKind, Mode, RobotSection, ScenarioFile};
+
+/// An imported arm and the scenario written for it.
+#[derive(Debug, Clone)]
+pub struct Imported {
+    /// The arm.
+    pub arm: UrdfArm,
+    /// The scenario.
+    pub file: ScenarioFile,
+    /// The scale of the camera's geometry: the arm's reach over the base arm's.
+    pub scale: f64,
+    /// What the import decided (the arm's notes and the scenario's).
+    pub notes: Vec<String>,
+    /// The scenario file's text, with a comment naming the source.
+    pub text: String,
+}
+
+/// Imports the arm of `urdf` (the text of the file `source`, named in the comment) into the
+/// scenario `base`. `command` is the command line to name in the comment.
+///
+/// The scenario keeps the base's camera, amplifier, gains and task, with two changes that
+/// keep the task's pixels meaningful: the camera's optical centre O_C and its distance
+/// λ + Z (so α_λ = αλ/(λ+Z)), and the target disc's radius, are scaled by
+/// s = (l1 + l2) / (l1 + l2 of the base's arm). The arm in the image is then the base's,
+/// scaled: q0, every pixel target and path of the task mean the same motion.
+pub fn import_scenario(
+    urdf: &str,
+    opts: &Options,
+    base: &ScenarioFile,
+    command: &str,
+) -> Result<Imported, UrdfError> {
+    let arm = import(urdf, opts)?;
+    let mut notes = arm.notes.clone();
+    let mut file = base.clone();
+    let base_reach = base.robot.params.l1 + base.robot.params.l2;
+    let reach = arm.params.l1 + arm.params.l2;
+    let scale = reach / base_reach;
+    let cam = &mut file.camera.params;
+    let distance = (cam.lambda + cam.z) * scale;
+    if distance - cam.lambda <= 0.0 {
+        return Err(UrdfError::Invalid(vec![format!(
+            "the arm's reach ({reach} m) is too small for the base scenario's camera (focal length λ = {} m): give a --base scenario with a camera for it",
+            cam.lambda
+        )]));
+    }
+    cam.z = distance - cam.lambda;
+    cam.optical_center = [cam.optical_center[0] * scale, cam.optical_center[1] * scale];
+    file.target.radius *= scale;
+    file.robot = RobotSection {
+        params: arm.params,
+        payload: base.robot.payload,
+        theta: None,
+    };
+    file.controller.model = if arm.model == "two-link-general" {
+        ArmModelKind::TwoLinkGeneral
+    } else {
+        ArmModelKind::TwoLink
+    };
+    if file.controller.model == ArmModelKind::TwoLinkGeneral
+        && file.controller.mode == Mode::Voltage
+    {
+        file.controller.mode = Mode::Torque;
+        notes.push("controller.mode: torque (two-link-general has no voltage form)".into());
+    }
+    if !file.task.theta_hat0.is_empty() {
+        file.task.theta_hat0.clear();
+        notes.push("task.theta_hat0: emptied (the base's was for another arm)".into());
+    }
+    for k in 0..2 {
+        if let Some([lo, hi]) = arm.q_limits[k] {
+            file.runtime.q_min[k] = lo;
+            file.runtime.q_max[k] = hi;
+            let q0 = file.task.q0[k];
+            if q0 < lo || q0 > hi {
+                notes.push(format!(
+                    "task.q0[{k}] = {q0} rad is outside joint {}'s limits [{lo:.4}, {hi:.4}] rad (model q): set task.q0",
+                    k + 1
+                ));
+            }
+        }
+    }
+    if let Some(v) = arm
+        .velocity_limits
+        .iter()
+        .flatten()
+        .copied()
+        .reduce(f64::min)
+    {
+        file.runtime.stop_joint_speed = v;
+    }
+    file.disturbance.coulomb = arm.coulomb;
+    if arm.coulomb.iter().any(|&f| f > 0.0) {
+        notes.push(format!(
+            "<dynamics friction> [{}, {}] N·m is the true plant's Coulomb friction (disturbance.coulomb), which the {} law does not model",
+            arm.coulomb[0], arm.coulomb[1], arm.model
+        ));
+    }
+    let k_a = file.amplifier.k_a;
+    let v_max = file.amplifier.v_max;
+    for (k, effort) in arm.effort_limits.iter().enumerate() {
+        if let Some(e) = *effort {
+            let most = k_a[k] * v_max;
+            if e < most {
+                notes.push(format!(
+                    "joint {}'s <limit effort=\"{e}\"> N·m is below what the base's amplifier can give (k_a V_max = {most} N·m): the amplifier is the base's",
+                    k + 1
+                ));
+            }
+        }
+    }
+    let text = format!(
+        "# Imported from URDF robot '{}' by `{command}` (docs/urdf.md):\n#   joints {} → {}, tip {} ({}); q = q_sign ⊙ q_urdf + q_offset, q_sign = [{}, {}], q_offset = [{}, {}] rad\n#   camera and target disc scaled by {:.6} from the base scenario (the arm's reach over the base's)\n{}\n{}",
+        arm.robot,
+        arm.joints[0],
+        arm.joints[1],
+        arm.tip,
+        arm.tip_point,
+        arm.q_sign[0],
+        arm.q_sign[1],
+        arm.q_offset[0],
+        arm.q_offset[1],
+        scale,
+        notes
+            .iter()
+            .map(|n| format!("#   note: {n}\n"))
+            .collect::<String>(),
+        scenario::resolved::to_commented_toml(&file)
+    );
+    Ok(Imported {
+        arm,
+        file,
+        scale,
+        notes,
+        text,
+    })
+}
+
+impl Imported {
+    /// What `amca scenario --from-urdf --json` prints: `robot`, `joints`, `tip`,
+    /// `tip_point`, `model`, `params` (the `[robot]` keys), `q_sign`, `q_offset`
+    /// (q = q_sign ⊙ q_urdf + q_offset), `q_limits`, `velocity_limits`, `effort_limits`,
+    /// `coulomb`, `bodies`, `axis_tilt`, `gravity_tilt`, `camera_scale`, `notes`.
+    pub fn to_json(&self) -> serde_json::Value {
+        let a = &self.arm;
+        let p = &a.params;
+        serde_json::json!({
+            "robot": a.robot,
+            "joints": a.joints,
+            "tip": a.tip,
+            "tip_point": a.tip_point,
+            "model": a.model,
+            "params": {
+                "l1": p.l1, "l2": p.l2, "lc1": p.lc1, "lc2": p.lc2, "b1": p.b1, "b2": p.b2,
+                "m1": p.m1, "m2": p.m2, "i1": p.i1, "i2": p.i2, "jm1": p.jm1, "jm2": p.jm2,
+                "d1": p.d1, "d2": p.d2, "g0": p.g0,
+            },
+            "q_sign": a.q_sign,
+            "q_offset": a.q_offset,
+            "q_limits": a.q_limits,
+            "velocity_limits": a.velocity_limits,
+            "effort_limits": a.effort_limits,
+            "coulomb": a.coulomb,
+            "bodies": a.bodies,
+            "axis_tilt": a.axis_tilt,
+            "gravity_tilt": a.gravity_tilt,
+            "camera_scale": self.scale,
+            "notes": self.notes,
+        })
+    }
+}
