@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# The Python suite: builds the `amca` package (crates/python, PyO3 + maturin) into a
-# project-local virtual environment (target/python-venv) and runs pytest on tests/python.
+# The Python suite: builds the `amca` package (crates/python, PyO3 + maturin) as a wheel
+# (`cargo xtask wheel`, into dist/), installs that wheel into a project-local virtual
+# environment (target/python-venv) and runs pytest on tests/python against it.
 #
 #   tests/python/run.sh [--install]
 #
@@ -16,7 +17,7 @@ INSTALL=0
 [[ "${1:-}" == "--install" ]] && INSTALL=1
 VENV=${AMCA_PYTHON_VENV:-target/python-venv}  # override for a second, fresh venv
 PY=${PYTHON:-python3}
-PACKAGES=(maturin pytest pytest-timeout numpy matplotlib pandas mcap)
+PACKAGES=(maturin ziglang pytest pytest-timeout numpy matplotlib pandas mcap)
 
 skip() {
     echo "SKIP $SUITE: missing $1; rerun with --install"
@@ -44,19 +45,26 @@ if [[ ! -x $VENV/bin/python ]]; then
     "$PY" -m venv "$VENV"
 fi
 VPY=$VENV/bin/python
-export PATH="$PWD/$VENV/bin:$PATH"  # maturin, for the build without isolation
-if ! "$VPY" -c 'import maturin, pytest, pytest_timeout, numpy, matplotlib, pandas, mcap' >/dev/null 2>&1; then
+export PATH="$PWD/$VENV/bin:$PATH"  # the venv's python3 first
+if ! "$VPY" -c 'import maturin, ziglang, pytest, pytest_timeout, numpy, matplotlib, pandas, mcap' >/dev/null 2>&1; then
     if ! timeout 900 "$VPY" -m pip install --disable-pip-version-check -q "${PACKAGES[@]}"; then
         echo "SKIP $SUITE: missing ${PACKAGES[*]} (pip could not install them: no network?); rerun with --install"
         exit 77
     fi
 fi
 
-# 3. Build: the CLI (the tests compare against it) and the package itself (maturin from
-#    the venv, no build isolation, so no further download).
+# 3. Build: the CLI (the tests compare against it) and the wheel (the venv's maturin, linked
+#    by its zig for manylinux2014: the one build of the Python crate), installed into the
+#    venv; test_wheel.py installs the same file into a fresh venv without Rust.
 cargo build --release -p amca-cli
-timeout 1800 "$VPY" -m pip install --disable-pip-version-check -q --no-build-isolation \
-    --no-deps --force-reinstall ./crates/python
+timeout 1800 cargo xtask wheel --python "$VPY"
+WHEELS=(dist/amca-*.whl)
+[[ ${#WHEELS[@]} == 1 && -f ${WHEELS[0]} ]] || {
+    echo "error: cargo xtask wheel left ${WHEELS[*]} in dist/, not one wheel" >&2
+    exit 1
+}
+"$VPY" -m pip install --disable-pip-version-check -q --no-deps --force-reinstall "${WHEELS[0]}"
+export AMCA_WHEEL="$PWD/${WHEELS[0]}"
 
 # 4. pytest; each test bounded by pytest-timeout.
 REPORT=target/python-tests.xml

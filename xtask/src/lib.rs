@@ -4,7 +4,7 @@
 //! maps robustness (docs/baselines.md, docs/robustness.md); `test` runs every test suite
 //! (Rust, Python, Slurm, browser). Figures are drawn by the `figures` crate, the same code
 //! as `amca plot`; `tuning` validates the discrete-time margins and the gain
-//! rules (docs/tuning.md).
+//! rules (docs/tuning.md); `wheel` builds the Python package's wheel with maturin.
 
 pub mod bench;
 pub mod identification;
@@ -14,6 +14,7 @@ pub mod suites;
 pub mod tuning;
 pub mod vision;
 pub mod vision_loop;
+pub mod wheel;
 
 /// A label of the reports' prose (`ρ_h`, `σ_r`) as a figure's: each `_` followed by one
 /// character and then a non-letter is that character set as a subscript (`ρ_{h}`).

@@ -38,6 +38,13 @@ tasks:
   man [--out DIR]
       Build amca and write its man pages (amca.1, amca-<command>.1) into DIR (default
       target/man): `amca man DIR`. Read one with man -l DIR/amca.1.
+  wheel [--python PATH]
+      Build the Python package (crates/python) as a manylinux abi3 wheel into dist/ with
+      maturin: `PY -m maturin build --release --out dist -m crates/python/Cargo.toml`,
+      PY = PATH or the venv of tests/python/run.sh (target/python-venv/bin/python). With
+      the ziglang package importable by PY, zig links it for manylinux2014 (glibc 2.17);
+      without, the tag is the one this machine's glibc gives. Older dist/amca-*.whl are
+      removed; prints the tag, size, build time and, last, the wheel's path.
   bench
       Run the criterion benches briefly (robot-model, amca, sim) and callgrind on one
       controller step (if valgrind is installed); print the table of docs/performance.md.
@@ -53,6 +60,7 @@ fn main() -> ExitCode {
         Some("identification") => identification_task(&args[1..]),
         Some("test") => test_task(&args[1..]),
         Some("man") => man_task(&args[1..]),
+        Some("wheel") => wheel_task(&args[1..]),
         Some("bench") => match xtask::bench::run(&reproduce::workspace_root()) {
             Ok(table) => {
                 println!("\n{table}");
@@ -170,6 +178,49 @@ fn man_task(args: &[String]) -> ExitCode {
         }
         Err(e) => {
             eprintln!("error: cannot run cargo: {e}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+/// `cargo xtask wheel`: xtask::wheel::build, then the tag, size and path (last).
+fn wheel_task(args: &[String]) -> ExitCode {
+    let root = reproduce::workspace_root();
+    let mut python = xtask::wheel::default_python(&root);
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        match (a.as_str(), it.next()) {
+            ("--python", Some(py)) => python = PathBuf::from(py),
+            ("--help" | "-h", _) => {
+                print!("{TASKS}");
+                return ExitCode::SUCCESS;
+            }
+            _ => {
+                eprintln!("error: unknown option `{a}` (wheel takes --python PATH)\n\n{TASKS}");
+                return ExitCode::from(2);
+            }
+        }
+    }
+    // Relative to where cargo xtask was started (maturin runs in the workspace root).
+    let python = std::path::absolute(&python).unwrap_or(python);
+    match xtask::wheel::build(&root, &python) {
+        Ok(w) => {
+            println!(
+                "built a {} wheel ({}): {:.1} MB in {:.0} s",
+                w.tags,
+                if w.zig {
+                    "linked by zig"
+                } else {
+                    "tag from this machine's glibc"
+                },
+                w.bytes as f64 / 1e6,
+                w.seconds
+            );
+            println!("{}", w.path.display());
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
             ExitCode::from(1)
         }
     }
