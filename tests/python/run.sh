@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The Python suite: builds the `amca` package (crates/python, PyO3 + maturin) as a wheel
 # (`cargo xtask wheel`, into dist/), installs that wheel into a project-local virtual
-# environment (target/python-venv) and runs pytest on tests/python against it.
+# environment (target/python-venv) and runs pytest on tests/python against it (the
+# notebooks in examples/notebooks included, executed with nbclient).
 #
 #   tests/python/run.sh [--install]
 #
@@ -17,7 +18,7 @@ INSTALL=0
 [[ "${1:-}" == "--install" ]] && INSTALL=1
 VENV=${AMCA_PYTHON_VENV:-target/python-venv}  # override for a second, fresh venv
 PY=${PYTHON:-python3}
-PACKAGES=(maturin ziglang pytest pytest-timeout numpy matplotlib pandas mcap)
+PACKAGES=(maturin ziglang pytest pytest-timeout numpy matplotlib pandas mcap nbclient nbformat ipykernel)
 
 skip() {
     echo "SKIP $SUITE: missing $1; rerun with --install"
@@ -46,7 +47,7 @@ if [[ ! -x $VENV/bin/python ]]; then
 fi
 VPY=$VENV/bin/python
 export PATH="$PWD/$VENV/bin:$PATH"  # the venv's python3 first
-if ! "$VPY" -c 'import maturin, ziglang, pytest, pytest_timeout, numpy, matplotlib, pandas, mcap' >/dev/null 2>&1; then
+if ! "$VPY" -c 'import maturin, ziglang, pytest, pytest_timeout, numpy, matplotlib, pandas, mcap, nbclient, nbformat, ipykernel' >/dev/null 2>&1; then
     if ! timeout 900 "$VPY" -m pip install --disable-pip-version-check -q "${PACKAGES[@]}"; then
         echo "SKIP $SUITE: missing ${PACKAGES[*]} (pip could not install them: no network?); rerun with --install"
         exit 77
