@@ -18,7 +18,7 @@ INSTALL=0
 [[ "${1:-}" == "--install" ]] && INSTALL=1
 VENV=${AMCA_PYTHON_VENV:-target/python-venv}  # override for a second, fresh venv
 PY=${PYTHON:-python3}
-PACKAGES=(maturin ziglang pytest pytest-timeout numpy matplotlib pandas mcap nbclient nbformat ipykernel)
+PACKAGES=(maturin ziglang pytest pytest-timeout numpy matplotlib pandas mcap nbclient nbformat ipykernel pin example-robot-data)
 
 skip() {
     echo "SKIP $SUITE: missing $1; rerun with --install"
@@ -47,7 +47,7 @@ if [[ ! -x $VENV/bin/python ]]; then
 fi
 VPY=$VENV/bin/python
 export PATH="$PWD/$VENV/bin:$PATH"  # the venv's python3 first
-if ! "$VPY" -c 'import maturin, ziglang, pytest, pytest_timeout, numpy, matplotlib, pandas, mcap, nbclient, nbformat, ipykernel' >/dev/null 2>&1; then
+if ! "$VPY" -c 'import maturin, ziglang, pytest, pytest_timeout, numpy, matplotlib, pandas, mcap, nbclient, nbformat, ipykernel, pinocchio, importlib.metadata as m; m.distribution("example-robot-data")' >/dev/null 2>&1; then
     if ! timeout 900 "$VPY" -m pip install --disable-pip-version-check -q "${PACKAGES[@]}"; then
         echo "SKIP $SUITE: missing ${PACKAGES[*]} (pip could not install them: no network?); rerun with --install"
         exit 77
