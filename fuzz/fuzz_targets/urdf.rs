@@ -1,7 +1,8 @@
 //! The URDF import on arbitrary text (`amca scenario --from-urdf`): it returns, never
-//! panics, aborts (deep nesting, cycles of joints) or hangs; a URDF that imports makes a
-//! scenario that builds. The joints are the example arm's (examples/urdf, the seeds), and
-//! the first two joints the text names when it has them.
+//! panics, aborts (deep nesting, cycles of joints) or hangs; the scenario of an arm that
+//! imports is built and its first step run as the CLI does (an error is an answer, a panic
+//! is not). The joints are the example arm's (examples/urdf, the seeds), and the first two
+//! joints the text names when it has them.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;

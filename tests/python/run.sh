@@ -18,7 +18,7 @@ INSTALL=0
 [[ "${1:-}" == "--install" ]] && INSTALL=1
 VENV=${AMCA_PYTHON_VENV:-target/python-venv}  # override for a second, fresh venv
 PY=${PYTHON:-python3}
-PACKAGES=(maturin ziglang pytest pytest-timeout numpy matplotlib pandas mcap nbclient nbformat ipykernel pin example-robot-data)
+PACKAGES=(maturin ziglang pytest pytest-timeout numpy matplotlib pandas mcap nbclient nbformat ipykernel 'pin>=3,<5' 'example-robot-data>=4.3,<7')
 
 skip() {
     echo "SKIP $SUITE: missing $1; rerun with --install"

@@ -7,7 +7,8 @@ the Panda with the rest locked.
 Pinocchio's H (crba), C (computeCoriolisMatrix), g (computeGeneralizedGravity) and joint
 damping of the reduced model, at random q, equal ours through the mapping
 q = q_sign * q_urdf + q_offset (H_urdf = S H S, C_urdf = S C S, g_urdf = S g, S =
-diag(q_sign)) to 1e-9 relative."""
+diag(q_sign)) to 1e-9 relative, and the tip's position in the plane (Pinocchio's frame
+placement) is f_R(q) = l1 (cos q1, sin q1) + l2 (cos(q1+q2), sin(q1+q2)) to 1e-12 m."""
 
 import importlib.metadata
 import json
@@ -19,6 +20,10 @@ import pinocchio as pin
 import pytest
 
 import amca
+
+# Joints that mimic a locked one sit at multiplier × its value + offset in the import;
+# Pinocchio, loading without mimic, is given that value by hand.
+MIMICS = {"panda_finger_joint2": ("panda_finger_joint1", 1.0, 0.0)}
 
 ARMS = [
     # (file, J1, J2, tip, locks)
@@ -55,13 +60,34 @@ def pinocchio_reduced(urdf: pathlib.Path, joints, locks):
     """The URDF in Pinocchio with every joint but `joints` locked at `locks` (else 0)."""
     full = pin.buildModelFromUrdf(str(urdf))
     q_ref = pin.neutral(full)
-    for name, value in locks.items():
+    values = dict(locks)
+    for name, (driver, mult, off) in MIMICS.items():
+        if full.existJointName(name):
+            values[name] = mult * locks.get(driver, 0.0) + off
+    for name, value in values.items():
         j = full.joints[full.getJointId(name)]
         q_ref[j.idx_q] = value
     locked = [full.getJointId(n) for n in full.names[1:] if n not in joints]
     reduced = pin.buildReducedModel(full, locked, q_ref)
     idx = [reduced.joints[reduced.getJointId(n)].idx_v for n in joints]
     return reduced, idx
+
+
+def in_plane(model, data, joints, tip, gravity=(0.0, 0.0, -9.81)):
+    """The tip's position from J1's axis in the model's frame (x horizontal, y against
+    gravity, z along J1's axis), from Pinocchio's placements (forwardKinematics done)."""
+    j1 = model.getJointId(joints[0])
+    placement = data.oMi[j1]
+    axis = placement.rotation @ np.asarray(data.joints[j1].S).reshape(6)[3:6]
+    n = axis / np.linalg.norm(axis)
+    g = np.asarray(gravity)
+    up = -(g - n * (g @ n))
+    y = up / np.linalg.norm(up)
+    x = np.cross(y, n)
+    frame = model.getFrameId(tip)
+    pin.updateFramePlacements(model, data)
+    r = data.oMf[frame].translation - placement.translation
+    return np.array([r @ x, r @ y])
 
 
 @pytest.mark.parametrize("file,j1,j2,tip,locks", ARMS)
@@ -87,7 +113,18 @@ def test_h_c_g_equal_pinocchio(file, j1, j2, tip, locks):
         C = pin.computeCoriolisMatrix(model, data, q_pin, v_pin)
         g = pin.computeGeneralizedGravity(model, data, q_pin)
         H, C, g = H[np.ix_(idx, idx)], C[np.ix_(idx, idx)], g[idx]
-        ours = amca.model(sign * q_urdf + offset, sign * qd_urdf, scenario=got["scenario"])
+        q = sign * q_urdf + offset
+        ours = amca.model(q, sign * qd_urdf, scenario=got["scenario"])
+        # The kinematics too: where Pinocchio puts the tip (in the plane, from J1's axis) is
+        # f_R(q) = l1 (cos q1, sin q1) + l2 (cos(q1+q2), sin(q1+q2)).
+        if tip is not None:
+            pin.forwardKinematics(model, data, q_pin)
+            p = got["params"]
+            f_r = p["l1"] * np.array([np.cos(q[0]), np.sin(q[0])]) + p["l2"] * np.array(
+                [np.cos(q.sum()), np.sin(q.sum())]
+            )
+            tip_err = np.abs(in_plane(model, data, (j1, j2), tip) - f_r).max()
+            assert tip_err < 1e-12, f"{file} tip: {tip_err:.3e} m at q_urdf = {q_urdf}"
         for name, mine, theirs in [
             ("H", S @ ours["H"] @ S, H),
             ("C", S @ ours["C"] @ S, C),

@@ -47,10 +47,9 @@ pub struct ScenarioArgs {
     json: bool,
 }
 
-/// Parses `--lock J=V` values, every bad one named.
-fn locks(raw: &[String]) -> Result<Vec<(String, f64)>, Failure> {
+/// Parses `--lock J=V` values, every bad one named in `bad`.
+fn locks(raw: &[String], bad: &mut Vec<String>) -> Vec<(String, f64)> {
     let mut out = Vec::new();
-    let mut bad = Vec::new();
     for r in raw {
         match r.split_once('=') {
             Some((j, v)) if !j.is_empty() => match v.trim().parse::<f64>() {
@@ -60,31 +59,30 @@ fn locks(raw: &[String]) -> Result<Vec<(String, f64)>, Failure> {
             _ => bad.push(format!("--lock {r}: expected JOINT=VALUE")),
         }
     }
-    if bad.is_empty() {
-        Ok(out)
-    } else {
-        Err(Failure::input(bad.join("\n")))
-    }
+    out
 }
 
 pub fn scenario(args: &ScenarioArgs) -> Result<(), Failure> {
     let Some(urdf_path) = &args.from_urdf else {
         return crate::out(scenario::DEFAULT_SCENARIO_TOML);
     };
-    let [j1, j2] = args.joints.as_slice() else {
-        return Err(Failure::input(
-            "--from-urdf needs --joints J1,J2 (two joint names)",
-        ));
-    };
-    if args.gravity.as_ref().is_some_and(|g| g.len() != 3) {
-        return Err(Failure::input(
-            "--gravity: expected X,Y,Z (three numbers, m/s²)",
-        ));
+    // Every bad option at once.
+    let mut bad = Vec::new();
+    if args.joints.len() != 2 {
+        bad.push("--from-urdf needs --joints J1,J2 (two joint names)".to_string());
     }
+    if args.gravity.as_ref().is_some_and(|g| g.len() != 3) {
+        bad.push("--gravity: expected X,Y,Z (three numbers, m/s²)".to_string());
+    }
+    let locks = locks(&args.lock, &mut bad);
+    if !bad.is_empty() {
+        return Err(Failure::input(bad.join("\n")));
+    }
+    let (j1, j2) = (&args.joints[0], &args.joints[1]);
     let opts = urdf_arm::Options {
         joints: [j1.clone(), j2.clone()],
         tip: args.tip.clone(),
-        locks: locks(&args.lock)?,
+        locks,
         gravity: args.gravity.as_ref().map(|g| [g[0], g[1], g[2]]),
     };
     let base = match &args.base {

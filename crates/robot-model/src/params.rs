@@ -19,9 +19,11 @@ pub struct PhysicalParams {
     pub l1: f64,
     /// Length of link 2 (elbow to the target centroid), m.
     pub l2: f64,
-    /// Distance from joint 1 to the centre of mass of link 1, m.
+    /// Position of the centre of mass of link 1 along the link's axis from joint 1, m
+    /// (negative: behind the joint, as on a counterweighted link).
     pub lc1: f64,
-    /// Distance from joint 2 to the centre of mass of link 2, m.
+    /// Position of the centre of mass of link 2 along the link's axis from joint 2, m
+    /// (negative: behind the joint).
     pub lc2: f64,
     /// Across-link offset of the centre of mass of link 1 from the link's axis (the line
     /// from joint 1 to joint 2), m: positive to the left of the axis, i.e. at +90° from it
@@ -186,8 +188,9 @@ impl PhysicalParams {
     /// a caller can collect all problems at once. Returns the number of problems.
     ///
     /// Lengths must be positive, masses, inertias, friction and gravity non-negative (the
-    /// across-link offsets b1, b2 may have either sign), all values finite, and the inertia
-    /// matrix positive definite for every q.
+    /// centres of mass may lie anywhere: lc1, lc2 of either sign — behind the joint, as a
+    /// counterweighted link has it — and so the across-link offsets b1, b2), all values
+    /// finite, and the inertia matrix positive definite for every q.
     pub fn check(&self, mut report: impl FnMut(&'static str, f64, &'static str)) -> usize {
         let mut n = 0;
         let mut bad = |name, value, reason| {
@@ -199,8 +202,8 @@ impl PhysicalParams {
         let fields: [(&'static str, f64, i8); 15] = [
             ("l1", p.l1, 1),
             ("l2", p.l2, 1),
-            ("lc1", p.lc1, 0),
-            ("lc2", p.lc2, 0),
+            ("lc1", p.lc1, -1),
+            ("lc2", p.lc2, -1),
             ("b1", p.b1, -1),
             ("b2", p.b2, -1),
             ("m1", p.m1, 0),

@@ -1,8 +1,9 @@
 //! A two-joint planar arm from a URDF (`amca scenario --from-urdf`, docs/urdf.md).
 //!
 //! [`import`] reads the chain root → … → J1 → … → J2 → … → tip of a URDF, locks every
-//! joint but J1 and J2 (at 0, or at the value given), and turns what moves into the planar
-//! arm of spec 1.1 / 7:
+//! joint but J1 and J2 (at 0, at the value given, or — a mimic of a locked joint — at
+//! multiplier × its value + offset; a mimic of J1 or J2 is refused), and turns what moves
+//! into the planar arm of spec 1.1 / 7:
 //!
 //! - both joints must be revolute (or continuous) with axes parallel within
 //!   [`AXIS_TOLERANCE`] (anti-parallel flips q2's sign), and gravity (default −z of the
@@ -14,8 +15,8 @@
 //! - the model's frame has its origin on J1's axis, z along J1's axis, y against gravity;
 //!   link 1 runs from J1's axis to J2's, link 2 from J2's axis to the tip (the tip link's
 //!   origin, or its centre of mass when that origin lies on J2's axis, as in pendulum URDFs);
-//!   each centre of mass is split into its along-link (`lc_i`) and across-link (`b_i`)
-//!   offsets;
+//!   each centre of mass is split into its along-link (`lc_i`, negative behind the joint)
+//!   and across-link (`b_i`) offsets;
 //! - the joint angles map as `q = q_sign ⊙ q_urdf + q_offset`.
 //!
 //! `<dynamics damping>` becomes viscous friction d_i, `<dynamics friction>` the true
@@ -50,10 +51,11 @@ use robot_model::PhysicalParams;
 use std::collections::HashMap;
 
 mod scenario_out;
+mod xml;
 pub use scenario_out::{Imported, import_scenario};
 
 /// Largest angle between the two joint axes, and between gravity and the plane of motion,
-/// rad. Real URDFs write rotations with rounded digits (rpy = 1.5708 is π/2 − 3.7e-6), so
+/// rad. Real URDFs write rotations with rounded digits (rpy = 1.5708 is π/2 + 3.7e-6), so
 /// the axes they mean to be parallel are off by ~1e-6; the planar model then misses terms of
 /// that relative size.
 pub const AXIS_TOLERANCE: f64 = 1e-4;
@@ -172,8 +174,9 @@ pub struct UrdfArm {
     pub q_sign: [f64; 2],
     /// q = q_sign ⊙ q_urdf + q_offset, rad.
     pub q_offset: [f64; 2],
-    /// Joint limits in the model's q, rad (None: none, or a zero range).
-    pub q_limits: [Option<[f64; 2]>; 2],
+    /// Joint limits [lower, upper] in the model's q, rad (None: none, infinite, or a zero
+    /// range).
+    pub q_limits: [[Option<f64>; 2]; 2],
     /// `<limit velocity>`, rad/s (None: none or 0).
     pub velocity_limits: [Option<f64>; 2],
     /// `<limit effort>`, N·m (None: none or 0).
@@ -255,72 +258,47 @@ fn motion(j: &urdf_rs::Joint, axis: &Vector3<f64>, value: f64) -> Isometry3<f64>
     }
 }
 
-/// How deep `text`'s XML elements nest, scanning no further than `limit` + 1 (comments,
-/// CDATA, declarations and quoted attribute values skipped), so that the recursive parser
-/// is never handed more.
-fn xml_depth(text: &str, limit: usize) -> usize {
-    let b = text.as_bytes();
-    let find = |from: usize, pat: &[u8]| {
-        b[from.min(b.len())..]
-            .windows(pat.len())
-            .position(|w| w == pat)
-            .map_or(b.len(), |p| from + p + pat.len())
-    };
-    let (mut i, mut depth, mut deepest) = (0, 0usize, 0usize);
-    while i < b.len() {
-        if b[i] != b'<' {
-            i += 1;
-            continue;
-        }
-        let rest = &b[i..];
-        if rest.starts_with(b"<!--") {
-            i = find(i + 4, b"-->");
-        } else if rest.starts_with(b"<![CDATA[") {
-            i = find(i + 9, b"]]>");
-        } else if rest.starts_with(b"<?") {
-            i = find(i + 2, b"?>");
-        } else if rest.starts_with(b"<!") {
-            i = find(i + 2, b">");
-        } else if rest.starts_with(b"</") {
-            depth = depth.saturating_sub(1);
-            i = find(i + 2, b">");
-        } else {
-            // A start tag: its end is the first '>' outside quotes.
-            let mut j = i + 1;
-            let mut quote = None;
-            while j < b.len() {
-                match (quote, b[j]) {
-                    (None, b'"' | b'\'') => quote = Some(b[j]),
-                    (Some(q), c) if c == q => quote = None,
-                    (None, b'>') => break,
-                    _ => {}
-                }
-                j += 1;
-            }
-            if j < b.len() && b[j - 1] != b'/' {
-                depth += 1;
-                deepest = deepest.max(depth);
-                if deepest > limit {
-                    return deepest;
-                }
-            }
-            i = j + 1;
-        }
-    }
-    deepest
-}
-
 /// Imports the arm J1–J2–tip of the URDF `text` (see the crate docs). Every problem found is
 /// reported at once.
 pub fn import(text: &str, opts: &Options) -> Result<UrdfArm, UrdfError> {
-    if xml_depth(text, MAX_XML_DEPTH) > MAX_XML_DEPTH {
+    if xml::depth(text, MAX_XML_DEPTH) > MAX_XML_DEPTH {
         return Err(UrdfError::Parse(format!(
-            "its elements nest deeper than {MAX_XML_DEPTH}: not a URDF this tool reads"
+            "its elements nest deeper than {MAX_XML_DEPTH}"
         )));
     }
-    let robot = urdf_rs::read_from_string(text).map_err(|e| UrdfError::Parse(e.to_string()))?;
+    // Visuals, collisions and materials (meshes, textures) are not read: dropped before
+    // parsing, so that what urdf-rs is stricter about than urdfdom does not refuse an arm.
+    let text = xml::strip(text, &["visual", "collision", "material"]);
+    let robot = urdf_rs::read_from_string(&text).map_err(|e| UrdfError::Parse(e.to_string()))?;
     let mut problems = Vec::new();
     let mut notes = Vec::new();
+
+    // Names are unique (urdfdom refuses a repeated one; a map would keep the last).
+    for (what, names) in [
+        (
+            "link",
+            robot
+                .links
+                .iter()
+                .map(|l| l.name.as_str())
+                .collect::<Vec<_>>(),
+        ),
+        (
+            "joint",
+            robot.joints.iter().map(|j| j.name.as_str()).collect(),
+        ),
+    ] {
+        let mut seen = std::collections::HashSet::new();
+        let mut repeated: Vec<&str> = names.into_iter().filter(|n| !seen.insert(*n)).collect();
+        repeated.sort_unstable();
+        repeated.dedup();
+        for n in repeated.iter().take(8) {
+            problems.push(format!("the URDF has more than one {what} named '{n}'"));
+        }
+    }
+    if !problems.is_empty() {
+        return Err(UrdfError::Invalid(problems));
+    }
 
     // The tree: each link's parent joint, one root.
     let link_index: HashMap<&str, usize> = robot
@@ -338,14 +316,19 @@ pub fn import(text: &str, opts: &Options) -> Result<UrdfArm, UrdfError> {
     let mut parent_joint: Vec<Option<usize>> = vec![None; robot.links.len()];
     let mut children: Vec<Vec<usize>> = vec![Vec::new(); robot.links.len()];
     for (ji, j) in robot.joints.iter().enumerate() {
-        let (Some(&p), Some(&c)) = (
+        let (p, c) = (
             link_index.get(j.parent.link.as_str()),
             link_index.get(j.child.link.as_str()),
-        ) else {
-            problems.push(format!(
-                "joint '{}': its parent '{}' or child '{}' is not a link of the URDF",
-                j.name, j.parent.link, j.child.link
-            ));
+        );
+        for (role, name, found) in [("parent", &j.parent.link, p), ("child", &j.child.link, c)] {
+            if found.is_none() {
+                problems.push(format!(
+                    "joint '{}': its {role} '{name}' is not a link of the URDF",
+                    j.name
+                ));
+            }
+        }
+        let (Some(&p), Some(&c)) = (p, c) else {
             continue;
         };
         if let Some(other) = parent_joint[c] {
@@ -382,17 +365,23 @@ pub fn import(text: &str, opts: &Options) -> Result<UrdfArm, UrdfError> {
     let mut jid = [0usize; 2];
     for (k, name) in opts.joints.iter().enumerate() {
         match joint_index.get(name.as_str()) {
-            None => problems.push(format!(
-                "--joints: the URDF has no joint '{name}' (its joints: {})",
-                robot
+            None => {
+                let movable: Vec<&str> = robot
                     .joints
                     .iter()
-                    .filter(|j| j.joint_type != urdf_rs::JointType::Fixed)
+                    .filter(|j| is_revolute(&j.joint_type))
                     .take(24)
                     .map(|j| j.name.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            )),
+                    .collect();
+                problems.push(if movable.is_empty() {
+                    format!("--joints: the URDF has no joint '{name}' (nor any revolute joint)")
+                } else {
+                    format!(
+                        "--joints: the URDF has no joint '{name}' (its revolute joints: {})",
+                        movable.join(", ")
+                    )
+                })
+            }
             Some(&i) => {
                 jid[k] = i;
                 let j = &robot.joints[i];
@@ -400,6 +389,15 @@ pub fn import(text: &str, opts: &Options) -> Result<UrdfArm, UrdfError> {
                     problems.push(format!(
                         "joint '{name}' is {}: the two-link arm's joints must be revolute (or continuous)",
                         type_name(&j.joint_type)
+                    ));
+                }
+                let (d, f) = j
+                    .dynamics
+                    .as_ref()
+                    .map_or((0.0, 0.0), |d| (d.damping, d.friction));
+                if !(d.is_finite() && d >= 0.0 && f.is_finite() && f >= 0.0) {
+                    problems.push(format!(
+                        "joint '{name}': <dynamics damping=\"{d}\" friction=\"{f}\"> must be finite and ≥ 0"
                     ));
                 }
             }
@@ -413,12 +411,20 @@ pub fn import(text: &str, opts: &Options) -> Result<UrdfArm, UrdfError> {
     }
     // Locks.
     let mut lock_value: HashMap<usize, f64> = HashMap::new();
+    let mut seen_locks = std::collections::HashSet::new();
     for (name, v) in &opts.locks {
         match joint_index.get(name.as_str()) {
             None => problems.push(format!("--lock {name}: the URDF has no joint '{name}'")),
             Some(&i) => {
                 let j = &robot.joints[i];
-                if opts.joints.contains(name) {
+                if !seen_locks.insert(i) {
+                    problems.push(format!("--lock {name} is given twice"));
+                } else if let Some(m) = &j.mimic {
+                    problems.push(format!(
+                        "--lock {name}: joint '{name}' mimics '{}': lock that one instead",
+                        m.joint
+                    ));
+                } else if opts.joints.contains(name) {
                     problems.push(format!(
                         "--lock {name}: '{name}' is one of --joints, which move"
                     ));
@@ -447,6 +453,33 @@ pub fn import(text: &str, opts: &Options) -> Result<UrdfArm, UrdfError> {
                     }
                     lock_value.insert(i, *v);
                 }
+            }
+        }
+    }
+    // Mimic joints: one that follows J1 or J2 moves with it, which no two-link arm models;
+    // one that follows a locked joint sits at multiplier × its value + offset.
+    let mut mimic_value: HashMap<usize, f64> = HashMap::new();
+    for (i, j) in robot.joints.iter().enumerate() {
+        let Some(m) = &j.mimic else { continue };
+        match joint_index.get(m.joint.as_str()) {
+            None => problems.push(format!(
+                "joint '{}' mimics '{}', which is not a joint of the URDF",
+                j.name, m.joint
+            )),
+            Some(&d) if opts.joints.contains(&m.joint) => problems.push(format!(
+                "joint '{}' mimics '{}', so it moves with it: the two-link arm cannot follow a second joint that moves (remove the <mimic> to lock it)",
+                j.name, robot.joints[d].name
+            )),
+            Some(&d) => {
+                let v = m.multiplier.unwrap_or(1.0) * lock_value.get(&d).copied().unwrap_or(0.0)
+                    + m.offset.unwrap_or(0.0);
+                if v != 0.0 {
+                    notes.push(format!(
+                        "joint '{}' mimics '{}': locked at {v}",
+                        j.name, m.joint
+                    ));
+                }
+                mimic_value.insert(i, v);
             }
         }
     }
@@ -486,7 +519,6 @@ pub fn import(text: &str, opts: &Options) -> Result<UrdfArm, UrdfError> {
     let mut joint_frame: Vec<Isometry3<f64>> = vec![Isometry3::identity(); robot.joints.len()];
     link_pose[root] = Some(Isometry3::identity());
     let mut stack = vec![root];
-    let mut mimics = Vec::new();
     while let Some(l) = stack.pop() {
         let Some(t) = link_pose[l] else { continue };
         for &ji in &children[l] {
@@ -497,10 +529,11 @@ pub fn import(text: &str, opts: &Options) -> Result<UrdfArm, UrdfError> {
             let value = if ji == jid[0] || ji == jid[1] {
                 0.0
             } else {
-                if j.mimic.is_some() {
-                    mimics.push(j.name.clone());
-                }
-                lock_value.get(&ji).copied().unwrap_or(0.0)
+                lock_value
+                    .get(&ji)
+                    .or(mimic_value.get(&ji))
+                    .copied()
+                    .unwrap_or(0.0)
             };
             link_pose[c] = Some(frame * motion(j, &axis[ji], value));
             stack.push(c);
@@ -521,12 +554,6 @@ pub fn import(text: &str, opts: &Options) -> Result<UrdfArm, UrdfError> {
                 .join(", "),
             robot.links[root].name
         )]));
-    }
-    if !mimics.is_empty() {
-        notes.push(format!(
-            "mimic joints {} are locked like every other joint (at 0 or --lock), not driven",
-            mimics.join(", ")
-        ));
     }
 
     // The chain: J2 below J1, the tip below J2.
@@ -562,10 +589,11 @@ pub fn import(text: &str, opts: &Options) -> Result<UrdfArm, UrdfError> {
         out
     };
     let body2_links = subtree(c2);
-    let body1_links: Vec<usize> = subtree(c1)
-        .into_iter()
-        .filter(|l| !body2_links.contains(l))
-        .collect();
+    let mut in_body2 = vec![false; robot.links.len()];
+    for &l in &body2_links {
+        in_body2[l] = true;
+    }
+    let body1_links: Vec<usize> = subtree(c1).into_iter().filter(|&l| !in_body2[l]).collect();
     let tip = match &opts.tip {
         Some(name) => match link_index.get(name.as_str()) {
             None => {
@@ -573,7 +601,7 @@ pub fn import(text: &str, opts: &Options) -> Result<UrdfArm, UrdfError> {
                     "--tip: the URDF has no link '{name}'"
                 )]));
             }
-            Some(&t) if !body2_links.contains(&t) => {
+            Some(&t) if !in_body2[t] => {
                 return Err(UrdfError::Invalid(vec![format!(
                     "--tip {name}: link '{name}' does not move with joint '{}' (the tip must lie below J2)",
                     j2.name
@@ -582,23 +610,21 @@ pub fn import(text: &str, opts: &Options) -> Result<UrdfArm, UrdfError> {
             Some(&t) => t,
         },
         None => {
-            // The deepest link below J2, if only one is that deep.
-            let depth = |mut l: usize| {
-                let mut d = 0;
-                while l != c2 {
-                    d += 1;
-                    l = link_index[robot.joints[parent_joint[l].unwrap_or(0)]
-                        .parent
-                        .link
-                        .as_str()];
+            // The deepest link below J2, if only one is that deep (depths in one pass).
+            let mut depth = vec![0usize; robot.links.len()];
+            let mut queue = std::collections::VecDeque::from([c2]);
+            while let Some(l) = queue.pop_front() {
+                for &ji in &children[l] {
+                    let c = child_of(ji);
+                    depth[c] = depth[l] + 1;
+                    queue.push_back(c);
                 }
-                d
-            };
-            let deepest = body2_links.iter().map(|&l| depth(l)).max().unwrap_or(0);
+            }
+            let deepest = body2_links.iter().map(|&l| depth[l]).max().unwrap_or(0);
             let ends: Vec<usize> = body2_links
                 .iter()
                 .copied()
-                .filter(|&l| depth(l) == deepest)
+                .filter(|&l| depth[l] == deepest)
                 .collect();
             if ends.len() > 1 {
                 let mut names: Vec<&str> =
@@ -696,6 +722,17 @@ pub fn import(text: &str, opts: &Options) -> Result<UrdfArm, UrdfError> {
                 massless[k].push(link.name.clone());
                 continue;
             }
+            // A rigid body's inertia tensor is positive semi-definite (its principal moments
+            // also obey the triangle inequality; a projection needs only the first).
+            let moments = tensor.symmetric_eigenvalues();
+            let scale = moments.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            if moments.iter().any(|&v| v < -1e-9 * scale) {
+                problems.push(format!(
+                    "link '{}': <inertia> has a negative principal moment ({:.4e}, {:.4e}, {:.4e} kg·m²): no rigid body has it",
+                    link.name, moments[0], moments[1], moments[2]
+                ));
+                continue;
+            }
             let Some(t) = link_pose[l] else { continue };
             let frame = t * pose(&inertial.origin);
             let r: Rotation3<f64> = frame.rotation.to_rotation_matrix();
@@ -737,9 +774,12 @@ pub fn import(text: &str, opts: &Options) -> Result<UrdfArm, UrdfError> {
     let tip_origin = link_pose[tip].map_or(p2, |t| t.translation.vector);
     let mut tip_point = "origin";
     let mut d2t = plane(tip_origin - p2);
-    if d2t.norm() < MIN_LINK_LENGTH && tip == c2 && b2.mass > 0.0 {
+    let tip_inertial = &robot.links[tip].inertial;
+    if d2t.norm() < MIN_LINK_LENGTH && tip_inertial.mass.value > 0.0 {
         // A pendulum's last link: its frame sits on the joint; take its centre of mass.
-        d2t = plane(b2.com - p2);
+        let com =
+            link_pose[tip].map_or(p2, |t| (t * pose(&tip_inertial.origin)).translation.vector);
+        d2t = plane(com - p2);
         tip_point = "centre of mass";
         notes.push(format!(
             "the tip link '{}' has its origin on the axis of joint '{}': the tip point is its centre of mass",
@@ -783,20 +823,6 @@ pub fn import(text: &str, opts: &Options) -> Result<UrdfArm, UrdfError> {
     let inertia_about_axis = |b: &Body| (n.transpose() * b.inertia * n)[(0, 0)];
     let damping = |j: &urdf_rs::Joint| j.dynamics.as_ref().map_or(0.0, |d| d.damping);
     let friction = |j: &urdf_rs::Joint| j.dynamics.as_ref().map_or(0.0, |d| d.friction);
-    for (k, j) in [j1, j2].into_iter().enumerate() {
-        let ok = |x: f64| x.is_finite() && x >= 0.0;
-        if !ok(damping(j)) || !ok(friction(j)) {
-            problems.push(format!(
-                "joint '{}': <dynamics damping=\"{}\" friction=\"{}\"> must be ≥ 0",
-                opts.joints[k],
-                damping(j),
-                friction(j)
-            ));
-        }
-    }
-    if !problems.is_empty() {
-        return Err(UrdfError::Invalid(problems));
-    }
     let params = PhysicalParams {
         l1,
         l2,
@@ -818,24 +844,27 @@ pub fn import(text: &str, opts: &Options) -> Result<UrdfArm, UrdfError> {
     let q_offset = [q1_0, q2_0];
 
     // Limits, in the model's q.
-    let mut q_limits = [None, None];
+    let mut q_limits = [[None, None], [None, None]];
     let mut velocity_limits = [None, None];
     let mut effort_limits = [None, None];
     for (k, j) in [j1, j2].into_iter().enumerate() {
         let l = &j.limit;
-        if j.joint_type == urdf_rs::JointType::Revolute {
-            if l.upper > l.lower && l.lower.is_finite() && l.upper.is_finite() {
-                let (a, b) = (
-                    q_sign[k] * l.lower + q_offset[k],
-                    q_sign[k] * l.upper + q_offset[k],
-                );
-                q_limits[k] = Some([a.min(b), a.max(b)]);
-            } else {
-                notes.push(format!(
-                    "joint '{}': <limit lower=\"{}\" upper=\"{}\"> is no range; its joint limits stay the base scenario's",
-                    j.name, l.lower, l.upper
-                ));
-            }
+        if j.joint_type == urdf_rs::JointType::Continuous {
+            notes.push(format!(
+                "joint '{}' is continuous: its runtime.q_min/q_max stay the base scenario's (widen them for a joint that turns further)",
+                j.name
+            ));
+        } else if l.upper > l.lower {
+            // In the model's q; q_sign = −1 swaps the ends. A URDF 1.2 limit may give one
+            // end only (the other infinite): that end is kept.
+            let map = |v: f64| v.is_finite().then_some(q_sign[k] * v + q_offset[k]);
+            let (lo, hi) = (map(l.lower), map(l.upper));
+            q_limits[k] = if q_sign[k] > 0.0 { [lo, hi] } else { [hi, lo] };
+        } else {
+            notes.push(format!(
+                "joint '{}': <limit lower=\"{}\" upper=\"{}\"> is no range; its joint limits stay the base scenario's",
+                j.name, l.lower, l.upper
+            ));
         }
         if l.velocity > 0.0 && l.velocity.is_finite() {
             velocity_limits[k] = Some(l.velocity);

@@ -3,7 +3,62 @@
 //! arm looks in the image as the base's arm does.
 
 use crate::{Options, UrdfArm, UrdfError, import};
+use nalgebra::Vector2;
+use scenario::task_path::PathKind;
 use scenario::{ArmModelKind, Mode, RobotSection, ScenarioFile};
+
+/// Largest h λ the plant's RK4 step is given (it is stable for h λ < 2.785 on a decaying
+/// mode e^{−λt}).
+const RK4_MARGIN: f64 = 2.5;
+
+/// The base's quintic move carried over in joint space: the base arm's q at its target
+/// (inverse kinematics on the elbow branch of q0), seen by the imported arm's camera. A
+/// similar arm gets the base's pixels back; any other still reaches its target.
+fn carry_task(base: &ScenarioFile, file: &mut ScenarioFile, notes: &mut Vec<String>) {
+    if base.task.path != PathKind::Quintic {
+        return;
+    }
+    let (Ok(b), Ok(camera)) = (
+        scenario::Scenario::build(base),
+        file.camera.params.validate(),
+    ) else {
+        return;
+    };
+    let x = b.camera().unproject(&b.target());
+    let g = b.geometry();
+    let c2 = (x.norm_squared() - g.l1 * g.l1 - g.l2 * g.l2) / (2.0 * g.l1 * g.l2);
+    if !(-1.0..=1.0).contains(&c2) {
+        return;
+    }
+    let s2 = (1.0 - c2 * c2).sqrt().copysign(base.task.q0[1].sin());
+    let q2 = s2.atan2(c2);
+    let q1 = x[1].atan2(x[0]) - (g.l2 * s2).atan2(g.l1 + g.l2 * c2);
+    let arm = file.robot.params.geometry();
+    let y_f = camera.project(&arm.forward_kinematics(&Vector2::new(q1, q2)));
+    file.task.target = Some([y_f[0], y_f[1]]);
+    file.task.target_offset = None;
+    notes.push(format!(
+        "task: the base's move in joint space, q0 = [{:.4}, {:.4}] → [{q1:.4}, {q2:.4}] rad, target [{:.3}, {:.3}] px",
+        base.task.q0[0], base.task.q0[1], y_f[0], y_f[1]
+    ));
+}
+
+/// The fastest decay rate λ of the free arm's damped motion, max over q2 of the largest
+/// eigenvalue of H(q)⁻¹ D, 1/s.
+fn fastest_decay(arm: &UrdfArm) -> f64 {
+    let theta = arm.params.general_parameters();
+    let d = robot_model::general_friction_matrix(&theta);
+    (0..64)
+        .map(|k| {
+            let q = Vector2::new(0.0, k as f64 * std::f64::consts::TAU / 64.0);
+            let m = robot_model::general_mass_matrix(&theta, &q)
+                .try_inverse()
+                .map_or(nalgebra::Matrix2::zeros(), |h| h * d);
+            let (tr, det) = (m.trace(), m.determinant());
+            (tr + (tr * tr - 4.0 * det).max(0.0).sqrt()) / 2.0
+        })
+        .fold(0.0, f64::max)
+}
 
 /// An imported arm and the scenario written for it.
 #[derive(Debug, Clone)]
@@ -56,6 +111,24 @@ pub fn import_scenario(
         payload: base.robot.payload,
         theta: None,
     };
+    if base.robot.payload > 0.0 {
+        notes.push(format!(
+            "robot.payload = {} kg comes from the base scenario",
+            base.robot.payload
+        ));
+    }
+    carry_task(base, &mut file, &mut notes);
+    let lambda = fastest_decay(&arm);
+    let h = file.rates.control_period / f64::from(file.rates.plant_substeps.max(1));
+    if h * lambda > RK4_MARGIN {
+        return Err(UrdfError::Invalid(vec![format!(
+            "the joints' damping d = [{}, {}] N·m·s/rad on so little inertia makes the arm settle in 1/λ = {:.3e} s, faster than the plant's RK4 step h = {h:.3e} s (control_period / plant_substeps) integrates (it needs h λ < {RK4_MARGIN}): give a --base scenario with rates.plant_substeps ≥ {}, or a smaller <dynamics damping>",
+            arm.params.d1,
+            arm.params.d2,
+            1.0 / lambda,
+            (file.rates.control_period * lambda / RK4_MARGIN).ceil()
+        )]));
+    }
     file.controller.model = if arm.model == "two-link-general" {
         ArmModelKind::TwoLinkGeneral
     } else {
@@ -71,17 +144,20 @@ pub fn import_scenario(
         file.task.theta_hat0.clear();
         notes.push("task.theta_hat0: emptied (the base's was for another arm)".into());
     }
-    for k in 0..2 {
-        if let Some([lo, hi]) = arm.q_limits[k] {
+    for (k, [lo, hi]) in arm.q_limits.iter().enumerate() {
+        if let Some(lo) = *lo {
             file.runtime.q_min[k] = lo;
+        }
+        if let Some(hi) = *hi {
             file.runtime.q_max[k] = hi;
-            let q0 = file.task.q0[k];
-            if q0 < lo || q0 > hi {
-                notes.push(format!(
-                    "task.q0[{k}] = {q0} rad is outside joint {}'s limits [{lo:.4}, {hi:.4}] rad (model q): set task.q0",
-                    k + 1
-                ));
-            }
+        }
+        let (lo, hi) = (file.runtime.q_min[k], file.runtime.q_max[k]);
+        let q0 = file.task.q0[k];
+        if q0 < lo || q0 > hi {
+            notes.push(format!(
+                "task.q0[{k}] = {q0} rad is outside joint {}'s limits [{lo:.4}, {hi:.4}] rad (model q): set task.q0",
+                k + 1
+            ));
         }
     }
     if let Some(v) = arm

@@ -153,11 +153,8 @@ fn a_urdf_of_known_parameters_gives_them_back() {
     );
     assert!(got.axis_tilt < 1e-12 && got.gravity_tilt < 1e-12);
     // Limits: the shoulder's range and speed; the elbow's zero range is said, not used.
-    assert_eq!(
-        got.q_limits[0].map(|l| l.map(|x| (x * 1e9).round())),
-        Some([-1e9, 2e9])
-    );
-    assert_eq!(got.q_limits[1], None);
+    assert_eq!(got.q_limits[0], [Some(-1.0), Some(2.0)]);
+    assert_eq!(got.q_limits[1], [None, None]);
     assert_eq!(got.velocity_limits, [Some(3.0), None]);
     assert_eq!(got.coulomb, [0.2, 0.0]);
     assert!(
@@ -190,9 +187,21 @@ fn an_antiparallel_elbow_flips_the_sign_of_q2() {
         elbow_axis: [0.0, 0.0, -1.0],
         ..Spec::default()
     };
-    let got = import(&urdf(&s), &options(&s)).unwrap();
+    let text = urdf(&s).replace(
+        r#"<limit lower="0" upper="0" effort="0" velocity="0"/>"#,
+        r#"<limit lower="0.2" upper="1.5" effort="0" velocity="0"/>"#,
+    );
+    let got = import(&text, &options(&s)).unwrap();
     assert_eq!(got.q_sign, [1.0, -1.0]);
     assert!((got.params.i2 - arm().i2).abs() < 1e-12);
+    // q2 = −q2_urdf (+ an offset of ~1e-16): the limits swap ends.
+    let [Some(lo), Some(hi)] = got.q_limits[1] else {
+        panic!("{:?}", got.q_limits)
+    };
+    assert!(
+        (lo + 1.5).abs() < 1e-12 && (hi + 0.2).abs() < 1e-12,
+        "{lo} {hi}"
+    );
 }
 
 #[test]
@@ -363,4 +372,178 @@ fn a_cycle_of_joints_is_refused() {
     );
     let p = problems(import(&text, &options(&s)).unwrap_err());
     assert!(p[0].contains("make a cycle"), "{p:?}");
+}
+
+#[test]
+fn a_one_sided_limit_keeps_its_end() {
+    let s = Spec::default();
+    // URDF 1.2: an omitted lower limit is none (before 1.2 it is 0).
+    let text = urdf(&s)
+        .replace(r#"lower="-1" upper="2""#, r#"upper="2""#)
+        .replace(
+            r#"<robot name="test_arm">"#,
+            r#"<robot name="test_arm" version="1.2">"#,
+        );
+    let got = import(&text, &options(&s)).unwrap();
+    assert_eq!(got.q_limits[0], [None, Some(2.0)]);
+}
+
+#[test]
+fn a_centre_of_mass_behind_its_joint_is_an_arm() {
+    let s = Spec::default();
+    let p = arm();
+    let text = urdf(&s).replace(
+        &format!("{:?} {:?} 0.02", p.lc1, p.b1),
+        &format!("-0.05 {:?} 0.02", p.b1),
+    );
+    let got = import(&text, &options(&s)).unwrap();
+    assert!((got.params.lc1 + 0.05).abs() < 1e-12, "{}", got.params.lc1);
+    assert_eq!(
+        got.params.check(|_, _, _| {}),
+        0,
+        "a counterweighted link is valid"
+    );
+}
+
+#[test]
+fn repeated_names_are_refused() {
+    let s = Spec::default();
+    let text = urdf(&s)
+        .replace(r#"<joint name="tool_joint""#, r#"<joint name="elbow""#)
+        .replace(
+            r#"<link name="tool"/>"#,
+            r#"<link name="tool"/><link name="link2"/>"#,
+        );
+    let p = problems(import(&text, &options(&s)).unwrap_err());
+    assert!(
+        p.iter()
+            .any(|m| m.contains("more than one joint named 'elbow'")),
+        "{p:?}"
+    );
+    assert!(
+        p.iter()
+            .any(|m| m.contains("more than one link named 'link2'")),
+        "{p:?}"
+    );
+}
+
+/// The test URDF with a wrist after the elbow and a finger on it whose joint has `mimic`.
+fn with_wrist(s: &Spec, mimic: &str) -> String {
+    urdf(s).replace(
+        r#"<joint name="tool_joint" type="fixed"><parent link="link2"/><child link="tool"/>"#,
+        &format!(
+            r#"<joint name="wrist" type="revolute"><parent link="link2"/><child link="hand"/>
+    <origin xyz="0.1 0 0"/><axis xyz="0 0 1"/></joint>
+  <link name="hand"><inertial><origin xyz="0.05 0 0"/><mass value="0.5"/><inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/></inertial></link>
+  <link name="finger"/>
+  <joint name="finger_joint" type="revolute"><parent link="hand"/><child link="finger"/>
+    <origin xyz="0.02 0 0"/><axis xyz="0 0 1"/>{mimic}</joint>
+  <joint name="tool_joint" type="fixed"><parent link="link2"/><child link="tool"/>"#
+        ),
+    )
+}
+
+#[test]
+fn a_mimic_of_a_moving_joint_is_refused_and_of_a_locked_one_follows_it() {
+    let s = Spec::default();
+    let opts = Options {
+        tip: Some("tool".into()),
+        ..options(&s)
+    };
+    let p = problems(import(&with_wrist(&s, r#"<mimic joint="elbow"/>"#), &opts).unwrap_err());
+    assert!(
+        p.iter()
+            .any(|m| m.contains("mimics 'elbow', so it moves with it")),
+        "{p:?}"
+    );
+    let locked = Options {
+        locks: vec![("wrist".into(), 0.5)],
+        ..opts.clone()
+    };
+    let got = import(
+        &with_wrist(&s, r#"<mimic joint="wrist" multiplier="2" offset="0.1"/>"#),
+        &locked,
+    )
+    .unwrap();
+    assert!(
+        got.notes
+            .iter()
+            .any(|n| n.contains("'finger_joint' mimics 'wrist': locked at 1.1")),
+        "{:?}",
+        got.notes
+    );
+    let p = problems(
+        import(
+            &with_wrist(&s, r#"<mimic joint="wrist"/>"#),
+            &Options {
+                locks: vec![("finger_joint".into(), 0.3)],
+                ..opts
+            },
+        )
+        .unwrap_err(),
+    );
+    assert!(
+        p.iter().any(|m| m.contains("lock that one instead")),
+        "{p:?}"
+    );
+}
+
+#[test]
+fn an_inertia_no_rigid_body_has_is_refused() {
+    let s = Spec::default();
+    let text = urdf(&s).replacen(r#"ixx="0.02""#, r#"ixx="-0.02""#, 1);
+    let p = problems(import(&text, &options(&s)).unwrap_err());
+    assert!(
+        p.iter()
+            .any(|m| m.contains("link 'link1'") && m.contains("negative principal moment")),
+        "{p:?}"
+    );
+}
+
+#[test]
+fn visuals_the_import_does_not_read_do_not_refuse_an_arm() {
+    // urdf-rs wants a filename in every <texture>; urdfdom does not, nor does the import.
+    let s = Spec::default();
+    let text = urdf(&s).replace(
+        r#"<link name="link1">"#,
+        r#"<link name="link1"><visual><geometry><box size="1 1 1"/></geometry><material name="m"><texture/></material></visual>"#,
+    );
+    assert!(import(&text, &options(&s)).is_ok());
+}
+
+#[test]
+fn stiff_damping_is_refused_with_what_to_do() {
+    let s = Spec::default();
+    let text = urdf(&s).replace(
+        &format!(r#"damping="{:?}" friction"#, arm().d1),
+        r#"damping="1e5" friction"#,
+    );
+    let base = scenario::ScenarioFile::default();
+    let e = urdf_arm::import_scenario(&text, &options(&s), &base, "test").unwrap_err();
+    let m = e.to_string();
+    assert!(
+        m.contains("rates.plant_substeps ≥") && m.contains("h λ < 2.5"),
+        "{m}"
+    );
+}
+
+#[test]
+fn the_base_task_moves_the_same_joints_on_any_arm() {
+    // An arm of other proportions than the base's: the base's pixel target would be out
+    // of its reach; the move carried over in joint space is not.
+    let s = Spec::default();
+    let text = urdf(&s).replace(
+        &format!(r#"<origin xyz="{:?} 0 0.04"/>"#, arm().l2),
+        r#"<origin xyz="0.05 0 0.04"/>"#,
+    );
+    let base = scenario::ScenarioFile::default();
+    let imported = urdf_arm::import_scenario(&text, &options(&s), &base, "test").unwrap();
+    let built = scenario::Scenario::from_toml(&imported.text).unwrap();
+    built.dry_run().unwrap();
+    assert!(
+        imported
+            .notes
+            .iter()
+            .any(|n| n.contains("the base's move in joint space"))
+    );
 }
