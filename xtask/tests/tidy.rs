@@ -253,7 +253,10 @@ fn the_crate_graph_of_docs_architecture_holds() {
         ("vision", &["records"][..]),
         ("identify", &["robot-model"][..]),
         ("mcap-log", &["sim", "records", "robot-model"][..]),
-        ("urdf-arm", &["robot-model", "camera-model", "scenario"][..]),
+        (
+            "urdf-arm",
+            &["robot-model", "camera-model", "tuning", "scenario"][..],
+        ),
     ] {
         for d in deps_of(krate) {
             assert!(

@@ -5,7 +5,6 @@ mod common;
 use std::path::PathBuf;
 use std::process::Command;
 use std::sync::{Mutex, MutexGuard};
-use std::time::Duration;
 
 static SERIAL: Mutex<()> = Mutex::new(());
 
@@ -93,18 +92,17 @@ fn drive_writes_run_csv_and_a_summary_with_timing() {
 }
 
 #[test]
-fn killing_the_robot_process_is_a_safety_stop_with_exit_code_5() {
+fn a_robot_process_that_dies_mid_session_is_a_safety_stop_with_exit_code_5() {
     let _one = serial();
     let addr = free_addr();
-    let mut robot = robot(&addr, &[]);
+    // The robot exits at 0.5 s of its own time, as if killed: when it dies is set by the
+    // robot's clock, not by how long the test waits on a loaded machine.
+    let _robot = robot(&addr, &["--stop-at", "0.5"]);
     let out = tmp("killed");
     let driver = {
         let (addr, out) = (addr.clone(), out.clone());
         std::thread::spawn(move || drive(&addr, &out, "5.0"))
     };
-    // Let the session run a while (how long does not matter: any robot time > 0 will do).
-    std::thread::sleep(Duration::from_millis(1000));
-    robot.0.kill().unwrap();
     let o = driver.join().unwrap();
     assert_eq!(
         o.status.code(),
@@ -115,8 +113,9 @@ fn killing_the_robot_process_is_a_safety_stop_with_exit_code_5() {
     let s = summary(&out);
     assert_eq!(s["status"], "safety-stop");
     assert_eq!(s["safety_stop"]["cause"], "hardware-watchdog");
-    // Killed mid-session: the stop came after the start, whatever the machine's load.
-    assert!(s["safety_stop"]["t"].as_f64().unwrap() > 0.0, "{s}");
+    // It died at 0.5 s of robot time; the watchdog stops 50 periods (0.05 s) later.
+    let t = s["safety_stop"]["t"].as_f64().unwrap();
+    assert!((0.5..1.0).contains(&t), "{s}");
     assert!(
         s["safety_stop"]["detail"]
             .as_str()

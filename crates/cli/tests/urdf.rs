@@ -15,6 +15,19 @@ fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()
 }
 
+/// `amca scenario --from-urdf URDF --joints JOINTS EXTRA...`.
+fn import(urdf: &Path, joints: &str, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "scenario",
+        "--from-urdf",
+        urdf.to_str().unwrap(),
+        "--joints",
+        joints,
+    ];
+    args.extend(extra);
+    amca(&args)
+}
+
 fn example() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/urdf/planar_arm.urdf")
 }
@@ -31,18 +44,17 @@ fn the_example_arm_imports_checks_tunes_and_runs() {
     let dir = tmp("example");
     let scenario = dir.join("arm.toml");
     let urdf = example();
-    let o = amca(&[
-        "scenario",
-        "--from-urdf",
-        urdf.to_str().unwrap(),
-        "--joints",
+    let o = import(
+        &urdf,
         "shoulder,elbow",
-        "--lock",
-        "wrist=0.3",
-        "--out",
-        scenario.to_str().unwrap(),
-        "--json",
-    ]);
+        &[
+            "--lock",
+            "wrist=0.3",
+            "--out",
+            scenario.to_str().unwrap(),
+            "--json",
+        ],
+    );
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(json["model"], "two-link-general");
@@ -113,15 +125,7 @@ fn import_edited(name: &str, from: &str, to: &str, extra: &[&str]) -> Output {
     let dir = tmp(name);
     let path = dir.join("arm.urdf");
     std::fs::write(&path, original.replace(from, to)).unwrap();
-    let mut args = vec![
-        "scenario",
-        "--from-urdf",
-        path.to_str().unwrap(),
-        "--joints",
-        "shoulder,elbow",
-    ];
-    args.extend(extra);
-    amca(&args)
+    import(&path, "shoulder,elbow", extra)
 }
 
 fn refused(o: &Output, what: &str) {
@@ -175,13 +179,7 @@ fn a_missing_inertial_exits_2() {
     let dir = tmp("inertial");
     let path = dir.join("arm.urdf");
     std::fs::write(&path, edited).unwrap();
-    let o = amca(&[
-        "scenario",
-        "--from-urdf",
-        path.to_str().unwrap(),
-        "--joints",
-        "shoulder,elbow",
-    ]);
+    let o = import(&path, "shoulder,elbow", &[]);
     refused(&o, "joint 'elbow' moves no mass");
 }
 
@@ -190,28 +188,14 @@ fn a_chain_that_does_not_exist_exits_2() {
     let o = import_edited("chain", "", "", &[]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     let urdf = example();
-    let o = amca(&[
-        "scenario",
-        "--from-urdf",
-        urdf.to_str().unwrap(),
-        "--joints",
-        "elbow,shoulder",
-    ]);
+    let o = import(&urdf, "elbow,shoulder", &[]);
     let err = text(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(
         err.contains("no chain from joint 'elbow' to joint 'shoulder'"),
         "{err}"
     );
-    let o = amca(&[
-        "scenario",
-        "--from-urdf",
-        urdf.to_str().unwrap(),
-        "--joints",
-        "hip,knee",
-        "--lock",
-        "ankle=1",
-    ]);
+    let o = import(&urdf, "hip,knee", &["--lock", "ankle=1"]);
     let err = text(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     for what in ["no joint 'hip'", "no joint 'knee'", "--lock ankle"] {
@@ -224,13 +208,7 @@ fn not_a_urdf_and_bad_options_exit_2() {
     let dir = tmp("garbage");
     let path = dir.join("arm.urdf");
     std::fs::write(&path, "<robot name=\"x\"><link").unwrap();
-    let o = amca(&[
-        "scenario",
-        "--from-urdf",
-        path.to_str().unwrap(),
-        "--joints",
-        "a,b",
-    ]);
+    let o = import(&path, "a,b", &[]);
     refused(&o, "not a URDF");
     let urdf = example();
     let o = amca(&["scenario", "--from-urdf", urdf.to_str().unwrap()]);

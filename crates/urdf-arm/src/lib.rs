@@ -219,6 +219,16 @@ fn pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
     )
 }
 
+/// The first eight of `names`, quoted, for a message: `'a', 'b'`.
+fn listed<'a>(names: impl IntoIterator<Item = &'a str>) -> String {
+    names
+        .into_iter()
+        .take(8)
+        .map(|n| format!("'{n}'"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 fn finite(v: &[f64]) -> bool {
     v.iter().all(|x| x.is_finite())
 }
@@ -348,12 +358,7 @@ pub fn import(text: &str, opts: &Options) -> Result<UrdfArm, UrdfError> {
         problems.push(format!(
             "the URDF has {} root links ({}): it needs exactly one",
             roots.len(),
-            roots
-                .iter()
-                .take(8)
-                .map(|&l| format!("'{}'", robot.links[l].name))
-                .collect::<Vec<_>>()
-                .join(", ")
+            listed(roots.iter().map(|&l| robot.links[l].name.as_str()))
         ));
     }
     if !problems.is_empty() {
@@ -546,12 +551,7 @@ pub fn import(text: &str, opts: &Options) -> Result<UrdfArm, UrdfError> {
     if !unreached.is_empty() {
         return Err(UrdfError::Invalid(vec![format!(
             "links {} do not hang from the root '{}': their joints make a cycle (a URDF is a tree)",
-            unreached
-                .iter()
-                .take(8)
-                .map(|n| format!("'{n}'"))
-                .collect::<Vec<_>>()
-                .join(", "),
+            listed(unreached.iter().copied()),
             robot.links[root].name
         )]));
     }
@@ -755,12 +755,7 @@ pub fn import(text: &str, opts: &Options) -> Result<UrdfArm, UrdfError> {
             problems.push(format!(
                 "joint '{}' moves no mass: no link it moves ({}) has an <inertial> with a mass",
                 opts.joints[k],
-                links
-                    .iter()
-                    .take(8)
-                    .map(|&l| format!("'{}'", robot.links[l].name))
-                    .collect::<Vec<_>>()
-                    .join(", ")
+                listed(links.iter().map(|&l| robot.links[l].name.as_str()))
             ));
         }
     }

@@ -12,7 +12,8 @@ use scenario::{ArmModelKind, Mode, RobotSection, ScenarioFile};
 const RK4_MARGIN: f64 = 2.5;
 
 /// The base's quintic move carried over in joint space: the base arm's q at its target
-/// (inverse kinematics on the elbow branch of q0), seen by the imported arm's camera. A
+/// (`tuning::inverse_kinematics` on the elbow branch of q0), seen through the imported
+/// arm's kinematics (2) and camera (3). A
 /// similar arm gets the base's pixels back; any other still reaches its target.
 fn carry_task(base: &ScenarioFile, file: &mut ScenarioFile, notes: &mut Vec<String>) {
     if base.task.path != PathKind::Quintic {
@@ -25,16 +26,13 @@ fn carry_task(base: &ScenarioFile, file: &mut ScenarioFile, notes: &mut Vec<Stri
         return;
     };
     let x = b.camera().unproject(&b.target());
-    let g = b.geometry();
-    let c2 = (x.norm_squared() - g.l1 * g.l1 - g.l2 * g.l2) / (2.0 * g.l1 * g.l2);
-    if !(-1.0..=1.0).contains(&c2) {
+    let q0 = base.task.q0;
+    let Ok(q_f) = tuning::inverse_kinematics(&b.geometry(), &x, q0[1].sin(), q0[0]) else {
         return;
-    }
-    let s2 = (1.0 - c2 * c2).sqrt().copysign(base.task.q0[1].sin());
-    let q2 = s2.atan2(c2);
-    let q1 = x[1].atan2(x[0]) - (g.l2 * s2).atan2(g.l1 + g.l2 * c2);
+    };
+    let (q1, q2) = (q_f[0], q_f[1]);
     let arm = file.robot.params.geometry();
-    let y_f = camera.project(&arm.forward_kinematics(&Vector2::new(q1, q2)));
+    let y_f = camera.project(&arm.forward_kinematics(&q_f));
     file.task.target = Some([y_f[0], y_f[1]]);
     file.task.target_offset = None;
     notes.push(format!(
